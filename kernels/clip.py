@@ -1,0 +1,179 @@
+"""Clip and cull stage: frustum rejection, back-face culling, and clipping in homogeneous space.
+
+Each triangle becomes zero or more sub-triangles. Triangles that need no clipping (nearly all)
+are passed on by index alone; clipped ones get their polygon's vertices stored, each with its
+barycentric coordinates in the source triangle, so attributes are always interpolated from the
+original vertices.
+
+Clipping planes, as distances that are >= 0 inside:
+  near   w - znear            (so every vertex drawn has w >= znear > 0)
+  far    zfar - w             (when zfar > 0; zfar <= 0 means an infinite far plane)
+  guard  gx*w -+ x, gy*w -+ y (a guard band far outside the screen, which bounds the screen
+                               coordinates, so the fixed-point edge functions cannot overflow)
+"""
+import numba as nb
+import numpy as np
+
+MAX_POLY = 12  # 3 vertices + at most one more per clipping plane (6 planes)
+N_PLANES = 6
+
+
+@nb.njit(cache=True, inline="always")
+def _plane_distance(k, x, y, w, znear, zfar, gx, gy):
+    if k == 0:
+        return w - znear
+    if k == 1:
+        return zfar - w
+    if k == 2:
+        return gx * w - x
+    if k == 3:
+        return gx * w + x
+    if k == 4:
+        return gy * w - y
+    return gy * w + y
+
+
+@nb.njit(cache=True)
+def _classify(clip, faces, t, cull_back, znear, zfar, gx, gy):
+    """0: dropped (outside the frustum, back-facing or edge-on), 1: inside every clipping plane,
+    2: must be clipped."""
+    i0 = faces[t, 0]
+    i1 = faces[t, 1]
+    i2 = faces[t, 2]
+    # Outcodes against the view frustum: all three outside one plane -> invisible.
+    common = 0x3F
+    needs = 0
+    for i in (i0, i1, i2):
+        x = clip[i, 0]
+        y = clip[i, 1]
+        w = clip[i, 3]
+        code = 0
+        if x > w:
+            code |= 1
+        if x < -w:
+            code |= 2
+        if y > w:
+            code |= 4
+        if y < -w:
+            code |= 8
+        if w < znear:
+            code |= 16
+        if zfar > 0 and w > zfar:
+            code |= 32
+        common &= code
+        for k in range(N_PLANES):
+            if k == 1 and zfar <= 0:
+                continue
+            if _plane_distance(k, x, y, w, znear, zfar, gx, gy) < 0:
+                needs = 1
+    if common != 0:
+        return 0
+    # Orientation from the homogeneous determinant det[x y w]: it has the sign of the projected
+    # triangle's NDC area on every visible (w > 0) part, even when some vertices lie behind the eye.
+    x0 = np.float64(clip[i0, 0]); y0 = np.float64(clip[i0, 1]); w0 = np.float64(clip[i0, 3])
+    x1 = np.float64(clip[i1, 0]); y1 = np.float64(clip[i1, 1]); w1 = np.float64(clip[i1, 3])
+    x2 = np.float64(clip[i2, 0]); y2 = np.float64(clip[i2, 1]); w2 = np.float64(clip[i2, 3])
+    det = x0 * (y1 * w2 - w1 * y2) - y0 * (x1 * w2 - w1 * x2) + w0 * (x1 * y2 - y1 * x2)
+    if det == 0.0 or (cull_back and det < 0.0):
+        return 0
+    return 1 + needs
+
+
+@nb.njit(cache=True)
+def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
+    """Clip triangle t against every plane. poly/tmp: (MAX_POLY, 7) float64 scratch holding
+    x, y, z, w, b0, b1, b2. Returns the vertex count of the clipped polygon, left in poly."""
+    for j in range(3):
+        v = faces[t, j]
+        for c in range(4):
+            poly[j, c] = clip[v, c]
+        for c in range(3):
+            poly[j, 4 + c] = 1.0 if c == j else 0.0
+    n = 3
+    for k in range(N_PLANES):
+        if k == 1 and zfar <= 0:
+            continue
+        m = 0
+        for j in range(n):
+            jn = (j + 1) % n
+            dc = _plane_distance(k, poly[j, 0], poly[j, 1], poly[j, 3], znear, zfar, gx, gy)
+            dn = _plane_distance(k, poly[jn, 0], poly[jn, 1], poly[jn, 3], znear, zfar, gx, gy)
+            if dc >= 0:
+                for c in range(7):
+                    tmp[m, c] = poly[j, c]
+                m += 1
+            if (dc >= 0) != (dn >= 0):
+                # Always interpolate from the inside vertex to the outside one, so that the two
+                # triangles sharing an edge compute bit-identical intersection points.
+                if dc >= 0:
+                    a = j; b = jn; s = dc / (dc - dn)
+                else:
+                    a = jn; b = j; s = dn / (dn - dc)
+                for c in range(7):
+                    tmp[m, c] = poly[a, c] + s * (poly[b, c] - poly[a, c])
+                m += 1
+        for j in range(m):
+            for c in range(7):
+                poly[j, c] = tmp[j, c]
+        n = m
+        if n < 3:
+            return 0
+    return n
+
+
+@nb.njit(parallel=True, cache=True)
+def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
+                       sub_count, clipped_count):
+    """Pass 1. clip (n, 4) float32; faces (m, 3) int32; order (m,) int32, the drawing order.
+    Writes sub_count (m,) int32 (sub-triangles of the i-th triangle drawn) and clipped_count
+    (m,) int32 (those of them that need stored vertices)."""
+    m = order.shape[0]
+    for chunk in nb.prange(n_chunks):
+        poly = np.empty((MAX_POLY, 7))
+        tmp = np.empty((MAX_POLY, 7))
+        for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
+            t = order[i]
+            kind = _classify(clip, faces, t, cull_back, znear, zfar, gx, gy)
+            if kind == 2:
+                n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
+                c = n - 2 if n >= 3 else 0
+                sub_count[i] = c
+                clipped_count[i] = c
+            else:
+                sub_count[i] = kind
+                clipped_count[i] = 0
+
+
+@nb.njit(parallel=True, cache=True)
+def fill_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
+                      sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip, clipped_bary):
+    """Pass 2, after an exclusive prefix sum of the counts (sub_offset, clipped_offset (m,) int64).
+    Writes sub_src (k,) int32 source triangle, sub_slot (k,) int32 (-1: use the source vertices,
+    else a row of clipped_clip (c, 3, 4) float32 and clipped_bary (c, 3, 3) float32)."""
+    m = order.shape[0]
+    for chunk in nb.prange(n_chunks):
+        poly = np.empty((MAX_POLY, 7))
+        tmp = np.empty((MAX_POLY, 7))
+        for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
+            t = order[i]
+            kind = _classify(clip, faces, t, cull_back, znear, zfar, gx, gy)
+            k = sub_offset[i]
+            if kind == 1:
+                sub_src[k] = t
+                sub_slot[k] = -1
+            elif kind == 2:
+                n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
+                s = clipped_offset[i]
+                for j in range(1, n - 1):  # a fan around the first vertex
+                    sub_src[k] = t
+                    sub_slot[k] = s
+                    for c in range(4):
+                        clipped_clip[s, 0, c] = poly[0, c]
+                        clipped_clip[s, 1, c] = poly[j, c]
+                        clipped_clip[s, 2, c] = poly[j + 1, c]
+                    for c in range(3):
+                        clipped_bary[s, 0, c] = poly[0, 4 + c]
+                        clipped_bary[s, 1, c] = poly[j, 4 + c]
+                        clipped_bary[s, 2, c] = poly[j + 1, 4 + c]
+                    k += 1
+                    s += 1

@@ -1,0 +1,131 @@
+"""Triangle setup stage: viewport transform, 8-bit sub-pixel snapping, edge functions with the
+top-left rule, pixel bounding boxes, and the screen-space plane equations of 1/w and b_i/w.
+
+Screen space has x to the right and y down (row 0 is the top); pixel (i, j) samples its centre
+(i + 0.5, j + 0.5). Snapped vertices are integers in 1/256 pixel. The guard band of the clip stage
+keeps |X|, |Y| below 2^29, so every product in an edge function fits easily in int64.
+
+Coverage: after orienting each triangle to positive area, a pixel centre is inside when every
+edge function is > 0, or = 0 on a top or left edge. The bias is folded into C, so the raster test
+is E >= 0 for all three edges. Shared edges are therefore drawn exactly once.
+"""
+import numba as nb
+import numpy as np
+
+SUBPIXEL_BITS = 8
+SUBPIXEL = 1 << SUBPIXEL_BITS
+HALF = SUBPIXEL // 2
+
+
+@nb.njit(cache=True, inline="always")
+def _floor_div(a, b):
+    return a // b  # Python semantics: floor, also for negative a
+
+
+@nb.njit(cache=True, inline="always")
+def _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, j, width, height):
+    """Snapped screen position (X, Y) and 1/w, b1/w, b2/w of vertex j of a sub-triangle."""
+    if s < 0:
+        v = faces[t, j]
+        x = np.float64(clip[v, 0])
+        y = np.float64(clip[v, 1])
+        w = np.float64(clip[v, 3])
+        b1 = 1.0 if j == 1 else 0.0
+        b2 = 1.0 if j == 2 else 0.0
+    else:
+        x = np.float64(clipped_clip[s, j, 0])
+        y = np.float64(clipped_clip[s, j, 1])
+        w = np.float64(clipped_clip[s, j, 3])
+        b1 = np.float64(clipped_bary[s, j, 1])
+        b2 = np.float64(clipped_bary[s, j, 2])
+    inv = 1.0 / w
+    sx = (x * inv + 1.0) * 0.5 * width
+    sy = (1.0 - y * inv) * 0.5 * height
+    X = np.int64(np.floor(sx * SUBPIXEL + 0.5))
+    Y = np.int64(np.floor(sy * SUBPIXEL + 0.5))
+    return X, Y, inv, b1 * inv, b2 * inv
+
+
+@nb.njit(cache=True, inline="always")
+def _edge(edges, k, e, Xa, Ya, Xb, Yb):
+    """Edge a -> b of a positively oriented triangle, with the top-left bias folded into C."""
+    A = Ya - Yb
+    B = Xb - Xa
+    C = -(A * Xa + B * Ya)
+    top_left = (Ya == Yb and Xb > Xa) or (Yb < Ya)
+    if not top_left:
+        C -= 1
+    edges[k, e, 0] = A
+    edges[k, e, 1] = B
+    edges[k, e, 2] = C
+
+
+@nb.njit(cache=True, inline="always")
+def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, det):
+    ga = ((f1 - f0) * dy2 - (f2 - f0) * dy1) / det
+    gb = (dx1 * (f2 - f0) - dx2 * (f1 - f0)) / det
+    planes[k, p, 0] = ga
+    planes[k, p, 1] = gb
+    planes[k, p, 2] = f0 - ga * x0 - gb * y0
+
+
+@nb.njit(parallel=True, cache=True)
+def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, width, height,
+                    cull_back, edges, bbox, planes):
+    """For every sub-triangle k (see kernels.clip):
+
+    edges (k, 3, 3) int64: per edge (A, B, C), E(X, Y) = A*X + B*Y + C in sub-pixel units,
+        inside when all three are >= 0.
+    bbox (k, 4) int32: first and last covered pixel column and row, clamped to the screen;
+        x0 > x1 marks a sub-triangle that covers no pixel centre (degenerate or off-screen).
+    planes (k, 3, 3) float64: (a, b, c) of 1/w, b1/w and b2/w as a*x + b*y + c at pixel
+        coordinates (x, y) (a pixel centre is (i + 0.5, j + 0.5)); b_i are barycentric
+        coordinates in the source triangle, so b_i = plane_i / plane_0 and b0 = 1 - b1 - b2.
+    """
+    for k in nb.prange(sub_src.shape[0]):
+        t = sub_src[k]
+        s = sub_slot[k]
+        X0, Y0, iw0, p0, r0 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 0, width, height)
+        X1, Y1, iw1, p1, r1 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 1, width, height)
+        X2, Y2, iw2, p2, r2 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 2, width, height)
+        area2 = (X1 - X0) * (Y2 - Y0) - (Y1 - Y0) * (X2 - X0)
+        # Front faces are counter-clockwise in NDC, which is negative area with y pointing down.
+        if area2 == 0 or (cull_back and area2 > 0):
+            bbox[k, 0] = 1
+            bbox[k, 1] = 0
+            bbox[k, 2] = 1
+            bbox[k, 3] = 0
+            continue
+        if area2 < 0:
+            X1, X2 = X2, X1
+            Y1, Y2 = Y2, Y1
+            iw1, iw2 = iw2, iw1
+            p1, p2 = p2, p1
+            r1, r2 = r2, r1
+        _edge(edges, k, 0, X0, Y0, X1, Y1)
+        _edge(edges, k, 1, X1, Y1, X2, Y2)
+        _edge(edges, k, 2, X2, Y2, X0, Y0)
+        xmin = min(X0, min(X1, X2))
+        xmax = max(X0, max(X1, X2))
+        ymin = min(Y0, min(Y1, Y2))
+        ymax = max(Y0, max(Y1, Y2))
+        # Pixel centres at SUBPIXEL * i + HALF inside [min, max].
+        i0 = -_floor_div(-(xmin - HALF), SUBPIXEL)
+        i1 = _floor_div(xmax - HALF, SUBPIXEL)
+        j0 = -_floor_div(-(ymin - HALF), SUBPIXEL)
+        j1 = _floor_div(ymax - HALF, SUBPIXEL)
+        bbox[k, 0] = max(i0, 0)
+        bbox[k, 1] = min(i1, width - 1)
+        bbox[k, 2] = max(j0, 0)
+        bbox[k, 3] = min(j1, height - 1)
+        # Plane equations through the snapped vertices, in pixel units.
+        x0 = X0 / SUBPIXEL
+        y0 = Y0 / SUBPIXEL
+        dx1 = X1 / SUBPIXEL - x0
+        dy1 = Y1 / SUBPIXEL - y0
+        dx2 = X2 / SUBPIXEL - x0
+        dy2 = Y2 / SUBPIXEL - y0
+        det = dx1 * dy2 - dx2 * dy1
+        _plane(planes, k, 0, iw0, iw1, iw2, x0, y0, dx1, dy1, dx2, dy2, det)
+        _plane(planes, k, 1, p0, p1, p2, x0, y0, dx1, dy1, dx2, dy2, det)
+        _plane(planes, k, 2, r0, r1, r2, x0, y0, dx1, dy1, dx2, dy2, det)

@@ -1,0 +1,171 @@
+"""Raster and shade stage, parallel over screen tiles.
+
+Each worker owns a tile-sized z-buffer and visibility buffer and walks its tiles: first it
+rasterises every sub-triangle binned to the tile (coverage with the edge functions, then the
+depth test on 1/w, which is exact to interpolate linearly in screen space and keeps float
+precision at every distance), then it shades each visible pixel once (deferred), and writes
+the tile into the frame. Workers write disjoint tiles, so no two threads write one location.
+
+The depth buffer holds 1/w = 1/(-z_eye): larger is nearer, 0 is "nothing drawn".
+"""
+import math
+
+import numba as nb
+import numpy as np
+
+from .setup import HALF, SUBPIXEL
+from .shade import light_sums
+from .texture_sample import sample_texture
+
+SHADE_FLAT = 0
+SHADE_GOURAUD = 1
+SHADE_PHONG = 2
+
+
+@nb.njit(cache=True)
+def _raster_tile(tx0, ty0, tx1, ty1, tile_size, edges, bbox, planes, bins, b0, b1, depth_test,
+                 zbuf, sid):
+    """Fill zbuf / sid (tile_size², float64 / int32) for the tile [tx0, tx1) x [ty0, ty1)."""
+    for p in range(tile_size * tile_size):
+        zbuf[p] = 0.0
+        sid[p] = -1
+    for q in range(b0, b1):
+        s = bins[q]
+        x0 = max(bbox[s, 0], tx0)
+        x1 = min(bbox[s, 1], tx1 - 1)
+        y0 = max(bbox[s, 2], ty0)
+        y1 = min(bbox[s, 3], ty1 - 1)
+        if x0 > x1 or y0 > y1:
+            continue
+        A0 = edges[s, 0, 0]; B0 = edges[s, 0, 1]; C0 = edges[s, 0, 2]
+        A1 = edges[s, 1, 0]; B1 = edges[s, 1, 1]; C1 = edges[s, 1, 2]
+        A2 = edges[s, 2, 0]; B2 = edges[s, 2, 1]; C2 = edges[s, 2, 2]
+        pa = planes[s, 0, 0]; pb = planes[s, 0, 1]; pc = planes[s, 0, 2]
+        sx = np.int64(x0) * SUBPIXEL + HALF
+        dx0 = A0 * SUBPIXEL; dx1 = A1 * SUBPIXEL; dx2 = A2 * SUBPIXEL
+        for y in range(y0, y1 + 1):
+            sy = np.int64(y) * SUBPIXEL + HALF
+            e0 = A0 * sx + B0 * sy + C0
+            e1 = A1 * sx + B1 * sy + C1
+            e2 = A2 * sx + B2 * sy + C2
+            row = pb * (y + 0.5) + pc
+            base = (y - ty0) * tile_size - tx0
+            for x in range(x0, x1 + 1):
+                if (e0 | e1 | e2) >= 0:
+                    iw = pa * (x + 0.5) + row
+                    idx = base + x
+                    if (not depth_test) or iw > zbuf[idx]:
+                        zbuf[idx] = iw
+                        sid[idx] = s
+                e0 += dx0; e1 += dx1; e2 += dx2
+
+
+@nb.njit(parallel=True, cache=True)
+def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, tile_size, tiles_x,
+                 n_workers, depth_test, shading, faces, rel_pos, normals, uvs, face_normals,
+                 face_material, materials, material_texture, texels, tex_info, tex_filter,
+                 light_vec, light_rgb, light_kind, ambient, background, vertex_light, face_light,
+                 color, depth, normal_out, triangle_id):
+    """Rasterise, shade and write every tile.
+
+    Inputs from setup/binning: edges (k, 3, 3) int64, bbox (k, 4) int32, planes (k, 3, 3) float64,
+    sub_src (k,) int32, bins (b,) int32, tile_start (n_tiles + 1,) int64.
+    Scene arrays: faces (m, 3) int32; rel_pos, normals (n, 3) float32; uvs (n, 2) float32;
+    face_normals (m, 3) float32; face_material (m,) int32; materials (q, 10) float32;
+    material_texture (q,) int32 (-1: none); texels (T, 3) float32; tex_info (t, 4) int64;
+    lights as in kernels.shade; ambient, background (3,) float32; vertex_light (n, 6) and
+    face_light (m, 6) float32 light sums for Gouraud and flat (unused otherwise).
+    Outputs: color (H, W, 3) float32, depth (H, W) float32, normal_out (H, W, 3) float32,
+    triangle_id (H, W) int32.
+    """
+    n_tiles = tile_start.shape[0] - 1
+    tiles_y = (height + tile_size - 1) // tile_size
+    for worker in nb.prange(n_workers):
+        zbuf = np.empty(tile_size * tile_size)
+        sid = np.empty(tile_size * tile_size, np.int32)
+        # Interleaved tiles balance the load: neighbouring tiles go to different workers.
+        for tile in range(worker, n_tiles, n_workers):
+            ty = tile // tiles_x
+            tx = tile - ty * tiles_x
+            x0 = tx * tile_size
+            y0 = ty * tile_size
+            x1 = min(x0 + tile_size, width)
+            y1 = min(y0 + tile_size, height)
+            _raster_tile(x0, y0, x1, y1, tile_size, edges, bbox, planes, bins, tile_start[tile],
+                         tile_start[tile + 1], depth_test, zbuf, sid)
+            for y in range(y0, y1):
+                for x in range(x0, x1):
+                    s = sid[(y - y0) * tile_size + (x - x0)]
+                    if s < 0:
+                        color[y, x, 0] = background[0]
+                        color[y, x, 1] = background[1]
+                        color[y, x, 2] = background[2]
+                        depth[y, x] = 0.0
+                        normal_out[y, x, 0] = 0.0
+                        normal_out[y, x, 1] = 0.0
+                        normal_out[y, x, 2] = 0.0
+                        triangle_id[y, x] = -1
+                        continue
+                    _shade_pixel(s, x + 0.5, y + 0.5, planes, sub_src, shading, faces, rel_pos,
+                                 normals, uvs, face_normals, face_material, materials,
+                                 material_texture, texels, tex_info, tex_filter, light_vec,
+                                 light_rgb, light_kind, ambient, vertex_light, face_light,
+                                 color, depth, normal_out, triangle_id, x, y)
+
+
+@nb.njit(cache=True)
+def _shade_pixel(s, px, py, planes, sub_src, shading, faces, rel_pos, normals, uvs, face_normals,
+                 face_material, materials, material_texture, texels, tex_info, tex_filter,
+                 light_vec, light_rgb, light_kind, ambient, vertex_light, face_light,
+                 color, depth, normal_out, triangle_id, x, y):
+    t = sub_src[s]
+    iw = planes[s, 0, 0] * px + planes[s, 0, 1] * py + planes[s, 0, 2]
+    # Perspective-correct barycentrics in the source triangle: b_i = (b_i / w) / (1 / w).
+    b1 = (planes[s, 1, 0] * px + planes[s, 1, 1] * py + planes[s, 1, 2]) / iw
+    b2 = (planes[s, 2, 0] * px + planes[s, 2, 1] * py + planes[s, 2, 2]) / iw
+    b0 = 1.0 - b1 - b2
+    i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
+    mat = face_material[t]
+
+    kr = np.float64(materials[mat, 3]); kg = np.float64(materials[mat, 4]); kb = np.float64(materials[mat, 5])
+    tex = material_texture[mat]
+    if tex >= 0:
+        u = b0 * uvs[i0, 0] + b1 * uvs[i1, 0] + b2 * uvs[i2, 0]
+        v = b0 * uvs[i0, 1] + b1 * uvs[i1, 1] + b2 * uvs[i2, 1]
+        tr, tg, tb = sample_texture(texels, tex_info, tex, u, v, tex_filter)
+        kr *= tr; kg *= tg; kb *= tb
+
+    if shading == SHADE_FLAT:
+        nx = np.float64(face_normals[t, 0]); ny = np.float64(face_normals[t, 1]); nz = np.float64(face_normals[t, 2])
+        dr = face_light[t, 0]; dg = face_light[t, 1]; db = face_light[t, 2]
+        sr = face_light[t, 3]; sg = face_light[t, 4]; sb = face_light[t, 5]
+    else:
+        nx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
+        ny = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
+        nz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
+        nlen = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if nlen > 1e-12:
+            nx /= nlen; ny /= nlen; nz /= nlen
+        else:  # opposite or zero vertex normals: fall back to the face's own
+            nx = np.float64(face_normals[t, 0]); ny = np.float64(face_normals[t, 1]); nz = np.float64(face_normals[t, 2])
+        if shading == SHADE_GOURAUD:
+            dr = b0 * vertex_light[i0, 0] + b1 * vertex_light[i1, 0] + b2 * vertex_light[i2, 0]
+            dg = b0 * vertex_light[i0, 1] + b1 * vertex_light[i1, 1] + b2 * vertex_light[i2, 1]
+            db = b0 * vertex_light[i0, 2] + b1 * vertex_light[i1, 2] + b2 * vertex_light[i2, 2]
+            sr = b0 * vertex_light[i0, 3] + b1 * vertex_light[i1, 3] + b2 * vertex_light[i2, 3]
+            sg = b0 * vertex_light[i0, 4] + b1 * vertex_light[i1, 4] + b2 * vertex_light[i2, 4]
+            sb = b0 * vertex_light[i0, 5] + b1 * vertex_light[i1, 5] + b2 * vertex_light[i2, 5]
+        else:
+            qx = b0 * rel_pos[i0, 0] + b1 * rel_pos[i1, 0] + b2 * rel_pos[i2, 0]
+            qy = b0 * rel_pos[i0, 1] + b1 * rel_pos[i1, 1] + b2 * rel_pos[i2, 1]
+            qz = b0 * rel_pos[i0, 2] + b1 * rel_pos[i1, 2] + b2 * rel_pos[i2, 2]
+            dr, dg, db, sr, sg, sb = light_sums(qx, qy, qz, nx, ny, nz, np.float64(materials[mat, 9]),
+                                                light_vec, light_rgb, light_kind)
+    color[y, x, 0] = materials[mat, 0] * ambient[0] + kr * dr + materials[mat, 6] * sr
+    color[y, x, 1] = materials[mat, 1] * ambient[1] + kg * dg + materials[mat, 7] * sg
+    color[y, x, 2] = materials[mat, 2] * ambient[2] + kb * db + materials[mat, 8] * sb
+    depth[y, x] = 1.0 / iw
+    normal_out[y, x, 0] = nx
+    normal_out[y, x, 1] = ny
+    normal_out[y, x, 2] = nz
+    triangle_id[y, x] = t

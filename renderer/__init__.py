@@ -1,0 +1,12 @@
+"""A JIT-compiled, tile-based CPU renderer: Blinn-Phong shading of OBJ and glTF scenes.
+
+The public names are those of DESIGN.md §3.
+"""
+from .camera import Camera
+from .frame import Frame
+from .render import render
+from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
+from .texture import Texture
+
+__all__ = ["Camera", "DirectionalLight", "Frame", "Material", "Mesh", "PointLight", "Scene",
+           "Texture", "render"]

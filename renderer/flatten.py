@@ -1,0 +1,180 @@
+"""Flatten stage: scene objects -> one structure of flat arrays per frame, the only thing the
+kernels see.
+
+World-space geometry is computed in float64 and cached per mesh and pose (mesh arrays are
+read-only after construction); the per-frame work is subtracting the eye position, still in
+float64, before the cast to float32 -- so a scene far from the origin keeps its precision.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .normals import face_normals, vertex_normals
+from .scene import DirectionalLight, PointLight, Scene
+from .texture import WRAP_MODES
+
+MATERIAL_FIELDS = 10  # ka rgb, kd rgb, ks rgb, shininess
+
+
+@dataclass
+class FlatGeometry:
+    """World-space geometry of a whole scene, float64, concatenated in scene order."""
+    positions: np.ndarray     # (n, 3) float64
+    normals: np.ndarray       # (n, 3) float32 unit world-space vertex normals
+    uvs: np.ndarray           # (n, 2) float32, zero where a mesh has none
+    faces: np.ndarray         # (m, 3) int32 into the concatenated vertices
+    face_normals: np.ndarray  # (m, 3) float32 unit, zero for degenerate triangles
+    face_mesh: np.ndarray     # (m,) int32 index of the mesh in scene.meshes
+    vertex_mesh: np.ndarray   # (n,) int32
+
+
+@dataclass
+class FlatScene:
+    """Everything one frame's kernels read. Positions are camera-relative (eye at the origin)."""
+    rel_pos: np.ndarray          # (n, 3) float32
+    normals: np.ndarray          # (n, 3) float32
+    uvs: np.ndarray              # (n, 2) float32
+    faces: np.ndarray            # (m, 3) int32
+    face_normals: np.ndarray     # (m, 3) float32
+    face_material: np.ndarray    # (m,) int32
+    vertex_material: np.ndarray  # (n,) int32
+    materials: np.ndarray        # (q, 10) float32
+    material_texture: np.ndarray  # (q,) int32, -1 = untextured
+    texels: np.ndarray           # (T, 3) float32, all textures packed
+    tex_info: np.ndarray         # (t, 4) int64 offset, width, height, wrap
+    light_vec: np.ndarray        # (L, 3) float32
+    light_rgb: np.ndarray        # (L, 3) float32
+    light_kind: np.ndarray       # (L,) int32
+    ambient: np.ndarray          # (3,) float32
+    background: np.ndarray       # (3,) float32
+
+
+def _mesh_world(mesh, pose: np.ndarray):
+    """(positions f64, unit normals f64, face normals f64) of a mesh placed by pose, cached."""
+    key = pose.tobytes()
+    cache = mesh.__dict__.setdefault("_world_cache", {})
+    hit = cache.get(key)
+    if hit is not None:
+        return hit
+    positions = mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
+    fn = face_normals(positions, mesh.faces)
+    if mesh.normals is not None:
+        # Normals transform by the inverse transpose, so non-uniform scale keeps them perpendicular.
+        normal_matrix = np.linalg.inv(pose[:3, :3]).T
+        n = mesh.normals @ normal_matrix.T
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+    else:
+        n = vertex_normals(positions, mesh.faces, mesh.normal_weighting)
+    if np.linalg.det(pose[:3, :3]) < 0:
+        fn = -fn  # a mirroring pose flips the winding, not the surface
+    cache.clear()  # keep one pose per mesh: an animated mesh must not grow the cache
+    cache[key] = (positions, n, fn)
+    return cache[key]
+
+
+def flatten_geometry(scene: Scene) -> FlatGeometry:
+    """Concatenate every mesh's world-space geometry (cached on the scene while it is unchanged)."""
+    key = tuple((id(mesh), pose.tobytes()) for mesh, pose in scene.meshes)
+    cached = scene.__dict__.get("_geometry_cache")
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    parts = [(mesh,) + _mesh_world(mesh, pose) for mesh, pose in scene.meshes]
+    offsets = np.cumsum([0] + [len(mesh.vertices) for mesh, *_ in parts])
+    if parts:
+        positions = np.concatenate([p for _, p, _, _ in parts])
+        normals = np.concatenate([n for _, _, n, _ in parts]).astype(np.float32)
+        uvs = np.concatenate([mesh.uvs if mesh.uvs is not None else np.zeros((len(mesh.vertices), 2))
+                              for mesh, *_ in parts]).astype(np.float32)
+        faces = np.concatenate([mesh.faces + off for (mesh, *_), off in zip(parts, offsets)]).astype(np.int32)
+        fnormals = np.concatenate([fn for *_, fn in parts]).astype(np.float32)
+        face_mesh = np.concatenate([np.full(len(mesh.faces), i, np.int32) for i, (mesh, *_) in enumerate(parts)])
+        vertex_mesh = np.concatenate([np.full(len(mesh.vertices), i, np.int32) for i, (mesh, *_) in enumerate(parts)])
+    else:
+        positions = np.zeros((0, 3))
+        normals = np.zeros((0, 3), np.float32)
+        uvs = np.zeros((0, 2), np.float32)
+        faces = np.zeros((0, 3), np.int32)
+        fnormals = np.zeros((0, 3), np.float32)
+        face_mesh = np.zeros(0, np.int32)
+        vertex_mesh = np.zeros(0, np.int32)
+    geometry = FlatGeometry(positions, normals, uvs, faces, fnormals, face_mesh, vertex_mesh)
+    scene.__dict__["_geometry_cache"] = (key, geometry)
+    return geometry
+
+
+def _pack_textures(textures: list):
+    """(T, 3) float32 texels and (t, 4) int64 (offset, width, height, wrap), cached by identity."""
+    key = tuple(id(t) for t in textures)
+    hit = _pack_textures.cache.get(key)
+    if hit is not None:
+        return hit
+    info = np.zeros((max(len(textures), 1), 4), np.int64)
+    info[:, 1:3] = 1
+    chunks = []
+    offset = 0
+    for i, tex in enumerate(textures):
+        info[i] = (offset, tex.width, tex.height, WRAP_MODES[tex.wrap])
+        chunks.append(tex.texels.reshape(-1, 3))
+        offset += tex.width * tex.height
+    texels = np.concatenate(chunks) if chunks else np.zeros((1, 3), np.float32)
+    _pack_textures.cache = {key: (texels, info)}  # one scene's textures at a time
+    return texels, info
+
+
+_pack_textures.cache = {}
+
+
+def flatten_scene(scene: Scene, eye: np.ndarray) -> FlatScene:
+    """All kernel inputs for one frame seen from `eye` ((3,) float64 world position)."""
+    geo = flatten_geometry(scene)
+    rel_pos = (geo.positions - eye).astype(np.float32)
+
+    textures: list = []
+    rows = []
+    tex_ids = []
+    mesh_material = np.zeros(len(scene.meshes), np.int32)
+    seen: dict = {}
+    for i, (mesh, _) in enumerate(scene.meshes):
+        mat = mesh.material
+        use_tex = mat.diffuse_texture is not None and mesh.uvs is not None
+        key = (id(mat), use_tex)
+        if key not in seen:
+            seen[key] = len(rows)
+            rows.append(np.concatenate([mat.ambient, mat.diffuse, mat.specular, [mat.shininess]]))
+            if use_tex:
+                tex = mat.diffuse_texture
+                if all(t is not tex for t in textures):
+                    textures.append(tex)
+                tex_ids.append(next(k for k, t in enumerate(textures) if t is tex))
+            else:
+                tex_ids.append(-1)
+        mesh_material[i] = seen[key]
+    materials = np.array(rows, np.float32).reshape(-1, MATERIAL_FIELDS)
+    if len(materials) == 0:
+        materials = np.zeros((1, MATERIAL_FIELDS), np.float32)
+        tex_ids = [-1]
+    texels, tex_info = _pack_textures(textures)
+
+    light_vec = np.zeros((len(scene.lights), 3))
+    light_rgb = np.zeros((len(scene.lights), 3))
+    light_kind = np.zeros(len(scene.lights), np.int32)
+    for k, light in enumerate(scene.lights):
+        light_rgb[k] = light.intensity
+        if isinstance(light, PointLight):
+            light_vec[k] = light.position - eye
+        elif isinstance(light, DirectionalLight):
+            light_vec[k] = -light.direction
+            light_kind[k] = 1
+    return FlatScene(
+        rel_pos=rel_pos, normals=geo.normals, uvs=geo.uvs, faces=geo.faces,
+        face_normals=geo.face_normals,
+        face_material=mesh_material[geo.face_mesh] if len(geo.face_mesh) else np.zeros(0, np.int32),
+        vertex_material=mesh_material[geo.vertex_mesh] if len(geo.vertex_mesh) else np.zeros(0, np.int32),
+        materials=materials, material_texture=np.array(tex_ids, np.int32),
+        texels=texels, tex_info=tex_info,
+        light_vec=light_vec.astype(np.float32), light_rgb=light_rgb.astype(np.float32),
+        light_kind=light_kind, ambient=scene.ambient.astype(np.float32),
+        background=scene.background.astype(np.float32))

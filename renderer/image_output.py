@@ -1,0 +1,79 @@
+"""Writing frames to files: always to a temporary file in the same folder, then renamed, so that
+a failed or interrupted write never leaves a half-written output behind."""
+from __future__ import annotations
+
+import os
+import tempfile
+
+import numpy as np
+
+from .colorspace import linear_to_srgb
+
+COLOR_EXTENSIONS = (".png", ".jpg", ".jpeg")
+
+
+def _atomic_write(path, write) -> None:
+    """Call write(tmp_path) for a temporary file beside `path`, then rename it onto `path`."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise FileNotFoundError(f"output folder does not exist: {folder}")
+    stem, ext = os.path.splitext(os.path.basename(path))
+    fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=ext, dir=folder)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def encode_8bit(color: np.ndarray, linear: bool = False) -> np.ndarray:
+    """(H, W, 3) float linear -> (H, W, 3) uint8, sRGB-encoded unless `linear`."""
+    c = np.nan_to_num(np.asarray(color, dtype=np.float64), nan=0.0, posinf=1.0, neginf=0.0)
+    c = np.clip(c, 0.0, 1.0) if linear else linear_to_srgb(c)
+    return np.round(c * 255.0).astype(np.uint8)
+
+
+def write_color_image(path, color: np.ndarray, linear: bool = False) -> None:
+    """Write (H, W, 3) float32 linear colour to a PNG or JPEG, chosen by the extension."""
+    import imageio.v3 as iio
+
+    ext = os.path.splitext(os.fspath(path))[1].lower()
+    if ext not in COLOR_EXTENSIONS:
+        raise ValueError(f"unsupported image format {ext or '(none)'!r}: use .png, .jpg or .jpeg")
+    pixels = encode_8bit(color, linear)
+    _atomic_write(path, lambda tmp: iio.imwrite(tmp, pixels, extension=ext))
+
+
+def write_depth_png(path, depth: np.ndarray) -> float:
+    """Write (H, W) float depth as a 16-bit grey PNG, the drawn range [0, max] scaled to [0, 65535]
+    (background stays 0). Returns the depth that 65535 stands for."""
+    import imageio.v3 as iio
+
+    d = np.asarray(depth, dtype=np.float64)
+    far = float(d.max()) if d.size and d.max() > 0 else 1.0
+    pixels = np.round(np.clip(d / far, 0.0, 1.0) * 65535.0).astype(np.uint16)
+    _atomic_write(path, lambda tmp: iio.imwrite(tmp, pixels, extension=".png"))
+    return far
+
+
+def write_normal_png(path, normal: np.ndarray) -> None:
+    """Write (H, W, 3) unit normals as an 8-bit PNG mapping [-1, 1] to [0, 255]; background black."""
+    import imageio.v3 as iio
+
+    n = np.asarray(normal, dtype=np.float64)
+    drawn = np.any(n != 0, axis=2, keepdims=True)
+    pixels = np.where(drawn, np.round((np.clip(n, -1, 1) * 0.5 + 0.5) * 255.0), 0).astype(np.uint8)
+    _atomic_write(path, lambda tmp: iio.imwrite(tmp, pixels, extension=".png"))
+
+
+def write_npy(path, array: np.ndarray) -> None:
+    """Write an array as .npy."""
+    def write(tmp):
+        with open(tmp, "wb") as fh:
+            np.save(fh, array)
+
+    _atomic_write(path, write)

@@ -1,0 +1,187 @@
+"""The render driver: one frame through the stages in order.
+
+flatten (renderer.flatten) -> vertex -> clip & cull -> setup -> bin -> [per-vertex or per-face
+lighting for Gouraud / flat] -> raster & shade per tile -> resolve -> Frame.
+"""
+from __future__ import annotations
+
+import time
+
+import numba
+import numpy as np
+
+from kernels import binning, clip, resolve, setup, shade, tiles, vertex
+from kernels.texture_sample import FILTER_BILINEAR, FILTER_NEAREST
+
+from .camera import Camera
+from .flatten import flatten_scene
+from .frame import Frame
+from .scene import Scene
+
+SHADINGS = {"flat": tiles.SHADE_FLAT, "gouraud": tiles.SHADE_GOURAUD, "phong": tiles.SHADE_PHONG}
+TEXTURE_FILTERS = {"nearest": FILTER_NEAREST, "bilinear": FILTER_BILINEAR}
+VISIBILITIES = ("zbuffer", "painter")
+CULLS = ("none", "back")
+GUARD_BAND_PIXELS = 1 << 20  # with 8 sub-pixel bits, coordinates stay below 2^29
+MAX_PIXELS = 1 << 28
+
+
+def _check_choice(name, value, choices):
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(choices)}; got {value!r}")
+
+
+def _check_args(scene, camera, width, height, shading, texture_filter, ssaa, visibility, cull,
+                threads, tile_size):
+    if not isinstance(scene, Scene):
+        raise TypeError("scene must be a renderer.Scene")
+    if not isinstance(camera, Camera):
+        raise TypeError("camera must be a renderer.Camera")
+    for name, value in (("width", width), ("height", height), ("ssaa", ssaa), ("tile_size", tile_size)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
+            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if width * height * ssaa * ssaa > MAX_PIXELS:
+        raise ValueError(f"{width}x{height} with ssaa={ssaa} exceeds {MAX_PIXELS} samples")
+    _check_choice("shading", shading, tuple(SHADINGS))
+    _check_choice("texture_filter", texture_filter, tuple(TEXTURE_FILTERS))
+    _check_choice("visibility", visibility, VISIBILITIES)
+    _check_choice("cull", cull, CULLS)
+    if threads is not None and not (1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS):
+        raise ValueError(f"threads must lie in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads!r}")
+
+
+def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, shading: str = "phong",
+           texture_filter: str = "bilinear", anisotropy: int = 16, ssaa: int = 1,
+           visibility: str = "zbuffer", cull: str = "none", threads: int | None = None,
+           tile_size: int = 64) -> Frame:
+    """Render `scene` seen by `camera` into a width x height Frame.
+
+    shading: "flat" | "gouraud" | "phong"; texture_filter: "nearest" | "bilinear" (base level);
+    ssaa: k for k x k supersampling (box resolve); visibility: "zbuffer" or "painter" (triangles
+    sorted far to near by centroid depth, drawn without a depth test); cull: "none" | "back"
+    (counter-clockwise in NDC is front); threads: worker threads (default: all); tile_size: the
+    side of a screen tile in pixels. `anisotropy` is accepted for the filters of a later release.
+    """
+    _check_args(scene, camera, width, height, shading, texture_filter, ssaa, visibility, cull,
+                threads, tile_size)
+    if threads is not None:
+        numba.set_num_threads(int(threads))
+    n_threads = numba.get_num_threads()
+    stats = {}
+    clock = time.perf_counter()
+
+    def lap(name):
+        nonlocal clock
+        now = time.perf_counter()
+        stats[name] = now - clock
+        clock = now
+
+    W, H = width * ssaa, height * ssaa
+    flat = flatten_scene(scene, camera.position)
+    lap("flatten")
+
+    # Vertex stage: camera-relative world -> clip space (the translation is already removed).
+    view = np.eye(4)
+    view[:3, :3] = camera.pose[:3, :3].T
+    view_projection = (camera.projection_matrix(W / H) @ view).astype(np.float32)
+    n_vertices = len(flat.rel_pos)
+    clip_pos = np.empty((n_vertices, 4), np.float32)
+    vertex.project_vertices(flat.rel_pos, view_projection, clip_pos)
+    lap("vertex")
+
+    # Clip & cull.
+    m = len(flat.faces)
+    if visibility == "painter":
+        centroid_w = clip_pos[flat.faces, 3].mean(axis=1) if m else np.zeros(0)
+        order = np.argsort(-centroid_w, kind="stable").astype(np.int32)
+    else:
+        order = np.arange(m, dtype=np.int32)
+    znear = np.float64(camera.znear)
+    zfar = np.float64(camera.zfar) if camera.zfar is not None else np.float64(-1.0)
+    gx = 2.0 * GUARD_BAND_PIXELS / W
+    gy = 2.0 * GUARD_BAND_PIXELS / H
+    cull_back = cull == "back"
+    n_chunks = max(1, min(4 * n_threads, m))
+    sub_count = np.empty(m, np.int32)
+    clipped_count = np.empty(m, np.int32)
+    clip.count_subtriangles(clip_pos, flat.faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
+                            sub_count, clipped_count)
+    sub_offset = np.zeros(m + 1, np.int64)
+    np.cumsum(sub_count, out=sub_offset[1:])
+    clipped_offset = np.zeros(m + 1, np.int64)
+    np.cumsum(clipped_count, out=clipped_offset[1:])
+    k = int(sub_offset[-1])
+    c = int(clipped_offset[-1])
+    sub_src = np.empty(k, np.int32)
+    sub_slot = np.empty(k, np.int32)
+    clipped_clip = np.empty((c, 3, 4), np.float32)
+    clipped_bary = np.empty((c, 3, 3), np.float32)
+    clip.fill_subtriangles(clip_pos, flat.faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
+                           sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip, clipped_bary)
+    lap("clip")
+
+    # Setup.
+    edges = np.empty((k, 3, 3), np.int64)
+    bbox = np.empty((k, 4), np.int32)
+    planes = np.empty((k, 3, 3), np.float64)
+    setup.setup_triangles(clip_pos, flat.faces, sub_src, sub_slot, clipped_clip, clipped_bary, W, H,
+                          cull_back, edges, bbox, planes)
+    lap("setup")
+
+    # Bin.
+    tiles_x = (W + tile_size - 1) // tile_size
+    tiles_y = (H + tile_size - 1) // tile_size
+    n_tiles = tiles_x * tiles_y
+    bin_chunks = max(1, min(4 * n_threads, k))
+    counts = np.zeros((bin_chunks, n_tiles), np.int32)
+    binning.count_tiles(bbox, tile_size, tiles_x, bin_chunks, counts)
+    per_tile = counts.sum(axis=0, dtype=np.int64)
+    tile_start = np.zeros(n_tiles + 1, np.int64)
+    np.cumsum(per_tile, out=tile_start[1:])
+    offsets = tile_start[:-1][None, :] + np.cumsum(counts, axis=0, dtype=np.int64) - counts
+    bins = np.empty(int(tile_start[-1]), np.int32)
+    binning.fill_tiles(bbox, tile_size, tiles_x, bin_chunks, offsets, bins)
+    lap("bin")
+
+    # Lighting that flat and Gouraud shading evaluate before rasterisation.
+    mode = SHADINGS[shading]
+    vertex_light = np.zeros((1, 6), np.float32)
+    face_light = np.zeros((1, 6), np.float32)
+    if mode == tiles.SHADE_GOURAUD:
+        vertex_light = np.empty((n_vertices, 6), np.float32)
+        shade.shade_vertices(flat.rel_pos, flat.normals, flat.vertex_material, flat.materials,
+                             flat.light_vec, flat.light_rgb, flat.light_kind, vertex_light)
+    elif mode == tiles.SHADE_FLAT:
+        face_light = np.empty((m, 6), np.float32)
+        shade.shade_faces(flat.rel_pos, flat.faces, flat.face_normals, flat.face_material,
+                          flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind, face_light)
+    lap("light")
+
+    color = np.empty((H, W, 3), np.float32)
+    depth = np.empty((H, W), np.float32)
+    normal = np.empty((H, W, 3), np.float32)
+    triangle_id = np.empty((H, W), np.int32)
+    n_workers = min(n_threads, n_tiles)
+    tiles.render_tiles(edges, bbox, planes, sub_src, bins, tile_start, W, H, tile_size, tiles_x,
+                       n_workers, visibility == "zbuffer", mode, flat.faces, flat.rel_pos,
+                       flat.normals, flat.uvs, flat.face_normals, flat.face_material, flat.materials,
+                       flat.material_texture, flat.texels, flat.tex_info,
+                       TEXTURE_FILTERS[texture_filter], flat.light_vec, flat.light_rgb,
+                       flat.light_kind, flat.ambient, flat.background, vertex_light, face_light,
+                       color, depth, normal, triangle_id)
+    lap("raster_shade")
+
+    if ssaa > 1:
+        out_color = np.empty((height, width, 3), np.float32)
+        out_depth = np.empty((height, width), np.float32)
+        out_normal = np.empty((height, width, 3), np.float32)
+        out_id = np.empty((height, width), np.int32)
+        resolve.resolve_box(color, depth, normal, triangle_id, ssaa, out_color, out_depth,
+                            out_normal, out_id)
+        color, depth, normal, triangle_id = out_color, out_depth, out_normal, out_id
+        lap("resolve")
+    stats["triangles"] = m
+    stats["subtriangles"] = k
+    stats["clipped"] = c
+    stats["binned"] = int(tile_start[-1])
+    return Frame(color, depth, normal, triangle_id, stats)

@@ -1,0 +1,227 @@
+"""The scene layer: meshes, materials, lights and the scene that holds them.
+
+These are plain Python objects that validate their input once; `renderer.flatten` turns them
+into the flat arrays the kernels read.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .texture import Texture
+
+
+def _rgb(value, name: str) -> np.ndarray:
+    """Return `value` as a finite (3,) float64 RGB triple, or raise ValueError naming `name`."""
+    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    if arr.size == 1:
+        arr = np.repeat(arr, 3)
+    if arr.size != 3 or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be three finite numbers, got {value!r}")
+    return arr
+
+
+def _vec3(value, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    if arr.size != 3 or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be three finite numbers, got {value!r}")
+    return arr
+
+
+def _pose(pose, name: str = "pose") -> np.ndarray:
+    if pose is None:
+        return np.eye(4)
+    arr = np.asarray(pose, dtype=np.float64)
+    if arr.shape != (4, 4) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite 4x4 matrix")
+    return arr
+
+
+class Material:
+    """Blinn-Phong coefficients (DESIGN.md §2): ka, kd, ks as linear RGB, shininess p.
+
+    `diffuse_texture` (a `Texture`) multiplies kd where the mesh has UVs.
+    """
+
+    def __init__(self, ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
+                 shininess=32.0, diffuse_texture: Texture | None = None, name: str = ""):
+        self.ambient = _rgb(ambient, "ambient")
+        self.diffuse = _rgb(diffuse, "diffuse")
+        self.specular = _rgb(specular, "specular")
+        shininess = float(shininess)
+        if not np.isfinite(shininess) or shininess < 0:
+            raise ValueError(f"shininess must be a finite number >= 0, got {shininess!r}")
+        self.shininess = shininess
+        if diffuse_texture is not None and not isinstance(diffuse_texture, Texture):
+            raise TypeError("diffuse_texture must be a renderer.Texture")
+        self.diffuse_texture = diffuse_texture
+        self.name = name
+
+    def __repr__(self):
+        tex = f", diffuse_texture={self.diffuse_texture!r}" if self.diffuse_texture else ""
+        return (f"Material({self.name!r}, ka={self.ambient.tolist()}, kd={self.diffuse.tolist()}, "
+                f"ks={self.specular.tolist()}, p={self.shininess:g}{tex})")
+
+
+class Mesh:
+    """A triangle mesh in model space.
+
+    vertices (n, 3) float, faces (m, 3) int indexing vertices, optional normals (n, 3) and
+    uvs (n, 2) (trimesh's convention: (0, 0) is the bottom-left of the texture).
+    Missing normals are computed at render time from the world-space faces with `normal_weighting`
+    ("uniform" as the lecture notes, "area" or "angle").
+    """
+
+    def __init__(self, vertices, faces, normals=None, uvs=None, material: Material | None = None,
+                 name: str = "", normal_weighting: str = "uniform"):
+        v = np.array(vertices, dtype=np.float64)
+        if v.ndim != 2 or v.shape[1] != 3:
+            raise ValueError(f"vertices must have shape (n, 3), got {v.shape}")
+        if not np.all(np.isfinite(v)):
+            bad = int(np.argwhere(~np.isfinite(v).all(axis=1))[0, 0])
+            raise ValueError(f"vertex {bad} has a NaN or Inf coordinate")
+        f = np.asarray(faces)
+        if f.size == 0:
+            f = f.reshape(0, 3)
+        if f.ndim != 2 or f.shape[1] != 3:
+            raise ValueError(f"faces must have shape (m, 3), got {f.shape}")
+        if not np.issubdtype(f.dtype, np.integer):
+            if not np.all(np.isfinite(f)) or np.any(f != np.round(f)):
+                raise ValueError("faces must hold integer vertex indices")
+        f = f.astype(np.int64)
+        if f.size and (f.min() < 0 or f.max() >= len(v)):
+            raise ValueError(f"face index out of range: indices must lie in [0, {len(v)}), "
+                             f"found {int(f.min())}..{int(f.max())}")
+        self.vertices = v
+        self.faces = f
+        self.normals = None
+        if normals is not None:
+            n = np.array(normals, dtype=np.float64)
+            if n.shape != v.shape:
+                raise ValueError(f"normals must have shape {v.shape}, got {n.shape}")
+            # Non-finite normals are data errors in the file; zero them so that the renderer falls
+            # back to the face normal there instead of spreading NaN.
+            n = np.where(np.isfinite(n), n, 0.0)
+            self.normals = n
+        self.uvs = None
+        if uvs is not None:
+            uv = np.array(uvs, dtype=np.float64)
+            if uv.shape != (len(v), 2):
+                raise ValueError(f"uvs must have shape ({len(v)}, 2), got {uv.shape}")
+            if not np.all(np.isfinite(uv)):
+                raise ValueError("uvs contain NaN or Inf")
+            self.uvs = uv
+        if material is not None and not isinstance(material, Material):
+            raise TypeError("material must be a renderer.Material")
+        self.material = material if material is not None else Material()
+        if normal_weighting not in ("uniform", "area", "angle"):
+            raise ValueError("normal_weighting must be 'uniform', 'area' or 'angle'")
+        self.normal_weighting = normal_weighting
+        self.name = name
+        # The renderer caches world-space geometry per mesh, so the arrays are frozen.
+        for arr in (self.vertices, self.faces, self.normals, self.uvs):
+            if arr is not None:
+                arr.setflags(write=False)
+
+    def __repr__(self):
+        return f"Mesh({self.name!r}, {len(self.vertices)} vertices, {len(self.faces)} triangles)"
+
+
+class PointLight:
+    """A point light at `position` with RGB `intensity` I; it falls off as I / r²."""
+
+    def __init__(self, position=(0.0, 0.0, 0.0), intensity=(1.0, 1.0, 1.0)):
+        self.position = _vec3(position, "light position")
+        self.intensity = _rgb(intensity, "light intensity")
+
+    def __repr__(self):
+        return f"PointLight(position={self.position.tolist()}, intensity={self.intensity.tolist()})"
+
+
+class DirectionalLight:
+    """A light at infinity whose rays travel along `direction`; no falloff."""
+
+    def __init__(self, direction=(0.0, 0.0, -1.0), intensity=(1.0, 1.0, 1.0)):
+        d = _vec3(direction, "light direction")
+        norm = np.linalg.norm(d)
+        if norm == 0:
+            raise ValueError("light direction must not be zero")
+        self.direction = d / norm
+        self.intensity = _rgb(intensity, "light intensity")
+
+    def __repr__(self):
+        return (f"DirectionalLight(direction={self.direction.tolist()}, "
+                f"intensity={self.intensity.tolist()})")
+
+
+class Scene:
+    """Meshes placed by 4x4 model-to-world poses, lights, cameras, ambient intensity Ia and a background colour.
+
+    `scene.meshes` is a list of (Mesh, (4, 4) float64 pose); triangles are numbered in that order
+    (`Frame.triangle_id`).
+    """
+
+    def __init__(self, ambient=(0.0, 0.0, 0.0), background=(0.0, 0.0, 0.0)):
+        self.ambient = _rgb(ambient, "ambient")
+        self.background = _rgb(background, "background")
+        self.meshes: list[tuple[Mesh, np.ndarray]] = []
+        self.lights: list[PointLight | DirectionalLight] = []
+        self.cameras: list = []
+
+    def add(self, obj, pose=None):
+        """Add a Mesh, PointLight, DirectionalLight or Camera; `pose` (4, 4) places it in the world."""
+        from .camera import Camera
+
+        pose = _pose(pose)
+        if isinstance(obj, Mesh):
+            self.meshes.append((obj, pose))
+        elif isinstance(obj, PointLight):
+            pos = pose @ np.append(obj.position, 1.0)
+            self.lights.append(PointLight(pos[:3] / pos[3], obj.intensity))
+        elif isinstance(obj, DirectionalLight):
+            self.lights.append(DirectionalLight(pose[:3, :3] @ obj.direction, obj.intensity))
+        elif isinstance(obj, Camera):
+            self.cameras.append(obj.transformed(pose))
+        else:
+            raise TypeError(f"cannot add {type(obj).__name__} to a Scene")
+        return obj
+
+    @property
+    def triangle_count(self) -> int:
+        return sum(len(m.faces) for m, _ in self.meshes)
+
+    @property
+    def vertex_count(self) -> int:
+        return sum(len(m.vertices) for m, _ in self.meshes)
+
+    def bounds(self) -> np.ndarray:
+        """World-space axis-aligned bounds of the vertices that faces use, (2, 3) float64; zeros when empty."""
+        lo = np.full(3, np.inf)
+        hi = np.full(3, -np.inf)
+        for mesh, pose in self.meshes:
+            if len(mesh.faces) == 0:
+                continue
+            used = mesh.vertices[np.unique(mesh.faces)]
+            world = used @ pose[:3, :3].T + pose[:3, 3]
+            lo = np.minimum(lo, world.min(axis=0))
+            hi = np.maximum(hi, world.max(axis=0))
+        if not np.all(np.isfinite(lo)):
+            return np.zeros((2, 3))
+        return np.stack([lo, hi])
+
+    @classmethod
+    def load(cls, path, **kwargs) -> "Scene":
+        """Load an OBJ (with MTL), glTF or GLB file through trimesh; see `renderer.loading`."""
+        from .loading import load_scene
+
+        return load_scene(path, **kwargs)
+
+    @classmethod
+    def from_trimesh(cls, obj, **kwargs) -> "Scene":
+        """Build a Scene from a trimesh.Trimesh or trimesh.Scene."""
+        from .loading import scene_from_trimesh
+
+        return scene_from_trimesh(obj, **kwargs)
+
+    def __repr__(self):
+        return (f"Scene({len(self.meshes)} meshes, {self.triangle_count} triangles, "
+                f"{len(self.lights)} lights, {len(self.cameras)} cameras)")
