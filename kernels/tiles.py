@@ -20,15 +20,17 @@ from .texture_sample import sample_texture
 SHADE_FLAT = 0
 SHADE_GOURAUD = 1
 SHADE_PHONG = 2
+SPAN_TILES = 8  # tiles per work unit, along x
 
 
-@nb.njit(cache=True)
-def _raster_tile(tx0, ty0, tx1, ty1, tile_size, edges, bbox, planes, bins, b0, b1, depth_test,
+@nb.njit(cache=True, inline="always")
+def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, b1, depth_test,
                  zbuf, sid):
-    """Fill zbuf / sid (tile_size², float64 / int32) for the tile [tx0, tx1) x [ty0, ty1)."""
-    for p in range(tile_size * tile_size):
-        zbuf[p] = 0.0
-        sid[p] = -1
+    """Rasterise the sub-triangles bins[b0:b1] into the pixels [tx0, tx1) x [ty0, ty1).
+
+    zbuf (float64, 1/w) and sid (int32 sub-triangle, -1 = empty) are span buffers whose pixel
+    (x, y) lives at (y - ty0) * stride + (x - ox); the caller has cleared them.
+    """
     for q in range(b0, b1):
         s = bins[q]
         x0 = max(bbox[s, 0], tx0)
@@ -49,7 +51,7 @@ def _raster_tile(tx0, ty0, tx1, ty1, tile_size, edges, bbox, planes, bins, b0, b
             e1 = A1 * sx + B1 * sy + C1
             e2 = A2 * sx + B2 * sy + C2
             row = pb * (y + 0.5) + pc
-            base = (y - ty0) * tile_size - tx0
+            base = (y - ty0) * stride - ox
             for x in range(x0, x1 + 1):
                 if (e0 | e1 | e2) >= 0:
                     iw = pa * (x + 0.5) + row
@@ -77,25 +79,41 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     face_light (m, 6) float32 light sums for Gouraud and flat (unused otherwise).
     Outputs: color (H, W, 3) float32, depth (H, W) float32, normal_out (H, W, 3) float32,
     triangle_id (H, W) int32.
+
+    Work is handed out in spans of SPAN_TILES tiles along a row of tiles: writing the frame in
+    row segments several tiles long streams through memory, where tile-by-tile writes (64 short
+    rows per tile) ran about four times slower; spans are still small enough to balance two or
+    more workers.
     """
-    n_tiles = tile_start.shape[0] - 1
     tiles_y = (height + tile_size - 1) // tile_size
+    spans_x = (tiles_x + SPAN_TILES - 1) // SPAN_TILES
+    n_units = tiles_y * spans_x
+    stride = SPAN_TILES * tile_size
     for worker in nb.prange(n_workers):
-        zbuf = np.empty(tile_size * tile_size)
-        sid = np.empty(tile_size * tile_size, np.int32)
-        # Interleaved tiles balance the load: neighbouring tiles go to different workers.
-        for tile in range(worker, n_tiles, n_workers):
-            ty = tile // tiles_x
-            tx = tile - ty * tiles_x
-            x0 = tx * tile_size
+        zbuf = np.empty(stride * tile_size)
+        sid = np.empty(stride * tile_size, np.int32)
+        for unit in range(worker, n_units, n_workers):
+            ty = unit // spans_x
+            tx_first = (unit - ty * spans_x) * SPAN_TILES
+            tx_last = min(tx_first + SPAN_TILES, tiles_x)
+            ox = tx_first * tile_size
             y0 = ty * tile_size
-            x1 = min(x0 + tile_size, width)
             y1 = min(y0 + tile_size, height)
-            _raster_tile(x0, y0, x1, y1, tile_size, edges, bbox, planes, bins, tile_start[tile],
-                         tile_start[tile + 1], depth_test, zbuf, sid)
+            ox1 = min(tx_last * tile_size, width)
             for y in range(y0, y1):
-                for x in range(x0, x1):
-                    s = sid[(y - y0) * tile_size + (x - x0)]
+                for x in range(ox, ox1):
+                    idx = (y - y0) * stride + (x - ox)
+                    zbuf[idx] = 0.0
+                    sid[idx] = -1
+            for tx in range(tx_first, tx_last):
+                tile = ty * tiles_x + tx
+                x0 = tx * tile_size
+                _raster_tile(x0, y0, min(x0 + tile_size, width), y1, ox, stride, edges, bbox,
+                             planes, bins, tile_start[tile], tile_start[tile + 1], depth_test,
+                             zbuf, sid)
+            for y in range(y0, y1):
+                for x in range(ox, ox1):
+                    s = sid[(y - y0) * stride + (x - ox)]
                     if s < 0:
                         color[y, x, 0] = background[0]
                         color[y, x, 1] = background[1]
@@ -105,15 +123,15 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                         normal_out[y, x, 1] = 0.0
                         normal_out[y, x, 2] = 0.0
                         triangle_id[y, x] = -1
-                        continue
-                    _shade_pixel(s, x + 0.5, y + 0.5, planes, sub_src, shading, faces, rel_pos,
-                                 normals, uvs, face_normals, face_material, materials,
-                                 material_texture, texels, tex_info, tex_filter, light_vec,
-                                 light_rgb, light_kind, ambient, vertex_light, face_light,
-                                 color, depth, normal_out, triangle_id, x, y)
+                    else:
+                        _shade_pixel(s, x + 0.5, y + 0.5, planes, sub_src, shading, faces, rel_pos,
+                                     normals, uvs, face_normals, face_material, materials,
+                                     material_texture, texels, tex_info, tex_filter, light_vec,
+                                     light_rgb, light_kind, ambient, vertex_light, face_light,
+                                     color, depth, normal_out, triangle_id, x, y)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _shade_pixel(s, px, py, planes, sub_src, shading, faces, rel_pos, normals, uvs, face_normals,
                  face_material, materials, material_texture, texels, tex_info, tex_filter,
                  light_vec, light_rgb, light_kind, ambient, vertex_light, face_light,

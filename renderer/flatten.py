@@ -52,26 +52,33 @@ class FlatScene:
 
 
 def _mesh_world(mesh, pose: np.ndarray):
-    """(positions f64, unit normals f64, face normals f64) of a mesh placed by pose, cached."""
+    """(positions f64, faces, unit normals f64, face normals f64) of a mesh placed by pose, cached.
+
+    A mirroring pose (negative determinant) turns counter-clockwise triangles clockwise; as glTF
+    specifies, the winding is then reversed so that front faces, face normals and computed vertex
+    normals keep facing outwards.
+    """
     key = pose.tobytes()
     cache = mesh.__dict__.setdefault("_world_cache", {})
     hit = cache.get(key)
     if hit is not None:
         return hit
     positions = mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
-    fn = face_normals(positions, mesh.faces)
+    faces = mesh.faces[:, [0, 2, 1]] if np.linalg.det(pose[:3, :3]) < 0 else mesh.faces
+    fn = face_normals(positions, faces)
     if mesh.normals is not None:
         # Normals transform by the inverse transpose, so non-uniform scale keeps them perpendicular.
         normal_matrix = np.linalg.inv(pose[:3, :3]).T
         n = mesh.normals @ normal_matrix.T
         length = np.linalg.norm(n, axis=1, keepdims=True)
         n = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+        missing = length[:, 0] == 0
+        if missing.any():  # a zero normal in the data is a missing one: use the computed N_v
+            n[missing] = vertex_normals(positions, faces, mesh.normal_weighting)[missing]
     else:
-        n = vertex_normals(positions, mesh.faces, mesh.normal_weighting)
-    if np.linalg.det(pose[:3, :3]) < 0:
-        fn = -fn  # a mirroring pose flips the winding, not the surface
+        n = vertex_normals(positions, faces, mesh.normal_weighting)
     cache.clear()  # keep one pose per mesh: an animated mesh must not grow the cache
-    cache[key] = (positions, n, fn)
+    cache[key] = (positions, faces, n, fn)
     return cache[key]
 
 
@@ -84,11 +91,11 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
     parts = [(mesh,) + _mesh_world(mesh, pose) for mesh, pose in scene.meshes]
     offsets = np.cumsum([0] + [len(mesh.vertices) for mesh, *_ in parts])
     if parts:
-        positions = np.concatenate([p for _, p, _, _ in parts])
-        normals = np.concatenate([n for _, _, n, _ in parts]).astype(np.float32)
+        positions = np.concatenate([p for _, p, _, _, _ in parts])
+        normals = np.concatenate([n for _, _, _, n, _ in parts]).astype(np.float32)
         uvs = np.concatenate([mesh.uvs if mesh.uvs is not None else np.zeros((len(mesh.vertices), 2))
                               for mesh, *_ in parts]).astype(np.float32)
-        faces = np.concatenate([mesh.faces + off for (mesh, *_), off in zip(parts, offsets)]).astype(np.int32)
+        faces = np.concatenate([f + off for (_, _, f, _, _), off in zip(parts, offsets)]).astype(np.int32)
         fnormals = np.concatenate([fn for *_, fn in parts]).astype(np.float32)
         face_mesh = np.concatenate([np.full(len(mesh.faces), i, np.int32) for i, (mesh, *_) in enumerate(parts)])
         vertex_mesh = np.concatenate([np.full(len(mesh.vertices), i, np.int32) for i, (mesh, *_) in enumerate(parts)])

@@ -13,6 +13,7 @@ import numpy as np
 from kernels import binning, clip, resolve, setup, shade, tiles, vertex
 from kernels.texture_sample import FILTER_BILINEAR, FILTER_NEAREST
 
+from .buffers import output, scratch
 from .camera import Camera
 from .flatten import flatten_scene
 from .frame import Frame
@@ -85,7 +86,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     view[:3, :3] = camera.pose[:3, :3].T
     view_projection = (camera.projection_matrix(W / H) @ view).astype(np.float32)
     n_vertices = len(flat.rel_pos)
-    clip_pos = np.empty((n_vertices, 4), np.float32)
+    clip_pos = scratch("clip_pos", (n_vertices, 4), np.float32)
     vertex.project_vertices(flat.rel_pos, view_projection, clip_pos)
     lap("vertex")
 
@@ -102,8 +103,8 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     gy = 2.0 * GUARD_BAND_PIXELS / H
     cull_back = cull == "back"
     n_chunks = max(1, min(4 * n_threads, m))
-    sub_count = np.empty(m, np.int32)
-    clipped_count = np.empty(m, np.int32)
+    sub_count = scratch("sub_count", (m,), np.int32)
+    clipped_count = scratch("clipped_count", (m,), np.int32)
     clip.count_subtriangles(clip_pos, flat.faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
                             sub_count, clipped_count)
     sub_offset = np.zeros(m + 1, np.int64)
@@ -112,18 +113,18 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     np.cumsum(clipped_count, out=clipped_offset[1:])
     k = int(sub_offset[-1])
     c = int(clipped_offset[-1])
-    sub_src = np.empty(k, np.int32)
-    sub_slot = np.empty(k, np.int32)
-    clipped_clip = np.empty((c, 3, 4), np.float32)
-    clipped_bary = np.empty((c, 3, 3), np.float32)
+    sub_src = scratch("sub_src", (k,), np.int32)
+    sub_slot = scratch("sub_slot", (k,), np.int32)
+    clipped_clip = scratch("clipped_clip", (c, 3, 4), np.float32)
+    clipped_bary = scratch("clipped_bary", (c, 3, 3), np.float32)
     clip.fill_subtriangles(clip_pos, flat.faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
                            sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip, clipped_bary)
     lap("clip")
 
     # Setup.
-    edges = np.empty((k, 3, 3), np.int64)
-    bbox = np.empty((k, 4), np.int32)
-    planes = np.empty((k, 3, 3), np.float64)
+    edges = scratch("edges", (k, 3, 3), np.int64)
+    bbox = scratch("bbox", (k, 4), np.int32)
+    planes = scratch("planes", (k, 3, 3), np.float64)
     setup.setup_triangles(clip_pos, flat.faces, sub_src, sub_slot, clipped_clip, clipped_bary, W, H,
                           cull_back, edges, bbox, planes)
     lap("setup")
@@ -139,7 +140,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     tile_start = np.zeros(n_tiles + 1, np.int64)
     np.cumsum(per_tile, out=tile_start[1:])
     offsets = tile_start[:-1][None, :] + np.cumsum(counts, axis=0, dtype=np.int64) - counts
-    bins = np.empty(int(tile_start[-1]), np.int32)
+    bins = scratch("bins", (int(tile_start[-1]),), np.int32)
     binning.fill_tiles(bbox, tile_size, tiles_x, bin_chunks, offsets, bins)
     lap("bin")
 
@@ -148,19 +149,21 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     vertex_light = np.zeros((1, 6), np.float32)
     face_light = np.zeros((1, 6), np.float32)
     if mode == tiles.SHADE_GOURAUD:
-        vertex_light = np.empty((n_vertices, 6), np.float32)
+        vertex_light = scratch("vertex_light", (n_vertices, 6), np.float32)
         shade.shade_vertices(flat.rel_pos, flat.normals, flat.vertex_material, flat.materials,
                              flat.light_vec, flat.light_rgb, flat.light_kind, vertex_light)
     elif mode == tiles.SHADE_FLAT:
-        face_light = np.empty((m, 6), np.float32)
+        face_light = scratch("face_light", (m, 6), np.float32)
         shade.shade_faces(flat.rel_pos, flat.faces, flat.face_normals, flat.face_material,
                           flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind, face_light)
     lap("light")
 
-    color = np.empty((H, W, 3), np.float32)
-    depth = np.empty((H, W), np.float32)
-    normal = np.empty((H, W, 3), np.float32)
-    triangle_id = np.empty((H, W), np.int32)
+    # With supersampling the full-size buffers are internal; the resolved ones are the output.
+    take = scratch if ssaa > 1 else output
+    color = take("color", (H, W, 3), np.float32)
+    depth = take("depth", (H, W), np.float32)
+    normal = take("normal", (H, W, 3), np.float32)
+    triangle_id = take("triangle_id", (H, W), np.int32)
     n_workers = min(n_threads, n_tiles)
     tiles.render_tiles(edges, bbox, planes, sub_src, bins, tile_start, W, H, tile_size, tiles_x,
                        n_workers, visibility == "zbuffer", mode, flat.faces, flat.rel_pos,
@@ -172,10 +175,10 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     lap("raster_shade")
 
     if ssaa > 1:
-        out_color = np.empty((height, width, 3), np.float32)
-        out_depth = np.empty((height, width), np.float32)
-        out_normal = np.empty((height, width, 3), np.float32)
-        out_id = np.empty((height, width), np.int32)
+        out_color = output("color", (height, width, 3), np.float32)
+        out_depth = output("depth", (height, width), np.float32)
+        out_normal = output("normal", (height, width, 3), np.float32)
+        out_id = output("triangle_id", (height, width), np.int32)
         resolve.resolve_box(color, depth, normal, triangle_id, ssaa, out_color, out_depth,
                             out_normal, out_id)
         color, depth, normal, triangle_id = out_color, out_depth, out_normal, out_id

@@ -1,0 +1,29 @@
+"""pytest-benchmark: ms per frame after warm-up, 1920x1080, Phong (`python -m pytest bench/`).
+
+Compile time is excluded by a warm-up render before timing; bench/core_figures.py reports compile
+time, cached start-up and the error against the reference beside these times.
+"""
+import pytest
+
+import renderer as rd
+from scenes import SCENES
+
+WIDTH, HEIGHT = 1920, 1080
+
+
+@pytest.fixture(scope="module", params=sorted(SCENES))
+def scene_camera(request):
+    scene, camera = SCENES[request.param]()
+    rd.render(scene, camera, WIDTH, HEIGHT)  # compile and fill the caches
+    return request.param, scene, camera
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_frame_time(benchmark, scene_camera, threads):
+    name, scene, camera = scene_camera
+    benchmark.group = name
+    benchmark.extra_info.update(scene=name, threads=threads, width=WIDTH, height=HEIGHT)
+    frame = benchmark.pedantic(rd.render, args=(scene, camera, WIDTH, HEIGHT),
+                               kwargs={"shading": "phong", "threads": threads},
+                               rounds=10, warmup_rounds=2)
+    assert (frame.triangle_id >= 0).any()
