@@ -10,7 +10,7 @@ import numba as nb
 import numpy as np
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def count_tiles(bbox, tile_size, tiles_x, n_chunks, counts):
     """bbox (k, 4) int32 from setup; counts (n_chunks, n_tiles) int32, zeroed, output."""
     k = bbox.shape[0]
@@ -23,7 +23,7 @@ def count_tiles(bbox, tile_size, tiles_x, n_chunks, counts):
                     counts[chunk, ty * tiles_x + tx] += 1
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def fill_tiles(bbox, tile_size, tiles_x, n_chunks, offsets, bins):
     """offsets (n_chunks, n_tiles) int64: where chunk c starts writing in tile t's range of
     bins (an exclusive prefix sum of counts, tile-major). bins (total,) int32 output: sub-triangle

@@ -18,7 +18,7 @@ MAX_POLY = 12  # 3 vertices + at most one more per clipping plane (6 planes)
 N_PLANES = 6
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _plane_distance(k, x, y, w, znear, zfar, gx, gy):
     if k == 0:
         return w - znear
@@ -33,7 +33,7 @@ def _plane_distance(k, x, y, w, znear, zfar, gx, gy):
     return gy * w + y
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _classify(clip, faces, t, cull_back, znear, zfar, gx, gy):
     """0: dropped (outside the frustum, back-facing or edge-on), 1: inside every clipping plane,
     2: must be clipped."""
@@ -79,7 +79,7 @@ def _classify(clip, faces, t, cull_back, znear, zfar, gx, gy):
     return 1 + needs
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
     """Clip triangle t against every plane. poly/tmp: (MAX_POLY, 7) float64 scratch holding
     x, y, z, w, b0, b1, b2. Returns the vertex count of the clipped polygon, left in poly."""
@@ -121,7 +121,7 @@ def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
     return n
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
                        sub_count, clipped_count):
     """Pass 1. clip (n, 4) float32; faces (m, 3) int32; order (m,) int32, the drawing order.
@@ -144,7 +144,7 @@ def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chu
                 clipped_count[i] = 0
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def fill_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
                       sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip, clipped_bary):
     """Pass 2, after an exclusive prefix sum of the counts (sub_offset, clipped_offset (m,) int64).

@@ -4,7 +4,7 @@ import numba as nb
 import numpy as np
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, triangle_id):
     """color_hi (kH, kW, 3) float32 etc. -> color (H, W, 3) float32, depth (H, W) float32,
     normal (H, W, 3) float32, triangle_id (H, W) int32."""

@@ -17,12 +17,12 @@ SUBPIXEL = 1 << SUBPIXEL_BITS
 HALF = SUBPIXEL // 2
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _floor_div(a, b):
     return a // b  # Python semantics: floor, also for negative a
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, j, width, height):
     """Snapped screen position (X, Y) and 1/w, b1/w, b2/w of vertex j of a sub-triangle."""
     if s < 0:
@@ -46,7 +46,7 @@ def _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, j, width, height
     return X, Y, inv, b1 * inv, b2 * inv
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _edge(edges, k, e, Xa, Ya, Xb, Yb):
     """Edge a -> b of a positively oriented triangle, with the top-left bias folded into C."""
     A = Ya - Yb
@@ -60,7 +60,7 @@ def _edge(edges, k, e, Xa, Ya, Xb, Yb):
     edges[k, e, 2] = C
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, det):
     ga = ((f1 - f0) * dy2 - (f2 - f0) * dy1) / det
     gb = (dx1 * (f2 - f0) - dx2 * (f1 - f0)) / det
@@ -69,7 +69,7 @@ def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, det):
     planes[k, p, 2] = f0 - ga * x0 - gb * y0
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, width, height,
                     cull_back, edges, bbox, planes):
     """For every sub-triangle k (see kernels.clip):

@@ -14,12 +14,14 @@ import math
 import numba as nb
 import numpy as np
 
+from .shade_pow import pow_unit
+
 LIGHT_POINT = 0
 LIGHT_DIRECTIONAL = 1
 MIN_R2 = 1e-20  # a light on the surface gives a huge but finite I/r²
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_kind):
     """(Dr, Dg, Db, Sr, Sg, Sb) at camera-relative point p with unit normal n (float64 scalars)."""
     dr = 0.0; dg = 0.0; db = 0.0
@@ -58,7 +60,7 @@ def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_ki
     return dr, dg, db, sr, sg, sb
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def shade_vertices(rel_pos, normals, vertex_material, materials, light_vec, light_rgb, light_kind,
                    out):
     """Gouraud: light sums at every vertex. rel_pos, normals (n, 3) float32; vertex_material (n,)
@@ -72,7 +74,7 @@ def shade_vertices(rel_pos, normals, vertex_material, materials, light_vec, ligh
             out[i, c] = d[c]
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def shade_faces(rel_pos, faces, face_normals, face_material, materials, light_vec, light_rgb,
                 light_kind, out):
     """Flat: light sums once per triangle, at its centroid with its face normal.
@@ -87,3 +89,54 @@ def shade_faces(rel_pos, faces, face_normals, face_material, materials, light_ve
                        np.float64(face_normals[t, 2]), np.float64(p), light_vec, light_rgb, light_kind)
         for c in range(6):
             out[t, c] = d[c]
+
+
+# Rows of the per-worker span scratch `F` (float64, (N_FIELDS, span width)) that
+# light_sums_span reads and writes: the surface point, its normal and shininess in, the light
+# sums out, the rest scratch.
+F_PX, F_PY, F_PZ, F_NX, F_NY, F_NZ, F_SHIN = 0, 1, 2, 3, 4, 5, 6
+F_KR, F_KG, F_KB = 7, 8, 9
+F_DR, F_DG, F_DB, F_SR, F_SG, F_SB = 10, 11, 12, 13, 14, 15
+F_VX, F_VY, F_VZ, F_COS, F_ATT, F_POW, F_TMP = 16, 17, 18, 19, 20, 21, 22
+N_FIELDS = 23
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i):
+    """Light sums D and S (F rows F_DR..F_SB) for the n surface points in F (rows F_PX..F_SHIN),
+    the same model as light_sums, in loops without branches or calls so that they vectorise.
+    scratch_i: (>= n,) int64."""
+    for i in range(n):
+        x = F[F_PX, i]; y = F[F_PY, i]; z = F[F_PZ, i]
+        inv_v = 1.0 / np.sqrt(max(x * x + y * y + z * z, 1e-300))
+        F[F_VX, i] = -x * inv_v
+        F[F_VY, i] = -y * inv_v
+        F[F_VZ, i] = -z * inv_v
+        F[F_DR, i] = 0.0; F[F_DG, i] = 0.0; F[F_DB, i] = 0.0
+        F[F_SR, i] = 0.0; F[F_SG, i] = 0.0; F[F_SB, i] = 0.0
+    for k in range(light_kind.shape[0]):
+        Lx = np.float64(light_vec[k, 0]); Ly = np.float64(light_vec[k, 1]); Lz = np.float64(light_vec[k, 2])
+        Ir = np.float64(light_rgb[k, 0]); Ig = np.float64(light_rgb[k, 1]); Ib = np.float64(light_rgb[k, 2])
+        point = light_kind[k] == LIGHT_POINT
+        for i in range(n):
+            if point:
+                lx = Lx - F[F_PX, i]; ly = Ly - F[F_PY, i]; lz = Lz - F[F_PZ, i]
+                r2 = max(lx * lx + ly * ly + lz * lz, MIN_R2)
+                inv_r = 1.0 / np.sqrt(r2)
+                lx *= inv_r; ly *= inv_r; lz *= inv_r
+                att = inv_r * inv_r
+            else:
+                lx = Lx; ly = Ly; lz = Lz
+                att = 1.0
+            nx = F[F_NX, i]; ny = F[F_NY, i]; nz = F[F_NZ, i]
+            diff = att * max(nx * lx + ny * ly + nz * lz, 0.0)
+            hx = lx + F[F_VX, i]; hy = ly + F[F_VY, i]; hz = lz + F[F_VZ, i]
+            # |h| = 0 only where n.h = 0 too; the floor keeps 0 * inf out.
+            inv_h = 1.0 / np.sqrt(max(hx * hx + hy * hy + hz * hz, 1e-300))
+            F[F_COS, i] = min(max((nx * hx + ny * hy + nz * hz) * inv_h, 0.0), 1.0)
+            F[F_ATT, i] = att
+            F[F_DR, i] += Ir * diff; F[F_DG, i] += Ig * diff; F[F_DB, i] += Ib * diff
+        pow_unit(F[F_COS], F[F_SHIN], F[F_POW], n, scratch_i, F[F_TMP])
+        for i in range(n):
+            spec = F[F_ATT, i] * F[F_POW, i]
+            F[F_SR, i] += Ir * spec; F[F_SG, i] += Ig * spec; F[F_SB, i] += Ib * spec

@@ -16,7 +16,7 @@ FILTER_NEAREST = 0
 FILTER_BILINEAR = 1
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def wrap_index(i, n, mode):
     """Integer texel index i wrapped into [0, n)."""
     if mode == WRAP_REPEAT:
@@ -27,7 +27,7 @@ def wrap_index(i, n, mode):
     return m if m < n else 2 * n - 1 - m
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def sample_texture(texels, tex_info, tex, u, v, filter_mode):
     """Filtered linear RGB of texture `tex` at (u, v); u, v float64 in texture space."""
     offset = tex_info[tex, 0]

@@ -6,6 +6,11 @@ depth test on 1/w, which is exact to interpolate linearly in screen space and ke
 precision at every distance), then it shades each visible pixel once (deferred), and writes
 the tile into the frame. Workers write disjoint tiles, so no two threads write one location.
 
+Shading runs row by row over a span in three passes: a scalar pass interpolates each visible
+pixel's attributes (and samples its texture) into per-worker structure-of-arrays scratch, a
+branch-free pass evaluates the lights over the whole row (vectorised by LLVM), and a last pass
+combines ka Ia + kd D + ks S into the frame.
+
 The depth buffer holds 1/w = 1/(-z_eye): larger is nearer, 0 is "nothing drawn".
 """
 import math
@@ -14,7 +19,8 @@ import numba as nb
 import numpy as np
 
 from .setup import HALF, SUBPIXEL
-from .shade import light_sums
+from .shade import (F_DB, F_DG, F_DR, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ,
+                    F_SB, F_SG, F_SHIN, F_SR, N_FIELDS, light_sums_span)
 from .texture_sample import sample_texture
 
 SHADE_FLAT = 0
@@ -23,7 +29,7 @@ SHADE_PHONG = 2
 SPAN_TILES = 8  # tiles per work unit, along x
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, b1, depth_test,
                  zbuf, sid):
     """Rasterise the sub-triangles bins[b0:b1] into the pixels [tx0, tx1) x [ty0, ty1).
@@ -62,7 +68,7 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
                 e0 += dx0; e1 += dx1; e2 += dx2
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, tile_size, tiles_x,
                  n_workers, depth_test, shading, faces, rel_pos, normals, uvs, face_normals,
                  face_material, materials, material_texture, texels, tex_info, tex_filter,
@@ -92,6 +98,10 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     for worker in nb.prange(n_workers):
         zbuf = np.empty(stride * tile_size)
         sid = np.empty(stride * tile_size, np.int32)
+        F = np.empty((N_FIELDS, stride))
+        xs = np.empty(stride, np.int64)
+        mats = np.empty(stride, np.int64)
+        scratch_i = np.empty(stride, np.int64)
         for unit in range(worker, n_units, n_workers):
             ty = unit // spans_x
             tx_first = (unit - ty * spans_x) * SPAN_TILES
@@ -112,78 +122,89 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                              planes, bins, tile_start[tile], tile_start[tile + 1], depth_test,
                              zbuf, sid)
             for y in range(y0, y1):
-                for x in range(ox, ox1):
-                    s = sid[(y - y0) * stride + (x - ox)]
-                    if s < 0:
-                        color[y, x, 0] = background[0]
-                        color[y, x, 1] = background[1]
-                        color[y, x, 2] = background[2]
-                        depth[y, x] = 0.0
-                        normal_out[y, x, 0] = 0.0
-                        normal_out[y, x, 1] = 0.0
-                        normal_out[y, x, 2] = 0.0
-                        triangle_id[y, x] = -1
-                    else:
-                        _shade_pixel(s, x + 0.5, y + 0.5, planes, sub_src, shading, faces, rel_pos,
-                                     normals, uvs, face_normals, face_material, materials,
-                                     material_texture, texels, tex_info, tex_filter, light_vec,
-                                     light_rgb, light_kind, ambient, vertex_light, face_light,
-                                     color, depth, normal_out, triangle_id, x, y)
+                n = _gather_row(y, ox, ox1, sid, (y - y0) * stride - ox, planes, sub_src, shading,
+                                faces, rel_pos, normals, uvs, face_normals, face_material,
+                                materials, material_texture, texels, tex_info, tex_filter,
+                                background, vertex_light, face_light, color, depth, normal_out,
+                                triangle_id, F, xs, mats)
+                if shading == SHADE_PHONG:
+                    light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
+                for i in range(n):
+                    x = xs[i]
+                    mat = mats[i]
+                    color[y, x, 0] = materials[mat, 0] * ambient[0] + F[F_KR, i] * F[F_DR, i] + materials[mat, 6] * F[F_SR, i]
+                    color[y, x, 1] = materials[mat, 1] * ambient[1] + F[F_KG, i] * F[F_DG, i] + materials[mat, 7] * F[F_SG, i]
+                    color[y, x, 2] = materials[mat, 2] * ambient[2] + F[F_KB, i] * F[F_DB, i] + materials[mat, 8] * F[F_SB, i]
 
 
-@nb.njit(cache=True, inline="always")
-def _shade_pixel(s, px, py, planes, sub_src, shading, faces, rel_pos, normals, uvs, face_normals,
-                 face_material, materials, material_texture, texels, tex_info, tex_filter,
-                 light_vec, light_rgb, light_kind, ambient, vertex_light, face_light,
-                 color, depth, normal_out, triangle_id, x, y):
-    t = sub_src[s]
-    iw = planes[s, 0, 0] * px + planes[s, 0, 1] * py + planes[s, 0, 2]
-    # Perspective-correct barycentrics in the source triangle: b_i = (b_i / w) / (1 / w).
-    b1 = (planes[s, 1, 0] * px + planes[s, 1, 1] * py + planes[s, 1, 2]) / iw
-    b2 = (planes[s, 2, 0] * px + planes[s, 2, 1] * py + planes[s, 2, 2]) / iw
-    b0 = 1.0 - b1 - b2
-    i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
-    mat = face_material[t]
-
-    kr = np.float64(materials[mat, 3]); kg = np.float64(materials[mat, 4]); kb = np.float64(materials[mat, 5])
-    tex = material_texture[mat]
-    if tex >= 0:
-        u = b0 * uvs[i0, 0] + b1 * uvs[i1, 0] + b2 * uvs[i2, 0]
-        v = b0 * uvs[i0, 1] + b1 * uvs[i1, 1] + b2 * uvs[i2, 1]
-        tr, tg, tb = sample_texture(texels, tex_info, tex, u, v, tex_filter)
-        kr *= tr; kg *= tg; kb *= tb
-
-    if shading == SHADE_FLAT:
-        nx = np.float64(face_normals[t, 0]); ny = np.float64(face_normals[t, 1]); nz = np.float64(face_normals[t, 2])
-        dr = face_light[t, 0]; dg = face_light[t, 1]; db = face_light[t, 2]
-        sr = face_light[t, 3]; sg = face_light[t, 4]; sb = face_light[t, 5]
-    else:
-        nx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
-        ny = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
-        nz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
-        nlen = math.sqrt(nx * nx + ny * ny + nz * nz)
-        if nlen > 1e-12:
-            nx /= nlen; ny /= nlen; nz /= nlen
-        else:  # opposite or zero vertex normals: fall back to the face's own
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _gather_row(y, x_begin, x_end, sid, sid_base, planes, sub_src, shading, faces, rel_pos, normals,
+                uvs, face_normals, face_material, materials, material_texture, texels, tex_info,
+                tex_filter, background, vertex_light, face_light, color, depth, normal_out,
+                triangle_id, F, xs, mats):
+    """Write background, depth, normal and triangle id of row y in [x_begin, x_end), and gather
+    the visible pixels' shading inputs into F / xs / mats. Returns how many were gathered."""
+    py = y + 0.5
+    n = 0
+    for x in range(x_begin, x_end):
+        s = sid[sid_base + x]
+        if s < 0:
+            color[y, x, 0] = background[0]
+            color[y, x, 1] = background[1]
+            color[y, x, 2] = background[2]
+            depth[y, x] = 0.0
+            normal_out[y, x, 0] = 0.0
+            normal_out[y, x, 1] = 0.0
+            normal_out[y, x, 2] = 0.0
+            triangle_id[y, x] = -1
+            continue
+        px = x + 0.5
+        t = sub_src[s]
+        iw = planes[s, 0, 0] * px + planes[s, 0, 1] * py + planes[s, 0, 2]
+        w = 1.0 / iw
+        # Perspective-correct barycentrics in the source triangle: b_i = (b_i / w) / (1 / w).
+        b1 = (planes[s, 1, 0] * px + planes[s, 1, 1] * py + planes[s, 1, 2]) * w
+        b2 = (planes[s, 2, 0] * px + planes[s, 2, 1] * py + planes[s, 2, 2]) * w
+        b0 = 1.0 - b1 - b2
+        i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
+        mat = face_material[t]
+        kr = np.float64(materials[mat, 3]); kg = np.float64(materials[mat, 4]); kb = np.float64(materials[mat, 5])
+        tex = material_texture[mat]
+        if tex >= 0:
+            u = b0 * uvs[i0, 0] + b1 * uvs[i1, 0] + b2 * uvs[i2, 0]
+            v = b0 * uvs[i0, 1] + b1 * uvs[i1, 1] + b2 * uvs[i2, 1]
+            tr, tg, tb = sample_texture(texels, tex_info, tex, u, v, tex_filter)
+            kr *= tr; kg *= tg; kb *= tb
+        if shading == SHADE_FLAT:
             nx = np.float64(face_normals[t, 0]); ny = np.float64(face_normals[t, 1]); nz = np.float64(face_normals[t, 2])
-        if shading == SHADE_GOURAUD:
-            dr = b0 * vertex_light[i0, 0] + b1 * vertex_light[i1, 0] + b2 * vertex_light[i2, 0]
-            dg = b0 * vertex_light[i0, 1] + b1 * vertex_light[i1, 1] + b2 * vertex_light[i2, 1]
-            db = b0 * vertex_light[i0, 2] + b1 * vertex_light[i1, 2] + b2 * vertex_light[i2, 2]
-            sr = b0 * vertex_light[i0, 3] + b1 * vertex_light[i1, 3] + b2 * vertex_light[i2, 3]
-            sg = b0 * vertex_light[i0, 4] + b1 * vertex_light[i1, 4] + b2 * vertex_light[i2, 4]
-            sb = b0 * vertex_light[i0, 5] + b1 * vertex_light[i1, 5] + b2 * vertex_light[i2, 5]
+            for c in range(6):
+                F[F_DR + c, n] = face_light[t, c]
         else:
-            qx = b0 * rel_pos[i0, 0] + b1 * rel_pos[i1, 0] + b2 * rel_pos[i2, 0]
-            qy = b0 * rel_pos[i0, 1] + b1 * rel_pos[i1, 1] + b2 * rel_pos[i2, 1]
-            qz = b0 * rel_pos[i0, 2] + b1 * rel_pos[i1, 2] + b2 * rel_pos[i2, 2]
-            dr, dg, db, sr, sg, sb = light_sums(qx, qy, qz, nx, ny, nz, np.float64(materials[mat, 9]),
-                                                light_vec, light_rgb, light_kind)
-    color[y, x, 0] = materials[mat, 0] * ambient[0] + kr * dr + materials[mat, 6] * sr
-    color[y, x, 1] = materials[mat, 1] * ambient[1] + kg * dg + materials[mat, 7] * sg
-    color[y, x, 2] = materials[mat, 2] * ambient[2] + kb * db + materials[mat, 8] * sb
-    depth[y, x] = 1.0 / iw
-    normal_out[y, x, 0] = nx
-    normal_out[y, x, 1] = ny
-    normal_out[y, x, 2] = nz
-    triangle_id[y, x] = t
+            nx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
+            ny = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
+            nz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
+            n2 = nx * nx + ny * ny + nz * nz
+            if n2 > 1e-24:
+                inv = 1.0 / math.sqrt(n2)
+                nx *= inv; ny *= inv; nz *= inv
+            else:  # opposite or zero vertex normals: fall back to the face's own
+                nx = np.float64(face_normals[t, 0]); ny = np.float64(face_normals[t, 1]); nz = np.float64(face_normals[t, 2])
+            if shading == SHADE_GOURAUD:
+                for c in range(6):
+                    F[F_DR + c, n] = b0 * vertex_light[i0, c] + b1 * vertex_light[i1, c] + b2 * vertex_light[i2, c]
+            else:
+                F[F_PX, n] = b0 * rel_pos[i0, 0] + b1 * rel_pos[i1, 0] + b2 * rel_pos[i2, 0]
+                F[F_PY, n] = b0 * rel_pos[i0, 1] + b1 * rel_pos[i1, 1] + b2 * rel_pos[i2, 1]
+                F[F_PZ, n] = b0 * rel_pos[i0, 2] + b1 * rel_pos[i1, 2] + b2 * rel_pos[i2, 2]
+                F[F_NX, n] = nx; F[F_NY, n] = ny; F[F_NZ, n] = nz
+                F[F_SHIN, n] = materials[mat, 9]
+        F[F_KR, n] = kr; F[F_KG, n] = kg; F[F_KB, n] = kb
+        xs[n] = x
+        mats[n] = mat
+        depth[y, x] = w
+        normal_out[y, x, 0] = nx
+        normal_out[y, x, 1] = ny
+        normal_out[y, x, 2] = nz
+        triangle_id[y, x] = t
+        n += 1
+    return n

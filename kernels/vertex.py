@@ -7,7 +7,7 @@ import numba as nb
 import numpy as np
 
 
-@nb.njit(parallel=True, cache=True)
+@nb.njit(parallel=True, cache=True, error_model="numpy")
 def project_vertices(rel_positions, view_projection, clip):
     """Transform points to clip space.
 
