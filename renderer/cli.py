@@ -1,0 +1,528 @@
+"""The command line: `renderer render SCENE -o OUT.png [options]` and `renderer info SCENE`.
+
+`python -m renderer` is the same program. Every error in the input (a missing or malformed scene,
+a bad option, an output path that cannot be written) prints ONE line starting with
+"renderer: error: " on stderr and exits with status 2, without a traceback and without leaving an
+output file behind; Ctrl-C exits with 130. Warnings (a missing texture ...) print one line each,
+starting with "renderer: warning: ".
+
+Defaults, when the options do not say otherwise:
+
+camera
+    A camera that frames the whole scene from +Z (`Camera.framing`, yfov 45 degrees), or from the
+    direction that --view AZ,EL gives (e.g. Spot faces -Z: --view 145,20 shows its face). With --eye and
+    no --target it looks at the centre of the scene's bounds; znear and zfar then follow from the
+    distance to the bounds. --camera N uses the file's camera N (glTF) instead; --yfov, --znear and
+    --zfar override its values.
+light
+    When the scene has no lights and no --light is given: one white point light, a "headlight"
+    up and to the right of the eye (offset 0.3 d right and 0.4 d up, d = the distance from the eye
+    to the bounds centre), with intensity |light - centre|² so that I / r² = 1 at the centre.
+ambient
+    The scene's ambient intensity Ia, or 1 when the scene has none (files carry none; Ka is
+    usually small, so Ia = 1 makes Ka the fraction of ambient light).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import sys
+import time
+import warnings
+
+PROG = "renderer"
+SHADINGS = ("flat", "gouraud", "phong")
+# The names of DESIGN.md §3; the renderer refuses, with a clear message, those it does not have yet.
+TEXTURE_FILTERS = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")
+VISIBILITIES = ("zbuffer", "painter")
+CULLS = ("none", "back")
+AOVS = ("depth", "normal", "id")
+COLOR_EXTENSIONS = (".png", ".jpg", ".jpeg")
+DEFAULT_YFOV_DEG = 45.0
+HEADLIGHT_OFFSET = (0.3, 0.4)  # (right, up) in units of the eye-to-centre distance
+
+
+class UsageError(Exception):
+    """A bad command line or bad input: reported as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors raised as UsageError instead of usage + exit."""
+
+    def error(self, message):
+        raise UsageError(message)
+
+
+# ------------------------------------------------------------------------------------------------
+# option values
+
+
+def _numbers(text: str, count: int, what: str, allow_single: bool = False) -> tuple:
+    parts = [p.strip() for p in str(text).split(",")]
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}") from None
+    if allow_single and len(values) == 1:
+        values = values * count
+    if len(values) != count:
+        raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}")
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"{what} must be finite numbers, got {text!r}")
+    return tuple(values)
+
+
+def _vec3(text):
+    return _numbers(text, 3, "X,Y,Z")
+
+
+def _color(text):
+    values = _numbers(text, 3, "R,G,B", allow_single=True)
+    if min(values) < 0:
+        raise argparse.ArgumentTypeError(f"R,G,B must not be negative, got {text!r}")
+    return values
+
+
+def _size(text):
+    m = re.fullmatch(r"\s*([+-]?\d+)\s*[xX]\s*([+-]?\d+)\s*", str(text))
+    if not m:
+        raise argparse.ArgumentTypeError(f"size must be WIDTHxHEIGHT, e.g. 700x700, got {text!r}")
+    w, h = int(m.group(1)), int(m.group(2))
+    if w <= 0 or h <= 0:
+        raise argparse.ArgumentTypeError(f"width and height must be positive, got {text!r}")
+    if w > 65536 or h > 65536:
+        raise argparse.ArgumentTypeError(f"width and height must be at most 65536, got {text!r}")
+    return w, h
+
+
+def _positive_int(text):
+    try:
+        value = int(str(text).strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
+def _index(text):
+    try:
+        value = int(str(text).strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a camera index (0, 1, ...), got {text!r}") from None
+    return value
+
+
+def _float(text):
+    try:
+        value = float(str(text).strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if math.isnan(value):
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}")
+    return value
+
+
+def _positive_float(text):
+    value = _float(text)
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return value
+
+
+def _far(text):
+    value = _float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number or 'inf', got {text!r}")
+    return value
+
+
+def _yfov(text):
+    value = _float(text)
+    if not 0.0 < value < 180.0:
+        raise argparse.ArgumentTypeError(f"must be a vertical field of view in degrees in (0, 180), got {text!r}")
+    return value
+
+
+def _view(text):
+    az, el = _numbers(text, 2, "AZ,EL")
+    if not -90.0 < el < 90.0:
+        raise argparse.ArgumentTypeError(f"elevation must lie in (-90, 90) degrees, got {text!r}")
+    return az, el
+
+
+def _light(text):
+    parts = str(text).split(":")
+    kinds = {"point": "point", "dir": "dir", "directional": "dir"}
+    if len(parts) != 3 or parts[0].strip().lower() not in kinds:
+        raise argparse.ArgumentTypeError(
+            f"light must be point:X,Y,Z:R,G,B or dir:X,Y,Z:R,G,B, got {text!r}")
+    kind = kinds[parts[0].strip().lower()]
+    vec = _numbers(parts[1], 3, "the light's X,Y,Z")
+    if kind == "dir" and not any(vec):
+        raise argparse.ArgumentTypeError(f"a directional light needs a non-zero direction, got {text!r}")
+    rgb = _numbers(parts[2], 3, "the light's R,G,B", allow_single=True)
+    if min(rgb) < 0:
+        raise argparse.ArgumentTypeError(f"light intensity must not be negative, got {text!r}")
+    return kind, vec, rgb
+
+
+def _aovs(text):
+    names = [p.strip().lower() for p in str(text).split(",") if p.strip()]
+    bad = [n for n in names if n not in AOVS]
+    if not names or bad:
+        raise argparse.ArgumentTypeError(
+            f"AOVs must be a comma-separated subset of {','.join(AOVS)}, got {text!r}")
+    return tuple(dict.fromkeys(names))
+
+
+# ------------------------------------------------------------------------------------------------
+# the parser
+
+
+VALUE_OPTIONS = ("-o", "--output", "--size", "--shading", "--eye", "--target", "--up", "--yfov",
+                 "--znear", "--zfar", "--view", "--camera", "--light", "--ambient", "--background",
+                 "--visibility", "--cull", "--filter", "--anisotropy", "--aov", "--threads",
+                 "--ssaa", "--tile-size")
+
+
+def _glue_negative_values(argv: list) -> list:
+    """`--eye -1,2,3` -> `--eye=-1,2,3`: argparse takes a value that starts with '-' for an option."""
+    out = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok in VALUE_OPTIONS and i + 1 < len(argv) and re.match(r"-[\d.]", argv[i + 1]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog=PROG, description="A JIT-compiled, tile-based CPU renderer "
+                     "(Blinn-Phong shading of OBJ/MTL, glTF and GLB scenes).")
+    parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="{render,info}", parser_class=_Parser)
+    sub.required = True
+
+    r = sub.add_parser("render", help="render a scene to an image",
+                       description="Render SCENE (.obj, .gltf or .glb) to OUT (.png, .jpg).")
+    r.add_argument("scene", metavar="SCENE", help="scene file: .obj (with .mtl), .gltf or .glb")
+    r.add_argument("-o", "--output", metavar="OUT", required=True, help="output image: .png, .jpg or .jpeg")
+    r.add_argument("--size", type=_size, default=(700, 700), metavar="WxH", help="image size (default 700x700)")
+    r.add_argument("--shading", choices=SHADINGS, default="phong", help="shading frequency (default phong)")
+    cam = r.add_argument_group("camera (default: frame the whole scene from +Z)")
+    cam.add_argument("--eye", type=_vec3, metavar="X,Y,Z", help="camera position")
+    cam.add_argument("--target", type=_vec3, metavar="X,Y,Z", help="point looked at (default: the scene's centre)")
+    cam.add_argument("--up", type=_vec3, metavar="X,Y,Z", help="up direction (default 0,1,0)")
+    cam.add_argument("--yfov", type=_yfov, metavar="DEG", help=f"vertical field of view in degrees (default {DEFAULT_YFOV_DEG:g})")
+    cam.add_argument("--znear", type=_positive_float, metavar="Z", help="near plane distance")
+    cam.add_argument("--zfar", type=_far, metavar="Z", help="far plane distance ('inf' for none)")
+    cam.add_argument("--view", type=_view, metavar="AZ,EL",
+                     help="for the framing camera: look from azimuth AZ (degrees about +Y, from +Z "
+                          "towards +X) and elevation EL (default 0,0: from +Z)")
+    cam.add_argument("--camera", type=_index, metavar="N", help="use camera N stored in the scene file (glTF)")
+    light = r.add_argument_group("lighting (default: the file's lights, else a headlight)")
+    light.add_argument("--light", type=_light, action="append", metavar="point:X,Y,Z:R,G,B|dir:X,Y,Z:R,G,B",
+                       help="a point light at X,Y,Z or a directional light travelling along X,Y,Z, "
+                            "with intensity R,G,B; repeatable; replaces the file's lights")
+    light.add_argument("--ambient", type=_color, metavar="R,G,B", help="ambient intensity Ia (default: the scene's, else 1)")
+    light.add_argument("--background", type=_color, metavar="R,G,B", help="background colour, linear (default 0,0,0)")
+    q = r.add_argument_group("quality and output")
+    q.add_argument("--visibility", choices=VISIBILITIES, default="zbuffer", help="z-buffer or painter's algorithm")
+    q.add_argument("--cull", choices=CULLS, default="none", help="back-face culling (default none)")
+    q.add_argument("--filter", choices=TEXTURE_FILTERS, dest="texture_filter", help="texture filter (default bilinear)")
+    q.add_argument("--anisotropy", type=_positive_int, metavar="N", help="maximum anisotropy for --filter anisotropic")
+    q.add_argument("--ssaa", type=_positive_int, default=1, metavar="K", help="K x K supersampling (default 1)")
+    q.add_argument("--threads", type=_positive_int, metavar="N", help="worker threads (default: all cores)")
+    q.add_argument("--tile-size", type=_positive_int, metavar="N", help="screen tile side in pixels (default 64)")
+    q.add_argument("--aov", type=_aovs, default=(), metavar="depth,normal,id",
+                   help="also write OUT.depth.png (16-bit) + OUT.depth.npy, OUT.normal.png, OUT.id.npy")
+    q.add_argument("--linear", action="store_true", help="write linear values clipped to [0, 1] instead of sRGB")
+    q.add_argument("--stats", action="store_true", help="print per-stage timings to stderr")
+
+    i = sub.add_parser("info", help="describe a scene file",
+                       description="Print the meshes, materials, textures, cameras and bounds of SCENE.")
+    i.add_argument("scene", metavar="SCENE", help="scene file: .obj, .gltf or .glb")
+    return parser
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("renderer")
+    except Exception:
+        return "0.1.0"
+
+
+# ------------------------------------------------------------------------------------------------
+# running
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror and exc.filename:
+        text = f"{exc.filename}: {exc.strerror}"  # not "[Errno 13] Permission denied: 'x'"
+    else:
+        text = str(exc)
+    text = " ".join(text.split())
+    return text or type(exc).__name__
+
+
+def _print_warnings(caught) -> None:
+    for w in caught:
+        cat = w.category
+        if issubclass(cat, (DeprecationWarning, PendingDeprecationWarning)):
+            continue
+        if not (cat.__module__.startswith("renderer") or cat is UserWarning or cat is RuntimeWarning):
+            continue
+        print(f"{PROG}: warning: {' '.join(str(w.message).split())}", file=sys.stderr)
+
+
+def _load(path):
+    from .loading import load_scene
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            return load_scene(path)
+        finally:
+            _print_warnings(caught)
+
+
+def _check_output(path: str) -> None:
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in COLOR_EXTENSIONS:
+        raise UsageError(f"unsupported output format {ext or '(no extension)'!r} for {path}: "
+                         f"use {', '.join(COLOR_EXTENSIONS)}")
+    if os.path.isdir(path):
+        raise UsageError(f"output {path} is a folder")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise UsageError(f"output folder does not exist: {os.path.dirname(path) or folder}")
+    if not os.access(folder, os.W_OK):
+        raise UsageError(f"output folder is not writable: {os.path.dirname(path) or folder}")
+
+
+def _aov_paths(out: str) -> dict:
+    stem = os.path.splitext(out)[0]
+    return {"depth": [f"{stem}.depth.png", f"{stem}.depth.npy"], "normal": [f"{stem}.normal.png"],
+            "id": [f"{stem}.id.npy"]}
+
+
+def _camera(args, scene, width: int, height: int):
+    import numpy as np
+
+    from .camera import Camera
+
+    aspect = width / height
+    yfov = math.radians(args.yfov if args.yfov is not None else DEFAULT_YFOV_DEG)
+    bounds = scene.bounds()
+    centre = bounds.mean(axis=0)
+    radius = max(float(np.linalg.norm(bounds[1] - bounds[0])) / 2.0, 1e-9)
+    zfar_opt = args.zfar
+    if zfar_opt is not None and math.isinf(zfar_opt):
+        zfar_opt = None
+        far_given = True
+    else:
+        far_given = args.zfar is not None
+
+    if args.camera is not None:
+        if args.eye is not None or args.target is not None or args.up is not None or args.view is not None:
+            raise UsageError("--camera cannot be combined with --eye, --target, --up or --view")
+        n = len(scene.cameras)
+        if n == 0:
+            raise UsageError(f"--camera {args.camera}: the scene has no cameras")
+        if not 0 <= args.camera < n:
+            raise UsageError(f"--camera {args.camera} is out of range: the scene has {n} "
+                             f"camera{'s' if n != 1 else ''} (0..{n - 1})")
+        base = scene.cameras[args.camera]
+        return Camera(base.pose, yfov if args.yfov is not None else base.yfov,
+                      args.znear if args.znear is not None else base.znear,
+                      zfar_opt if far_given else base.zfar, name=base.name)
+
+    up = args.up if args.up is not None else (0.0, 1.0, 0.0)
+    if args.eye is not None and args.view is not None:
+        raise UsageError("--view cannot be combined with --eye")
+    if args.eye is None:
+        az, el = (math.radians(a) for a in (args.view or (0.0, 0.0)))
+        direction = (math.sin(az) * math.cos(el), math.sin(el), math.cos(az) * math.cos(el))
+        framing = Camera.framing(bounds, yfov, aspect, direction=direction, up=up)
+        if args.target is None and args.znear is None and not far_given:
+            return framing
+        target = np.asarray(args.target if args.target is not None else centre, dtype=np.float64)
+        eye = framing.position - centre + target
+    else:
+        eye = np.asarray(args.eye, dtype=np.float64)
+        target = np.asarray(args.target if args.target is not None else centre, dtype=np.float64)
+    distance = float(np.linalg.norm(eye - centre))
+    znear = args.znear
+    if znear is None:
+        znear = max((distance - radius) * 0.5, (distance + radius) * 1e-4, 1e-6)
+    zfar = zfar_opt if far_given else max((distance + radius) * 2.0, znear * 10.0)
+    return Camera.look_at(eye, target, up, yfov=yfov, znear=znear, zfar=zfar)
+
+
+def _headlight(scene, camera):
+    import numpy as np
+
+    from .scene import PointLight
+
+    centre = scene.bounds().mean(axis=0)
+    eye = camera.position
+    d = float(np.linalg.norm(eye - centre))
+    if d == 0.0:
+        d = max(float(np.linalg.norm(np.ptp(scene.bounds(), axis=0))), 1.0)
+    right, up = camera.pose[:3, 0], camera.pose[:3, 1]
+    pos = eye + d * (HEADLIGHT_OFFSET[0] * right + HEADLIGHT_OFFSET[1] * up)
+    r2 = float(np.sum((pos - centre) ** 2))
+    return PointLight(pos, (r2, r2, r2))
+
+
+def _apply_lighting(args, scene, camera) -> None:
+    import numpy as np
+
+    from .scene import DirectionalLight, PointLight
+
+    if args.light:
+        scene.lights = [PointLight(vec, rgb) if kind == "point" else DirectionalLight(vec, rgb)
+                        for kind, vec, rgb in args.light]
+    elif not scene.lights:
+        scene.lights = [_headlight(scene, camera)]
+    if args.ambient is not None:
+        scene.ambient = np.asarray(args.ambient, dtype=np.float64)
+    elif not np.any(scene.ambient):
+        scene.ambient = np.ones(3)
+    if args.background is not None:
+        scene.background = np.asarray(args.background, dtype=np.float64)
+
+
+def _print_stats(stats: dict, extra: dict) -> None:
+    rows = list(extra.items())[:1] + [(k, v) for k, v in stats.items()] + list(extra.items())[1:]
+    for key, value in rows:
+        if isinstance(value, float):
+            print(f"{PROG}: stats: {key:<14} {value * 1e3:10.2f} ms", file=sys.stderr)
+        else:
+            print(f"{PROG}: stats: {key:<14} {value:>10}", file=sys.stderr)
+
+
+def _cmd_render(args) -> int:
+    import numpy as np
+
+    out = args.output
+    _check_output(out)
+    width, height = args.size
+    t0 = time.perf_counter()
+    scene = _load(args.scene)
+    t_load = time.perf_counter() - t0
+    camera = _camera(args, scene, width, height)
+    _apply_lighting(args, scene, camera)
+
+    from .render import render
+
+    kwargs = dict(width=width, height=height, shading=args.shading, ssaa=args.ssaa,
+                  visibility=args.visibility, cull=args.cull, threads=args.threads)
+    if args.texture_filter is not None:
+        kwargs["texture_filter"] = args.texture_filter
+    if args.anisotropy is not None:
+        kwargs["anisotropy"] = args.anisotropy
+    if args.tile_size is not None:
+        kwargs["tile_size"] = args.tile_size
+    t1 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            frame = render(scene, camera, **kwargs)
+        finally:
+            _print_warnings(caught)
+    t_render = time.perf_counter() - t1
+
+    from .image_output import write_color_image, write_depth_png, write_normal_png, write_npy
+
+    t2 = time.perf_counter()
+    written = []
+    try:
+        aov = _aov_paths(out)
+        if "depth" in args.aov:
+            write_depth_png(aov["depth"][0], frame.depth)
+            written.append(aov["depth"][0])
+            write_npy(aov["depth"][1], np.asarray(frame.depth, dtype=np.float32))
+            written.append(aov["depth"][1])
+        if "normal" in args.aov:
+            write_normal_png(aov["normal"][0], frame.normal)
+            written.append(aov["normal"][0])
+        if "id" in args.aov:
+            write_npy(aov["id"][0], np.asarray(frame.triangle_id, dtype=np.int32))
+            written.append(aov["id"][0])
+        write_color_image(out, frame.color, linear=args.linear)
+        written.append(out)
+    except BaseException:
+        for p in written:
+            try:
+                os.unlink(p)
+            except OSError:
+                pass
+        raise
+    t_write = time.perf_counter() - t2
+    if args.stats:
+        _print_stats(frame.stats, {"load": t_load, "render": t_render, "write": t_write,
+                                   "total": time.perf_counter() - t0})
+    return 0
+
+
+def _cmd_info(args) -> int:
+    from .scene_info import describe
+
+    scene = _load(args.scene)
+    print(describe(scene, args.scene))
+    sys.stdout.flush()
+    return 0
+
+
+def _error(message: str) -> int:
+    print(f"{PROG}: error: {' '.join(str(message).split())}", file=sys.stderr)
+    return 2
+
+
+def main(argv=None) -> int:
+    """Run the command line with `argv` (default sys.argv[1:]); returns the exit status."""
+    argv = sys.argv[1:] if argv is None else [os.fspath(a) if isinstance(a, os.PathLike) else str(a) for a in argv]
+    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(_glue_negative_values(argv))
+        except SystemExit as exc:  # --help, --version
+            return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+        if args.command == "render":
+            return _cmd_render(args)
+        return _cmd_info(args)
+    except KeyboardInterrupt:
+        return 130
+    except UsageError as exc:
+        return _error(str(exc))
+    except MemoryError:
+        return _error("out of memory")
+    except BrokenPipeError:
+        try:  # stdout closed early (e.g. `renderer info x | head -1`): quiet exit
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError, AttributeError):
+            pass
+        return 0
+    except (ValueError, FileNotFoundError, OSError, TypeError) as exc:
+        return _error(_one_line(exc))
+    except Exception as exc:  # a bug, not bad input: still one line unless asked for the traceback
+        if os.environ.get("RENDERER_DEBUG"):
+            raise
+        print(f"{PROG}: error: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              "(set RENDERER_DEBUG=1 for a traceback)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

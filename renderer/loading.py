@@ -1,0 +1,1054 @@
+"""Loading scenes from files: Wavefront OBJ (with MTL), glTF 2.0 (.gltf + .bin) and GLB, through trimesh.
+
+`load_scene(path)` reads the file with ``trimesh.load(..., force="scene", process=False,
+maintain_order=True)`` so that one code path handles every format, and turns every mesh of the
+trimesh scene graph into ``scene.add(Mesh(...), pose=T)`` with its node's world transform T.
+Nothing is merged, welded or reordered.
+
+Geometry
+    Vertex normals are passed on only when the file has them (trimesh leaves file normals in
+    ``mesh._cache.cache["vertex_normals"]``); otherwise ``normals=None`` and the renderer computes
+    them. UVs are passed on when present, in trimesh's convention ((0, 0) is the bottom-left of the
+    image; trimesh flips glTF's V on load). OBJ files with several ``usemtl`` groups give one Mesh
+    per material, in the order the materials first appear in the file; triangles keep the file's
+    order within a material.
+
+OBJ / MTL materials (Blinn-Phong, mapped one to one)
+    Ka -> ambient, Kd -> diffuse, Ks -> specular, Ns -> shininess, map_Kd -> diffuse_texture
+    (sRGB). The exact floats are read (trimesh rounds its own colours to 8 bits). Keys missing from
+    the MTL take `Material`'s defaults (ka 0.1, kd 0.8, ks 0.3, Ns 32), except that Kd defaults to 1
+    when map_Kd is given, so the texture shows as it is. Faces without a material (no MTL, no
+    ``usemtl``, or a name the MTL does not define) get ``DEFAULT_MATERIAL``'s values, with a
+    warning when a library or a material is missing. A texture that cannot be found or read gives
+    a `SceneLoadWarning` naming the MTL file and the material, and the flat Kd colour is used.
+    Several ``mtllib`` libraries are all read; texture paths are looked up beside the MTL file,
+    then beside the OBJ file. Texture options (``-s``, ``-o``, ``-bm`` ...) are ignored.
+
+glTF PBR materials -> Blinn-Phong (a documented approximation, not a PBR renderer)
+    base = baseColorFactor RGB (linear floats, default 1); m = metallicFactor (default 1);
+    r = roughnessFactor (default 1)::
+
+        diffuse   kd = base                  (the baseColorTexture, sRGB, multiplies kd)
+        specular  ks = 0.04 (1 - m) + base m (F0 of the metallic workflow: 4 % for dielectrics)
+        shininess p  = clamp(2 / alpha² - 2, 1, 1e4) with alpha = r²
+                       (the Blinn-Phong exponent whose lobe matches a Beckmann lobe of roughness
+                       alpha, Walter et al. 2007)
+        ambient   ka = 0.1 base
+
+    kd is not darkened by metalness, so that a textured metal keeps its texture (the renderer
+    has no reflections for a metal's colour to show in). The texture's sampler gives the wrap mode
+    (REPEAT -> "repeat", MIRRORED_REPEAT -> "mirror", CLAMP_TO_EDGE -> "clamp"; when wrapS and
+    wrapT differ, the one that is not clamp). Ignored: alpha (baseColorFactor[3], alphaMode),
+    emissive factor and texture, metallicRoughnessTexture, normal and occlusion textures,
+    texCoord sets other than 0, KHR_texture_transform.
+
+glTF cameras and lights
+    All perspective cameras are read from the file's JSON (trimesh exposes one camera only), each
+    placed by the world transform of every node that uses it, composed down the node hierarchy
+    (matrix or TRS) of the file's default scene; ``scene.cameras`` is ordered by camera index, then
+    by node order, so with one node per camera ``scene.cameras[i]`` is the file's camera i.
+    yfov and znear are taken as they are, a missing zfar is an infinite far plane, aspectRatio is
+    ignored (the render size decides). Orthographic cameras are skipped with a warning.
+    KHR_lights_punctual lights are read too: "point" -> PointLight at the node's origin,
+    "directional" -> DirectionalLight along the node's -Z, "spot" -> a PointLight (the cone is
+    ignored, with a warning); intensity = color * intensity (candela or lux taken as the renderer's
+    I, one to one), range ignored.
+
+The loaded Scene has ambient 0 and a black background: files carry no ambient intensity; the
+command line supplies one.
+
+Errors
+    `SceneFileNotFoundError` (a FileNotFoundError) for a missing scene file or a missing glTF buffer;
+    `SceneLoadError` (a ValueError) for an unsupported extension, an empty or malformed file, a
+    file without triangles, face indices out of range, NaN or Inf coordinates and invalid material
+    or camera values. Each message is one line and names the file. OBJ files are checked line by
+    line before trimesh sees them, because trimesh silently accepts some of these errors (index 0,
+    vertices with two coordinates, out-of-range texture or normal indices).
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import struct
+import warnings
+from urllib.parse import unquote
+
+import numpy as np
+
+from .camera import Camera
+from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
+from .texture import Texture
+
+SUPPORTED_EXTENSIONS = (".obj", ".gltf", ".glb")
+
+#: Values for faces that have no material.
+DEFAULT_MATERIAL = dict(ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
+                        shininess=32.0)
+
+_GL_WRAP = {10497: "repeat", 33648: "mirror", 33071: "clamp"}
+
+
+class SceneLoadError(ValueError):
+    """A scene file that cannot be used: unsupported, empty, malformed or with invalid data."""
+
+
+class SceneFileNotFoundError(FileNotFoundError):
+    """A scene file, or a file it needs (a glTF buffer), does not exist."""
+
+    def __str__(self):  # plain one-line message, not FileNotFoundError's "[Errno ...]" form
+        return str(self.args[0]) if self.args else ""
+
+
+class SceneLoadWarning(UserWarning):
+    """Something in a scene file was skipped (a missing texture, an unsupported camera ...)."""
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, SceneLoadWarning, stacklevel=3)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return text if text else type(exc).__name__
+
+
+# --------------------------------------------------------------------------------------------
+# entry points
+
+
+def load_scene(path, *, default_material: Material | None = None, lights: bool = True) -> Scene:
+    """Load an OBJ (with MTL), glTF or GLB file into a `Scene`: meshes with their node transforms,
+    materials, textures, and (glTF) cameras and KHR_lights_punctual lights.
+
+    `default_material` replaces `DEFAULT_MATERIAL` for faces without a material; `lights=False`
+    skips the file's lights. Raises `SceneFileNotFoundError` or `SceneLoadError` (see the module
+    docstring); issues `SceneLoadWarning` for missing textures and other skipped content.
+    """
+    try:
+        path = os.fspath(path)
+    except TypeError:
+        raise TypeError(f"scene path must be a str or os.PathLike, got {type(path).__name__}") from None
+    if os.path.isdir(path):
+        raise SceneLoadError(f"{path}: is a folder, not a scene file")
+    if not os.path.isfile(path):
+        raise SceneFileNotFoundError(f"scene file not found: {path}")
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in SUPPORTED_EXTENSIONS:
+        raise SceneLoadError(f"{path}: unsupported file type {ext or '(no extension)'!r}; "
+                             f"supported: {', '.join(SUPPORTED_EXTENSIONS)}")
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+    except OSError as exc:
+        raise SceneLoadError(f"{path}: cannot read: {exc.strerror or _one_line(exc)}") from None
+    if not data.strip():
+        raise SceneLoadError(f"{path}: file is empty")
+    if ext == ".obj":
+        return _load_obj(path, data, default_material)
+    return _load_gltf(path, data, default_material, lights, ext == ".glb")
+
+
+def scene_from_trimesh(obj, *, source: str | None = None,
+                       default_material: Material | None = None) -> Scene:
+    """Build a Scene from a trimesh.Trimesh or trimesh.Scene (meshes with their node transforms,
+    materials as in `load_scene`, and the trimesh scene's camera if it has one). `source` names
+    the object in error messages."""
+    import trimesh
+
+    label = source or "trimesh object"
+    if isinstance(obj, trimesh.Trimesh):
+        tscene = trimesh.Scene()
+        tscene.add_geometry(obj, geom_name=obj.metadata.get("name") or "mesh")
+        obj_scene = tscene
+    elif isinstance(obj, trimesh.Scene):
+        obj_scene = obj
+    else:
+        raise TypeError(f"scene_from_trimesh needs a trimesh.Trimesh or trimesh.Scene, "
+                        f"got {type(obj).__name__}")
+    converter = _Converter(label, default_material)
+    scene = converter.build(obj_scene, obj_scene.graph.nodes_geometry)
+    if isinstance(obj, trimesh.Scene) and getattr(obj, "has_camera", False):
+        try:
+            cam = obj.camera
+            yfov = math.radians(float(cam.fov[1]))
+            zfar = cam.z_far if cam.z_far and math.isfinite(cam.z_far) else None
+            scene.cameras.append(Camera(np.asarray(obj.camera_transform, dtype=np.float64), yfov,
+                                        float(cam.z_near), zfar, name=str(cam.name or "camera")))
+        except (ValueError, TypeError, AttributeError) as exc:
+            _warn(f"{label}: camera skipped: {_one_line(exc)}")
+    return scene
+
+
+# --------------------------------------------------------------------------------------------
+# turning a trimesh scene into ours
+
+
+class _Converter:
+    """Shared by every format: trimesh geometry + material objects -> Mesh / Material."""
+
+    def __init__(self, label: str, default_material: Material | None, material_hook=None):
+        self.label = label
+        self.default = default_material
+        self.material_hook = material_hook  # callable(trimesh material, geometry name) -> Material | None
+        self._materials: dict = {}
+        self._textures: dict = {}
+        self._keep: list = []
+
+    # textures -------------------------------------------------------------------------------
+
+    def texture_from_path(self, file_path: str, wrap: str = "repeat") -> Texture:
+        key = (os.path.abspath(file_path), wrap)
+        tex = self._textures.get(key)
+        if tex is None:
+            tex = Texture(file_path, colorspace="srgb", wrap=wrap)
+            self._textures[key] = tex
+        return tex
+
+    def texture_from_image(self, image, wrap: str = "repeat") -> Texture:
+        key = (id(image), wrap)
+        tex = self._textures.get(key)
+        if tex is None:
+            if getattr(image, "mode", "").startswith("I;16"):
+                image = np.asarray(image).astype(np.uint16)
+            tex = Texture(image, colorspace="srgb", wrap=wrap)
+            self._textures[key] = tex
+            self._keep.append(image)  # keeps id(image) unique while this converter lives
+        return tex
+
+    # materials ------------------------------------------------------------------------------
+
+    def default_material(self) -> Material:
+        if self.default is not None:
+            return self.default
+        mat = self._materials.get("__default__")
+        if mat is None:
+            mat = Material(name="default", **DEFAULT_MATERIAL)
+            self._materials["__default__"] = mat
+        return mat
+
+    def material(self, tmat, gname: str) -> Material:
+        if tmat is None:
+            return self.default_material()
+        key = id(tmat)
+        if key in self._materials:
+            return self._materials[key][0]
+        mat = None
+        if self.material_hook is not None:
+            mat = self.material_hook(tmat, gname)
+        if mat is None:
+            mat = self._generic_material(tmat)
+        self._materials[key] = (mat, tmat)
+        return mat
+
+    def _generic_material(self, tmat) -> Material:
+        """A trimesh material without file context (scene_from_trimesh)."""
+        from trimesh.visual.material import PBRMaterial, SimpleMaterial
+
+        name = str(getattr(tmat, "name", None) or "material")
+        try:
+            if isinstance(tmat, PBRMaterial):
+                factor = tmat.baseColorFactor
+                base = (np.asarray(factor[:3], dtype=np.float64) / 255.0) if factor is not None else np.ones(3)
+                tex = None
+                if tmat.baseColorTexture is not None:
+                    tex = self.texture_from_image(tmat.baseColorTexture)
+                return pbr_to_blinn_phong(base, tmat.metallicFactor, tmat.roughnessFactor, tex, name)
+            if isinstance(tmat, SimpleMaterial):
+                values = _simple_material_values(tmat)
+                tex = None
+                if getattr(tmat, "image", None) is not None:
+                    tex = self.texture_from_image(tmat.image)
+                    values.setdefault("diffuse", (1.0, 1.0, 1.0))
+                return Material(**{**DEFAULT_MATERIAL, **values}, diffuse_texture=tex, name=name)
+        except ValueError as exc:
+            raise SceneLoadError(f"{self.label}: material {name!r}: {_one_line(exc)}") from None
+        return self.default_material()
+
+    # geometry -------------------------------------------------------------------------------
+
+    def build(self, tscene, nodes) -> Scene:
+        import trimesh
+
+        scene = Scene()
+        meshes: dict = {}
+        skipped = 0
+        for node in nodes:
+            transform, gname = tscene.graph[node]
+            geom = tscene.geometry[gname]
+            if not isinstance(geom, trimesh.Trimesh):
+                skipped += 1
+                continue
+            if len(geom.faces) == 0:
+                continue
+            mesh = meshes.get(gname)
+            if mesh is None:
+                mesh = self.mesh(geom, gname)
+                meshes[gname] = mesh
+            try:
+                scene.add(mesh, pose=np.asarray(transform, dtype=np.float64))
+            except ValueError as exc:
+                raise SceneLoadError(f"{self.label}: node {node!r}: {_one_line(exc)}") from None
+        if scene.triangle_count == 0:
+            what = f" ({skipped} point or line geometries only)" if skipped else ""
+            raise SceneLoadError(f"{self.label}: no triangles found{what}")
+        if skipped:
+            _warn(f"{self.label}: {skipped} point or line geometries skipped (triangles only)")
+        return scene
+
+    def mesh(self, geom, gname: str) -> Mesh:
+        cache = geom._cache.cache
+        vertices = np.asarray(geom.vertices, dtype=np.float64)
+        normals = None
+        if "vertex_normals" in cache:
+            n = np.asarray(cache["vertex_normals"], dtype=np.float64)
+            if n.shape == vertices.shape:
+                normals = n
+        visual = getattr(geom, "visual", None)
+        uvs = None
+        tmat = None
+        if visual is not None and getattr(visual, "kind", None) == "texture":
+            uv = getattr(visual, "uv", None)
+            if uv is not None and len(uv) == len(vertices) and np.ndim(uv) == 2 and np.shape(uv)[1] >= 2:
+                uvs = np.asarray(uv, dtype=np.float64)[:, :2]
+            tmat = getattr(visual, "material", None)
+        material = self.material(tmat, gname)
+        if uvs is None and material.diffuse_texture is not None:
+            _warn(f"{self.label}: mesh {gname!r} has a textured material {material.name!r} "
+                  "but no texture coordinates; the flat colour is used")
+        try:
+            return Mesh(vertices, np.asarray(geom.faces), normals=normals, uvs=uvs,
+                        material=material, name=str(gname))
+        except ValueError as exc:
+            raise SceneLoadError(f"{self.label}: mesh {gname!r}: {_one_line(exc)}") from None
+
+
+def pbr_to_blinn_phong(base, metallic=None, roughness=None, texture: Texture | None = None,
+                       name: str = "") -> Material:
+    """The glTF metallic-roughness -> Blinn-Phong mapping of the module docstring."""
+    base = np.asarray(base, dtype=np.float64).reshape(-1)[:3]
+    m = 1.0 if metallic is None else float(metallic)
+    r = 1.0 if roughness is None else float(roughness)
+    if not (math.isfinite(m) and math.isfinite(r)):
+        raise ValueError("metallicFactor and roughnessFactor must be finite")
+    m = min(max(m, 0.0), 1.0)
+    r = min(max(r, 0.0), 1.0)
+    specular = 0.04 * (1.0 - m) + base * m
+    alpha = r * r
+    shininess = 1e4 if alpha == 0.0 else 2.0 / (alpha * alpha) - 2.0
+    shininess = min(max(shininess, 1.0), 1e4)
+    return Material(ambient=0.1 * base, diffuse=base, specular=specular, shininess=shininess,
+                    diffuse_texture=texture, name=name)
+
+
+def _simple_material_values(tmat) -> dict:
+    """Exact Ka/Kd/Ks/Ns from a trimesh SimpleMaterial's kwargs (only the keys present)."""
+    kw = getattr(tmat, "kwargs", None) or {}
+    out = {}
+    for key, name in (("ka", "ambient"), ("kd", "diffuse"), ("ks", "specular")):
+        if key in kw and kw[key] is not None:
+            value = np.asarray(kw[key], dtype=np.float64).reshape(-1)
+            if value.size == 1:
+                value = np.repeat(value, 3)
+            elif value.size > 3:  # "Kd r g b" with extra values
+                value = value[:3]
+            out[name] = value
+    if "ns" in kw and kw["ns"] is not None:
+        out["shininess"] = float(np.asarray(kw["ns"], dtype=np.float64).reshape(-1)[0])
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# OBJ
+
+
+class _ObjInfo:
+    def __init__(self):
+        self.vertices = 0
+        self.texcoords = 0
+        self.normals = 0
+        self.triangles = 0
+        self.mtllibs: list[str] = []  # the text after each `mtllib`
+        self.usemtl: list[str] = []  # first-use order
+
+
+def _scan_obj(lines: list, path: str) -> _ObjInfo:
+    """Check an OBJ's statements (`lines` already stripped); raise SceneLoadError at the first error
+    with its line number. A vectorised pass handles regular files; anything irregular (or wrong)
+    goes through the line-by-line pass, which finds and names the error."""
+    info = _scan_obj_fast(lines)
+    if info is None:
+        info = _scan_obj_slow(lines, path)
+    return info
+
+
+def _obj_keyword_lines(lines: list) -> tuple:
+    v = [ln[2:] for ln in lines if ln[:2] == "v "]
+    vt = [ln[3:] for ln in lines if ln[:3] == "vt "]
+    vn = [ln[3:] for ln in lines if ln[:3] == "vn "]
+    f = [ln[2:] for ln in lines if ln[:2] == "f "]
+    return v, vt, vn, f
+
+
+def _scan_obj_fast(lines: list) -> _ObjInfo | None:
+    """The regular case in numpy: None when anything needs the careful pass."""
+    v, vt, vn, f = _obj_keyword_lines(lines)
+    info = _ObjInfo()
+
+    def numbers(rows, need):
+        if not rows:
+            return 0
+        counts = np.fromiter(map(len, map(str.split, rows)), dtype=np.int64, count=len(rows))
+        if counts.min() < need:
+            return None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                vals = np.fromstring(" ".join(rows), sep=" ", dtype=np.float64)
+            except ValueError:
+                return None
+        if vals.size != counts.sum():
+            return None
+        if counts.min() == counts.max():
+            used = vals.reshape(len(rows), -1)[:, :need]
+        else:
+            starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+            used = vals[starts[:, None] + np.arange(need)[None, :]]
+        if not np.all(np.isfinite(used)):
+            return None
+        return len(rows)
+
+    nv, nvt, nvn = numbers(v, 3), numbers(vt, 1), numbers(vn, 3)
+    if nv is None or nvt is None or nvn is None:
+        return None
+    if f:
+        corners = np.fromiter(map(len, map(str.split, f)), dtype=np.int64, count=len(f))
+        if corners.min() < 3:
+            return None
+        first = f[0].split()[0]
+        fields = first.count("/") + 1
+        double = "//" in first
+        if fields > 3:
+            return None
+        joined = " ".join(f)
+        total = int(corners.sum())
+        # every corner has the first corner's layout (a/b/c, a//c, a/b or a): checked on the totals
+        if joined.count("/") != total * (fields - 1) or (joined.count("//") != (total if double else 0)):
+            return None
+        joined = joined.replace("//", " ") if double else joined.replace("/", " ")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                idx = np.fromstring(joined, sep=" ", dtype=np.int64)
+            except ValueError:
+                return None
+        width = fields - 1 if double else fields
+        if idx.size != total * width:
+            return None
+        idx = idx.reshape(total, width)
+        if idx.size and idx.min() <= 0:
+            return None  # negative (relative) or zero indices: the careful pass
+        limits = [nv] + ([nvn] if double else [nvt, nvn][: width - 1])
+        for col, limit in enumerate(limits):
+            if idx[:, col].max() > limit:
+                return None
+        info.triangles = int((corners - 2).sum())
+    info.vertices, info.texcoords, info.normals = nv, nvt, nvn
+    seen = set()
+    for ln in lines:
+        if ln[:7] == "mtllib ":
+            info.mtllibs.append(ln[7:].strip())
+        elif ln[:7] == "usemtl ":
+            name = ln[7:].strip()
+            if name not in seen:
+                seen.add(name)
+                info.usemtl.append(name)
+    return info
+
+
+def _scan_obj_slow(lines: list, path: str) -> _ObjInfo:
+    info = _ObjInfo()
+    nv = nvt = nvn = 0
+    # positive indices may refer forward; check them against the final counts
+    max_v = (0, 0)
+    max_vt = (0, 0)
+    max_vn = (0, 0)
+    seen_mtl = set()
+
+    def fail(lineno, msg):
+        raise SceneLoadError(f"{path}: line {lineno}: {msg}")
+
+    for lineno, line in enumerate(lines, 1):
+        if not line or line[0] == "#":
+            continue
+        parts = line.split()
+        if not parts:
+            continue
+        key = parts[0]
+        if key == "v":
+            if len(parts) < 4:
+                fail(lineno, f"vertex with {len(parts) - 1} coordinates (need x y z)")
+            try:
+                x, y, z = float(parts[1]), float(parts[2]), float(parts[3])
+            except ValueError:
+                fail(lineno, f"vertex coordinate is not a number: {' '.join(parts[1:4])!r}")
+            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+                fail(lineno, f"vertex {nv + 1} has a NaN or Inf coordinate")
+            nv += 1
+        elif key == "vt":
+            if len(parts) < 2:
+                fail(lineno, "texture coordinate without values")
+            try:
+                vals = [float(p) for p in parts[1:3]]
+            except ValueError:
+                fail(lineno, f"texture coordinate is not a number: {' '.join(parts[1:3])!r}")
+            if not all(math.isfinite(t) for t in vals):
+                fail(lineno, "texture coordinate is NaN or Inf")
+            nvt += 1
+        elif key == "vn":
+            if len(parts) < 4:
+                fail(lineno, f"normal with {len(parts) - 1} components (need x y z)")
+            try:
+                [float(p) for p in parts[1:4]]
+            except ValueError:
+                fail(lineno, f"normal component is not a number: {' '.join(parts[1:4])!r}")
+            nvn += 1
+        elif key == "f":
+            corners = len(parts) - 1
+            if corners < 3:
+                fail(lineno, f"face with {corners} vertices (need at least 3)")
+            for ref in parts[1:]:
+                fields = ref.split("/")
+                if len(fields) > 3 or fields[0] == "":
+                    fail(lineno, f"malformed face vertex {ref!r}")
+                for slot, field in enumerate(fields):
+                    if field == "":
+                        if slot == 1:
+                            continue
+                        fail(lineno, f"malformed face vertex {ref!r}")
+                    try:
+                        idx = int(field)
+                    except ValueError:
+                        fail(lineno, f"face index is not an integer: {ref!r}")
+                    what, count = (("vertex", nv), ("texture coordinate", nvt), ("normal", nvn))[slot]
+                    if idx == 0:
+                        fail(lineno, f"{what} index 0 is invalid (OBJ indices start at 1)")
+                    if idx < 0:
+                        if -idx > count:
+                            fail(lineno, f"relative {what} index {idx} is out of range "
+                                         f"({count} defined before this line)")
+                    elif slot == 0 and idx > max_v[0]:
+                        max_v = (idx, lineno)
+                    elif slot == 1 and idx > max_vt[0]:
+                        max_vt = (idx, lineno)
+                    elif slot == 2 and idx > max_vn[0]:
+                        max_vn = (idx, lineno)
+            info.triangles += corners - 2
+        elif key == "mtllib" and len(parts) > 1:
+            info.mtllibs.append(line.split(None, 1)[1].strip())
+        elif key == "usemtl" and len(parts) > 1:
+            name = line.split(None, 1)[1].strip()
+            if name not in seen_mtl:
+                seen_mtl.add(name)
+                info.usemtl.append(name)
+    for (idx, lineno), what, count in ((max_v, "vertex", nv), (max_vt, "texture coordinate", nvt),
+                                       (max_vn, "normal", nvn)):
+        if idx > count:
+            fail(lineno, f"{what} index {idx} is out of range (the file has {_count(count, what)})")
+    info.vertices, info.texcoords, info.normals = nv, nvt, nvn
+    return info
+
+
+def _count(n: int, what: str) -> str:
+    plural = {"vertex": "vertices"}.get(what, what + "s")
+    return f"{n} {what if n == 1 else plural}"
+
+
+class _MtlDef:
+    """One `newmtl` block of an MTL file, read by us (trimesh rounds colours to 8 bits and drops
+    every material of a library when one colour has a single value)."""
+
+    def __init__(self, name, mtl_path, lineno):
+        self.name = name
+        self.mtl_path = mtl_path
+        self.lineno = lineno
+        self.values: dict = {}  # Material keyword -> value, only the keys the file gives
+        self.map_kd: str | None = None
+
+
+_MTL_COLOURS = {"ka": "ambient", "kd": "diffuse", "ks": "specular"}
+
+
+def _scan_mtl(mtl_path: str, text: str) -> dict:
+    """name -> _MtlDef: Ka/Kd/Ks (one or three numbers), Ns and the map_Kd reference as written.
+    Non-numeric values raise SceneLoadError with the MTL file and line."""
+    defs = {}
+    current = None
+    for lineno, line in enumerate(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"), 1):
+        parts = line.split()
+        if len(parts) < 2 or parts[0].startswith("#"):
+            continue
+        key = parts[0].lower()
+        if key == "newmtl":
+            current = _MtlDef(" ".join(parts[1:]), mtl_path, lineno)
+            defs[current.name] = current
+        elif current is None:
+            continue
+        elif key == "map_kd":
+            current.map_kd = line.split(None, 1)[1].strip()
+        elif key in _MTL_COLOURS:
+            if parts[1].lower() in ("spectral", "xyz"):
+                _warn(f"{mtl_path}: line {lineno}: material {current.name!r}: {parts[0]} "
+                      f"{parts[1]} is not supported; the default is used")
+                continue
+            try:
+                rgb = [float(x) for x in parts[1:4]]
+            except ValueError:
+                raise SceneLoadError(f"{mtl_path}: line {lineno}: material {current.name!r}: "
+                                     f"{parts[0]} must be numbers, got {' '.join(parts[1:])!r}") from None
+            if len(rgb) == 2:
+                raise SceneLoadError(f"{mtl_path}: line {lineno}: material {current.name!r}: "
+                                     f"{parts[0]} needs one or three numbers")
+            current.values[_MTL_COLOURS[key]] = rgb * 3 if len(rgb) == 1 else rgb
+        elif key == "ns":
+            try:
+                current.values["shininess"] = float(parts[1])
+            except ValueError:
+                raise SceneLoadError(f"{mtl_path}: line {lineno}: material {current.name!r}: "
+                                     f"Ns must be a number, got {parts[1]!r}") from None
+    return defs
+
+
+def _decode_text(data: bytes) -> str:
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")
+
+
+def _load_obj(path: str, data: bytes, default_material: Material | None) -> Scene:
+    import trimesh
+    from trimesh.resolvers import FilePathResolver
+
+    if b"\x00" in data:
+        raise SceneLoadError(f"{path}: binary data, not a text OBJ file")
+    text = _decode_text(data)
+    # the same normalisation trimesh applies, plus stripped lines and tabs -> spaces (trimesh
+    # looks for "\nv "), so that trimesh reads exactly the statements checked here
+    text = text.replace("\r\n", "\n").replace("\r", "\n").replace("\\\n", "").replace("\t", " ")
+    lines = [ln.strip() for ln in text.split("\n")]
+    info = _scan_obj(lines, path)
+    if info.triangles == 0:
+        raise SceneLoadError(f"{path}: no triangles found (no 'f' faces)")
+
+    folder = os.path.dirname(os.path.abspath(path))
+    # Read every material library ourselves: trimesh reads only the first `mtllib` line.
+    mtl_defs: dict = {}
+    libraries_read = 0
+    libraries = []
+    for rest in info.mtllibs:  # "a.mtl b.mtl", or one name with spaces
+        whole = os.path.isfile(os.path.join(folder, unquote(rest)))
+        libraries.extend([rest] if whole else rest.split())
+    for lib in libraries:
+        lib_path = os.path.join(folder, unquote(lib))
+        if not os.path.isfile(lib_path):
+            _warn(f"{path}: material library {lib!r} not found; its materials use the default material")
+            continue
+        try:
+            with open(lib_path, "rb") as fh:
+                mtl_text = _decode_text(fh.read())
+        except OSError as exc:
+            _warn(f"{path}: cannot read material library {lib!r}: {exc.strerror}; using the default material")
+            continue
+        mtl_defs.update(_scan_mtl(lib_path, mtl_text))
+        libraries_read += 1
+    undefined = [name for name in info.usemtl if name not in mtl_defs]
+    if undefined and libraries_read:
+        _warn(f"{path}: material(s) {', '.join(map(repr, undefined))} not defined in "
+              f"{', '.join(libraries)}; the default material is used")
+    elif undefined and not info.mtllibs:
+        _warn(f"{path}: 'usemtl' without a material library ('mtllib'); the default material is used")
+
+    combined_name = "__renderer_combined__.mtl"
+
+    # trimesh only needs the names, to group faces by material; the values are ours
+    combined = "\n".join(f"newmtl {name}" for name in mtl_defs).encode("utf-8")
+
+    class _Resolver(FilePathResolver):
+        def get(self, name):
+            if name.strip() == combined_name:
+                return combined
+            return super().get(name)
+
+    # point trimesh at one combined library, on the first line: trimesh takes the first
+    # "mtllib" anywhere in the text (even in a comment) and reads only that one
+    for i, line in enumerate(lines if info.mtllibs else ()):
+        if line[:7] == "mtllib ":
+            lines[i] = "# (material library)"
+    text = "\n".join(lines)
+    if mtl_defs:
+        text = f"mtllib {combined_name}\n" + text
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            tscene = trimesh.load(io.StringIO(text), file_type="obj",
+                                  resolver=_Resolver(path, allow_anywhere=True),
+                                  force="scene", process=False, maintain_order=True)
+    except (SceneLoadError, SceneFileNotFoundError):
+        raise
+    except Exception as exc:  # trimesh raises many types on malformed data
+        raise SceneLoadError(f"{path}: malformed OBJ: {_one_line(exc)}") from None
+
+    def obj_material(tmat, gname):
+        from trimesh.visual.material import SimpleMaterial
+
+        d = mtl_defs.get(str(tmat.name)) if isinstance(tmat, SimpleMaterial) else None
+        if d is None:  # trimesh's placeholder for faces with UVs but no material
+            return converter.default_material()
+        name = d.name
+        values = dict(d.values)
+        tex = _obj_texture(converter, d, folder) if d.map_kd else None
+        if d.map_kd:
+            values.setdefault("diffuse", (1.0, 1.0, 1.0))
+        try:
+            return Material(**{**DEFAULT_MATERIAL, **values}, diffuse_texture=tex, name=name)
+        except ValueError as exc:
+            raise SceneLoadError(f"{d.mtl_path}: material {name!r}: {_one_line(exc)}") from None
+
+    converter = _Converter(path, default_material, obj_material)
+    # trimesh builds the material groups in reverse order of first use; restore the file's order
+    nodes = list(tscene.graph.nodes_geometry)[::-1]
+    scene = converter.build(tscene, nodes)
+    if scene.triangle_count != info.triangles:
+        _warn(f"{path}: the file has {info.triangles} triangles but {scene.triangle_count} were read")
+    return scene
+
+
+def _obj_texture(converter: _Converter, d: _MtlDef, obj_folder: str) -> Texture | None:
+    """The map_Kd texture of material `d`, or None with a warning naming the MTL and the material."""
+    ref = d.map_kd
+    tokens = ref.split()
+    candidates = [ref]
+    if tokens and tokens[-1] != ref:
+        candidates.append(tokens[-1])  # after options such as "-s 1 1 1"
+    mtl_folder = os.path.dirname(d.mtl_path)
+    for cand in candidates:
+        cand = unquote(cand).replace("\\", "/")
+        for folder in (mtl_folder, obj_folder):
+            file_path = os.path.join(folder, cand)
+            if os.path.isfile(file_path):
+                try:
+                    return converter.texture_from_path(file_path)
+                except (ValueError, OSError) as exc:
+                    _warn(f"{d.mtl_path}: material {d.name!r}: cannot read texture {ref!r} "
+                          f"({_one_line(exc)}); using the flat diffuse colour")
+                    return None
+    _warn(f"{d.mtl_path}: material {d.name!r}: texture {ref!r} not found; using the flat diffuse colour")
+    return None
+
+
+# --------------------------------------------------------------------------------------------
+# glTF / GLB
+
+
+def _parse_glb(path: str, data: bytes) -> dict:
+    if len(data) < 20 or data[:4] != b"glTF":
+        raise SceneLoadError(f"{path}: not a GLB file (bad header)")
+    version, length = struct.unpack_from("<II", data, 4)
+    if version != 2:
+        raise SceneLoadError(f"{path}: glTF version {version} is not supported (only 2.0)")
+    if length > len(data):
+        raise SceneLoadError(f"{path}: truncated GLB file ({len(data)} of {length} bytes)")
+    chunk_len, chunk_type = struct.unpack_from("<II", data, 12)
+    if chunk_type != 0x4E4F534A:
+        raise SceneLoadError(f"{path}: malformed GLB: the first chunk is not JSON")
+    if 20 + chunk_len > len(data):
+        raise SceneLoadError(f"{path}: truncated GLB file (JSON chunk)")
+    return _parse_json(path, data[20:20 + chunk_len])
+
+
+def _parse_json(path: str, raw: bytes) -> dict:
+    try:
+        header = json.loads(raw.decode("utf-8-sig"))
+    except UnicodeDecodeError:
+        raise SceneLoadError(f"{path}: malformed glTF: JSON is not UTF-8 text") from None
+    except json.JSONDecodeError as exc:
+        raise SceneLoadError(f"{path}: malformed glTF JSON: {exc.msg} at line {exc.lineno} "
+                             f"column {exc.colno}") from None
+    except RecursionError:
+        raise SceneLoadError(f"{path}: malformed glTF JSON: nested too deeply") from None
+    if not isinstance(header, dict):
+        raise SceneLoadError(f"{path}: malformed glTF: the JSON is not an object")
+    asset = header.get("asset")
+    if not isinstance(asset, dict) or "version" not in asset:
+        raise SceneLoadError(f"{path}: malformed glTF: no 'asset' with a 'version'")
+    if not str(asset["version"]).startswith("2"):
+        raise SceneLoadError(f"{path}: glTF version {asset['version']} is not supported (only 2.0)")
+    for key in ("nodes", "meshes", "accessors", "bufferViews", "buffers", "materials", "cameras",
+                "scenes", "images", "textures", "samplers"):
+        if key in header and not isinstance(header[key], list):
+            raise SceneLoadError(f"{path}: malformed glTF: {key!r} is not a list")
+    return header
+
+
+def _node_matrix(node: dict) -> np.ndarray:
+    """A glTF node's local 4x4 matrix (column-major `matrix`, or T * R * S)."""
+    if "matrix" in node:
+        m = np.asarray(node["matrix"], dtype=np.float64)
+        if m.shape != (16,):
+            raise ValueError("'matrix' must hold 16 numbers")
+        return m.reshape(4, 4).T
+    t = np.asarray(node.get("translation", (0.0, 0.0, 0.0)), dtype=np.float64)
+    q = np.asarray(node.get("rotation", (0.0, 0.0, 0.0, 1.0)), dtype=np.float64)
+    s = np.asarray(node.get("scale", (1.0, 1.0, 1.0)), dtype=np.float64)
+    if t.shape != (3,) or q.shape != (4,) or s.shape != (3,):
+        raise ValueError("translation, rotation and scale must hold 3, 4 and 3 numbers")
+    norm = np.linalg.norm(q)
+    if not np.isfinite(norm) or norm == 0:
+        raise ValueError("rotation must be a non-zero finite quaternion")
+    x, y, z, w = q / norm
+    rot = np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+    out = np.eye(4)
+    out[:3, :3] = rot * s[None, :]
+    out[:3, 3] = t
+    return out
+
+
+def _world_transforms(path: str, header: dict) -> list[tuple[int, np.ndarray]]:
+    """(node index, world matrix) for every node of the default scene, depth first in file order."""
+    nodes = header.get("nodes", [])
+    scenes = header.get("scenes")
+    if scenes:
+        index = header.get("scene", 0)
+        if not isinstance(index, int) or not 0 <= index < len(scenes):
+            raise SceneLoadError(f"{path}: malformed glTF: default scene {index!r} does not exist")
+        roots = scenes[index].get("nodes", []) if isinstance(scenes[index], dict) else []
+    else:
+        children = {c for n in nodes if isinstance(n, dict) for c in n.get("children", [])}
+        roots = [i for i in range(len(nodes)) if i not in children]
+    out = []
+    visiting = set()
+
+    def visit(i, parent):
+        if not isinstance(i, int) or not 0 <= i < len(nodes) or not isinstance(nodes[i], dict):
+            raise SceneLoadError(f"{path}: malformed glTF: node {i!r} does not exist")
+        if i in visiting:
+            raise SceneLoadError(f"{path}: malformed glTF: the node hierarchy has a cycle at node {i}")
+        try:
+            world = parent @ _node_matrix(nodes[i])
+        except (ValueError, TypeError) as exc:
+            raise SceneLoadError(f"{path}: node {i}: {_one_line(exc)}") from None
+        out.append((i, world))
+        visiting.add(i)
+        for c in nodes[i].get("children", []):
+            visit(c, world)
+        visiting.discard(i)
+
+    if not isinstance(roots, list):
+        raise SceneLoadError(f"{path}: malformed glTF: scene nodes is not a list")
+    for r in roots:
+        visit(r, np.eye(4))
+    return out
+
+
+def _gltf_cameras_and_lights(path: str, header: dict, want_lights: bool):
+    cameras = header.get("cameras", [])
+    ext = header.get("extensions", {}) if isinstance(header.get("extensions"), dict) else {}
+    light_defs = (ext.get("KHR_lights_punctual") or {}).get("lights", []) if want_lights else []
+    placed_cameras = []
+    lights = []
+    warned_spot = False
+    for order, (i, world) in enumerate(_world_transforms(path, header)):
+        node = header["nodes"][i]
+        if "camera" in node:
+            ci = node["camera"]
+            if not isinstance(ci, int) or not 0 <= ci < len(cameras) or not isinstance(cameras[ci], dict):
+                raise SceneLoadError(f"{path}: node {i}: camera {ci!r} does not exist")
+            cam = cameras[ci]
+            name = str(cam.get("name") or node.get("name") or f"camera {ci}")
+            if cam.get("type") != "perspective":
+                _warn(f"{path}: camera {ci} ({name}) is {cam.get('type')!r}; only perspective "
+                      "cameras are supported, skipped")
+            else:
+                p = cam.get("perspective")
+                try:
+                    if not isinstance(p, dict):
+                        raise ValueError("no 'perspective' object")
+                    zfar = p.get("zfar")
+                    camera = Camera(world, yfov=float(p["yfov"]), znear=float(p["znear"]),
+                                    zfar=None if zfar is None else float(zfar), name=name)
+                except KeyError as exc:
+                    raise SceneLoadError(f"{path}: camera {ci}: missing {exc.args[0]!r}") from None
+                except (ValueError, TypeError) as exc:
+                    raise SceneLoadError(f"{path}: camera {ci}: {_one_line(exc)}") from None
+                placed_cameras.append((ci, order, camera))
+        node_ext = node.get("extensions", {})
+        if want_lights and isinstance(node_ext, dict) and "KHR_lights_punctual" in node_ext:
+            li = (node_ext["KHR_lights_punctual"] or {}).get("light")
+            if not isinstance(li, int) or not 0 <= li < len(light_defs):
+                raise SceneLoadError(f"{path}: node {i}: light {li!r} does not exist")
+            light = light_defs[li]
+            try:
+                color = np.asarray(light.get("color", (1.0, 1.0, 1.0)), dtype=np.float64)
+                intensity = color * float(light.get("intensity", 1.0))
+                kind = light.get("type")
+                if kind == "directional":
+                    direction = world[:3, :3] @ np.array([0.0, 0.0, -1.0])
+                    lights.append(DirectionalLight(direction, intensity))
+                elif kind in ("point", "spot"):
+                    if kind == "spot" and not warned_spot:
+                        _warn(f"{path}: spot lights are read as point lights (the cone is ignored)")
+                        warned_spot = True
+                    lights.append(PointLight(world[:3, 3], intensity))
+                else:
+                    _warn(f"{path}: light {li} has unknown type {kind!r}, skipped")
+            except (ValueError, TypeError, AttributeError) as exc:
+                raise SceneLoadError(f"{path}: light {li}: {_one_line(exc)}") from None
+    placed_cameras.sort(key=lambda t: (t[0], t[1]))
+    return [c for _, _, c in placed_cameras], lights
+
+
+def _gltf_primitive_materials(header: dict) -> dict:
+    """trimesh geometry name -> glTF material index, reproducing trimesh's naming of primitives."""
+    from trimesh.util import unique_name
+
+    names: dict = {}
+    counts: dict = {}
+    for m in header.get("meshes", []):
+        if not isinstance(m, dict):
+            continue
+        for p in m.get("primitives", []):
+            name = unique_name(m.get("name", "GLTF"), names, counts=counts)
+            names[name] = p.get("material") if isinstance(p, dict) else None
+    return names
+
+
+def _load_gltf(path: str, data: bytes, default_material: Material | None, want_lights: bool,
+               glb_name: bool) -> Scene:
+    import trimesh
+    from trimesh.resolvers import FilePathResolver
+
+    # the content decides (a .gltf may hold GLB bytes and the reverse), else the extension
+    is_glb = data[:4] == b"glTF" or (glb_name and data.lstrip()[:1] != b"{")
+    header = _parse_glb(path, data) if is_glb else _parse_json(path, data)
+    if not header.get("meshes"):
+        raise SceneLoadError(f"{path}: no triangles found (the file has no meshes)")
+    folder = os.path.dirname(os.path.abspath(path))
+
+    def external(uri):
+        return isinstance(uri, str) and not uri.startswith("data:")
+
+    for i, buf in enumerate(header.get("buffers", [])):
+        uri = buf.get("uri") if isinstance(buf, dict) else None
+        if external(uri) and not os.path.isfile(os.path.join(folder, unquote(uri))):
+            raise SceneFileNotFoundError(f"{path}: buffer file not found: {uri}")
+    missing_images = set()
+    for i, img in enumerate(header.get("images", [])):
+        uri = img.get("uri") if isinstance(img, dict) else None
+        if external(uri) and not os.path.isfile(os.path.join(folder, unquote(uri))):
+            missing_images.add(i)
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            tscene = trimesh.load(io.BytesIO(data), file_type="glb" if is_glb else "gltf",
+                                  resolver=FilePathResolver(path, allow_anywhere=True),
+                                  force="scene", process=False, maintain_order=True)
+    except (SceneLoadError, SceneFileNotFoundError):
+        raise
+    except FileNotFoundError as exc:
+        raise SceneFileNotFoundError(f"{path}: referenced file not found: {_one_line(exc)}") from None
+    except Exception as exc:
+        raise SceneLoadError(f"{path}: malformed glTF: {_one_line(exc)}") from None
+
+    prim_material = _gltf_primitive_materials(header)
+    json_materials = header.get("materials", [])
+    textures = header.get("textures", [])
+    images = header.get("images", [])
+    samplers = header.get("samplers", [])
+
+    def texture_info(mat_json):
+        """(image index, wrap) of a material's baseColorTexture, or (None, 'repeat')."""
+        try:
+            tex_index = mat_json["pbrMetallicRoughness"]["baseColorTexture"]["index"]
+            tex = textures[tex_index]
+            image_index = tex.get("source")
+            wrap = "repeat"
+            if "sampler" in tex:
+                s = samplers[tex["sampler"]]
+                ws = _GL_WRAP.get(s.get("wrapS", 10497), "repeat")
+                wt = _GL_WRAP.get(s.get("wrapT", 10497), "repeat")
+                wrap = ws if ws == wt else (wt if ws == "clamp" else ws)
+            return image_index, wrap
+        except (KeyError, IndexError, TypeError, AttributeError):
+            return None, "repeat"
+
+    def gltf_material(tmat, gname):
+        from trimesh.visual.material import PBRMaterial
+
+        if not isinstance(tmat, PBRMaterial):
+            return None
+        name = str(tmat.name or gname)
+        index = prim_material.get(gname)
+        mat_json = None
+        if isinstance(index, int) and 0 <= index < len(json_materials) and isinstance(json_materials[index], dict):
+            mat_json = json_materials[index]
+            factor = (mat_json.get("pbrMetallicRoughness") or {}).get("baseColorFactor")
+            if mat_json.get("name") is not None and mat_json.get("name") != tmat.name:
+                mat_json = None  # our reproduction of trimesh's naming did not match
+            elif factor is not None and tmat.baseColorFactor is not None:
+                try:
+                    rounded = np.round(np.clip(np.asarray(factor, dtype=np.float64), 0, 1) * 255)
+                    if not np.array_equal(rounded[:3], np.asarray(tmat.baseColorFactor[:3], dtype=np.float64)):
+                        mat_json = None
+                except (ValueError, TypeError):
+                    mat_json = None
+        if mat_json is not None:
+            pbr = mat_json.get("pbrMetallicRoughness") or {}
+            base = pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))
+            metallic = pbr.get("metallicFactor", 1.0)
+            roughness = pbr.get("roughnessFactor", 1.0)
+            image_index, wrap = texture_info(mat_json)
+            name = str(mat_json.get("name") or f"material {index}")
+        else:
+            factor = tmat.baseColorFactor
+            base = np.asarray(factor[:3], dtype=np.float64) / 255.0 if factor is not None else (1.0, 1.0, 1.0)
+            metallic, roughness = tmat.metallicFactor, tmat.roughnessFactor
+            image_index, wrap = None, "repeat"
+        tex = None
+        if image_index in missing_images:
+            _warn(f"{path}: material {name!r}: texture {images[image_index].get('uri')!r} not found; "
+                  "using the flat base colour")
+        elif tmat.baseColorTexture is not None:
+            try:
+                uri = images[image_index].get("uri") if isinstance(image_index, int) else None
+                if external(uri):
+                    tex = converter.texture_from_path(os.path.join(folder, unquote(uri)), wrap)
+                else:
+                    tex = converter.texture_from_image(tmat.baseColorTexture, wrap)
+            except (ValueError, OSError, IndexError, AttributeError) as exc:
+                _warn(f"{path}: material {name!r}: cannot read its base colour texture "
+                      f"({_one_line(exc)}); using the flat base colour")
+        elif image_index is not None:
+            _warn(f"{path}: material {name!r}: its base colour texture could not be read; "
+                  "using the flat base colour")
+        try:
+            base = np.asarray(base, dtype=np.float64).reshape(-1)
+            if base.size < 3:
+                raise ValueError("baseColorFactor must hold 4 numbers")
+            return pbr_to_blinn_phong(base[:3], metallic, roughness, tex, name)
+        except (ValueError, TypeError) as exc:
+            raise SceneLoadError(f"{path}: material {name!r}: {_one_line(exc)}") from None
+
+    converter = _Converter(path, default_material, gltf_material)
+    scene = converter.build(tscene, tscene.graph.nodes_geometry)
+    cameras, lights = _gltf_cameras_and_lights(path, header, want_lights)
+    scene.cameras.extend(cameras)
+    scene.lights.extend(lights)
+    return scene

@@ -1,0 +1,385 @@
+"""The command line (renderer.cli): in-process through main([...]), plus a few real subprocesses."""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+import renderer as rd
+from renderer import cli
+from renderer.cli import main
+from renderer.colorspace import linear_to_srgb
+from test_loading import BOX_GLB, SPOT, TWO_CAMERAS, write_gltf, write_text
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SIZE = "64x48"
+
+
+def run(argv, capsys):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_error_line(err):
+    lines = err.splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("renderer: error: "), err
+    assert "Traceback" not in err
+
+
+# ------------------------------------------------------------------------------------------------
+# info
+
+
+def test_info_spot(capsys):
+    code, out, err = run(["info", SPOT], capsys)
+    assert code == 0 and err == ""
+    lines = out.splitlines()
+    assert lines[0] == f"scene: {SPOT}"
+    assert "total: 3225 vertices, 5856 triangles" in lines
+    assert "  'spot': ka 0.005, kd 1, ks 0.7937, shininess 150, diffuse texture 1024x1024" in lines
+
+
+def test_info_reports_a_missing_texture_as_a_warning(tmp_path, capsys):
+    write_text(tmp_path / "m.mtl", "newmtl painted\nKd 0.2 0.4 0.6\nmap_Kd nowhere.png\n")
+    path = write_text(tmp_path / "m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl painted\nf 1 2 3\n")
+    code, out, err = run(["info", path], capsys)
+    assert code == 0
+    warning = [l for l in err.splitlines() if l.startswith("renderer: warning: ")]
+    assert len(warning) == 1 and "m.mtl" in warning[0] and "'painted'" in warning[0]
+    assert "nowhere.png" in warning[0]
+    # and a render goes on with the flat colour
+    code, _, err = run(["render", path, "-o", tmp_path / "flat.png", "--size", "16x16"], capsys)
+    assert code == 0 and "renderer: warning: " in err and "error" not in err
+    assert os.path.exists(tmp_path / "flat.png")
+
+
+# ------------------------------------------------------------------------------------------------
+# render
+
+
+def test_render_spot_default_camera_and_light(tmp_path, capsys):
+    out = tmp_path / "spot.png"
+    code, _, err = run(["render", SPOT, "-o", out, "--size", SIZE], capsys)
+    assert code == 0, err
+    img = iio.imread(out)
+    assert img.shape == (48, 64, 3) and img.dtype == np.uint8
+    assert np.all(img[0, 0] == 0)  # black background
+    covered = img.max(axis=2) > 0
+    assert 0.05 < covered.mean() < 0.6  # Spot is framed, not cut and not a speck
+    # lit by the headlight: the brightest pixels come close to white (kd 1 * white texture)
+    assert img.max() >= 200
+    assert oct(os.stat(out).st_mode & 0o777) != oct(0o600)  # the usual permissions, not mkstemp's
+
+
+def test_render_options_in_any_order_and_aovs(tmp_path, capsys):
+    out = tmp_path / "box.png"
+    argv = ["render", "--aov", "depth,normal,id", BOX_GLB, "--shading", "gouraud", "--size", SIZE,
+            "-o", out, "--filter", "nearest", "--ssaa", "2", "--threads", "1", "--cull", "back"]
+    code, _, err = run(argv, capsys)
+    assert code == 0, err
+    color = iio.imread(out)
+    depth_png = iio.imread(tmp_path / "box.depth.png")
+    depth = np.load(tmp_path / "box.depth.npy")
+    normal = iio.imread(tmp_path / "box.normal.png")
+    ids = np.load(tmp_path / "box.id.npy")
+    assert color.shape == (48, 64, 3) and normal.shape == (48, 64, 3)
+    assert depth.dtype == np.float32 and depth.shape == (48, 64)
+    assert depth_png.dtype == np.uint16 and depth_png.shape == (48, 64)
+    assert ids.dtype == np.int32 and ids.shape == (48, 64)
+    drawn = ids >= 0
+    assert drawn.any() and (~drawn).any()
+    assert np.all(depth[drawn] > 0) and np.all(depth[~drawn] == 0)
+    assert ids.max() < 12  # BoxTextured has 12 triangles
+    # the 16-bit PNG is the depth scaled so that its maximum is 65535
+    np.testing.assert_array_equal(depth_png, np.round(depth / depth.max() * 65535).astype(np.uint16))
+
+
+def test_linear_output(tmp_path, capsys):
+    a, b = tmp_path / "srgb.png", tmp_path / "lin.png"
+    base = ["render", BOX_GLB, "--size", SIZE, "--view", "30,20"]
+    assert run(base + ["-o", a], capsys)[0] == 0
+    assert run(base + ["-o", b, "--linear"], capsys)[0] == 0
+    srgb, lin = iio.imread(a).astype(float), iio.imread(b).astype(float)
+    assert not np.array_equal(srgb, lin)
+    # sRGB-encoding the linear image gives the sRGB image (to 8-bit rounding of the linear one)
+    approx = np.round(linear_to_srgb(lin / 255.0) * 255.0)
+    mid = (lin > 20) & (lin < 235)
+    assert mid.sum() > 100
+    assert np.abs(approx - srgb)[mid].max() <= 6
+
+
+def test_background_ambient_and_lights(tmp_path, capsys):
+    out = tmp_path / "bg.png"
+    # no light at all (a black directional light, zero ambient): only the background remains
+    code, _, err = run(["render", SPOT, "-o", out, "--size", SIZE, "--background", "1,0,0",
+                        "--ambient", "0,0,0", "--light", "dir:0,0,-1:0,0,0"], capsys)
+    assert code == 0, err
+    img = iio.imread(out)
+    assert np.all(img[0, 0] == [255, 0, 0])
+    ids = None
+    fg = ~np.all(img == [255, 0, 0], axis=2)
+    assert fg.any() and np.all(img[fg] == 0)
+    # a pure ambient light: Ia * ka = 100 * 0.005 = 0.5 everywhere on Spot (ka is not textured)
+    code, _, err = run(["render", SPOT, "-o", out, "--size", SIZE, "--ambient", "100",
+                        "--light", "point:0,0,10:0,0,0", "--linear"], capsys)
+    assert code == 0, err
+    img = iio.imread(out)
+    values = np.unique(img[img.max(axis=2) > 0])
+    assert values.tolist() == [128]  # round(0.5 * 255)
+
+
+def test_camera_from_the_file_equals_the_same_camera_given_by_hand(tmp_path, capsys):
+    scene_path = write_gltf(tmp_path / "cams.gltf", **TWO_CAMERAS)
+    a, b = tmp_path / "a.png", tmp_path / "b.png"
+    light = ["--light", "point:0,1,5:25,25,25"]
+    assert run(["render", scene_path, "-o", a, "--size", SIZE, "--camera", "0"] + light, capsys)[0] == 0
+    # camera 0: at (0, 1, 5), looking down -Z, yfov 0.8 rad, znear 0.1, zfar 100
+    code, _, err = run(["render", scene_path, "-o", b, "--size", SIZE, "--eye", "0,1,5", "--target", "0,1,0",
+                        "--yfov", str(math.degrees(0.8)), "--znear", "0.1", "--zfar", "100"] + light, capsys)
+    assert code == 0, err
+    img_a, img_b = iio.imread(a), iio.imread(b)
+    assert img_a.max() > 0
+    np.testing.assert_array_equal(img_a, img_b)
+    # camera 1 looks along -X, edge-on to the triangle (the plane z = -2): a different image
+    assert run(["render", scene_path, "-o", b, "--size", SIZE, "--camera", "1"] + light, capsys)[0] == 0
+    assert not np.array_equal(iio.imread(b), img_a)
+
+
+def test_negative_numbers_as_option_values(tmp_path, capsys):
+    out = tmp_path / "neg.png"
+    code, _, err = run(["render", SPOT, "-o", out, "--size", SIZE, "--eye", "-3,1,-4",
+                        "--light", "dir:-1,-1,-1:1,1,1"], capsys)
+    assert code == 0, err
+    assert iio.imread(out).max() > 0
+
+
+def test_stats(tmp_path, capsys):
+    code, _, err = run(["render", BOX_GLB, "-o", tmp_path / "s.png", "--size", SIZE, "--stats"], capsys)
+    assert code == 0
+    lines = err.splitlines()
+    assert all(l.startswith("renderer: stats: ") for l in lines)
+    names = [l.split()[2] for l in lines]
+    for name in ("load", "render", "write", "total"):
+        assert name in names
+    assert len(names) > 4  # and the renderer's own stages (frame.stats) between them
+    assert names[0] == "load" and names[-1] == "total"
+    assert all(l.endswith(" ms") for l in lines if l.split()[2] in ("load", "render", "write", "total"))
+
+
+def test_help_and_version(capsys):
+    assert run(["--help"], capsys)[0] == 0
+    assert run(["render", "--help"], capsys)[0] == 0
+    code, out, _ = run(["--version"], capsys)
+    assert code == 0 and out.startswith("renderer ")
+
+
+# ------------------------------------------------------------------------------------------------
+# the defaults, checked directly
+
+
+def _args(*argv):
+    return cli.build_parser().parse_args(cli._glue_negative_values(["render", SPOT, "-o", "x.png", *argv]))
+
+
+def test_default_camera_frames_the_scene():
+    scene = rd.Scene.load(SPOT)
+    cam = cli._camera(_args(), scene, 64, 48)
+    expected = rd.Camera.framing(scene.bounds(), math.radians(45.0), 64 / 48)
+    np.testing.assert_allclose(cam.pose, expected.pose)
+    assert cam.yfov == pytest.approx(math.radians(45.0))
+
+
+def test_eye_without_target_looks_at_the_bounds_centre():
+    scene = rd.Scene.load(SPOT)
+    cam = cli._camera(_args("--eye", "3,2,1"), scene, 64, 64)
+    centre = scene.bounds().mean(axis=0)
+    forward = -cam.pose[:3, 2]
+    np.testing.assert_allclose(cam.position, [3, 2, 1])
+    np.testing.assert_allclose(forward, (centre - [3, 2, 1]) / np.linalg.norm(centre - [3, 2, 1]))
+    assert cam.znear > 0 and cam.zfar > np.linalg.norm(centre - [3, 2, 1])
+
+
+def test_headlight_gives_unit_irradiance_at_the_centre():
+    scene = rd.Scene.load(SPOT)
+    cam = cli._camera(_args(), scene, 64, 64)
+    light = cli._headlight(scene, cam)
+    centre = scene.bounds().mean(axis=0)
+    r2 = np.sum((light.position - centre) ** 2)
+    np.testing.assert_allclose(light.intensity / r2, [1, 1, 1])
+    local = np.linalg.inv(cam.pose) @ np.append(light.position, 1.0)
+    assert local[0] > 0 and local[1] > 0 and abs(local[2]) < 1e-9  # up and to the right of the eye
+    args = _args()
+    cli._apply_lighting(args, scene, cam)
+    assert len(scene.lights) == 1 and scene.ambient.tolist() == [1.0, 1.0, 1.0]
+
+
+def test_file_lights_are_kept_unless_light_is_given(tmp_path):
+    extra = {"extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 3.0}]}}}
+    nodes = [{"mesh": 0}, {"translation": [0, 0, 2], "extensions": {"KHR_lights_punctual": {"light": 0}}}]
+    path = write_gltf(tmp_path / "lit.gltf", nodes=nodes, extra=extra)
+    scene = rd.Scene.load(path)
+    args = cli.build_parser().parse_args(["render", path, "-o", "x.png"])
+    cli._apply_lighting(args, scene, cli._camera(args, scene, 8, 8))
+    assert len(scene.lights) == 1 and scene.lights[0].intensity.tolist() == [3, 3, 3]
+    args = cli.build_parser().parse_args(["render", path, "-o", "x.png", "--light", "dir:0,-1,0:2,2,2",
+                                          "--light", "point:1,2,3:4,5,6"])
+    cli._apply_lighting(args, scene, cli._camera(args, scene, 8, 8))
+    kinds = [type(l).__name__ for l in scene.lights]
+    assert kinds == ["DirectionalLight", "PointLight"]
+    np.testing.assert_allclose(scene.lights[1].position, [1, 2, 3])
+
+
+# ------------------------------------------------------------------------------------------------
+# bad input: one line on stderr, exit status 2, no output file
+
+
+def _bad_files(tmp_path):
+    write_text(tmp_path / "empty.obj", "")
+    write_text(tmp_path / "noface.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+    write_text(tmp_path / "oor.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n")
+    write_text(tmp_path / "nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")
+    write_text(tmp_path / "junk.obj", "v 0 0 0\nv one 0 0\nv 0 1 0\nf 1 2 3\n")
+    write_text(tmp_path / "bad.gltf", '{"asset": {"version": "2.0"}, "meshes": [')
+    write_text(tmp_path / "scene.stl", "solid\nendsolid\n")
+    write_gltf(tmp_path / "inf.glb", positions=[[0, 0, 0], [np.inf, 0, 0], [0, 1, 0]], glb=True)
+    write_gltf(tmp_path / "cams.gltf", **TWO_CAMERAS)
+
+
+BAD_ARGS = {
+    "missing_scene": (["render", "{d}/nothing.obj", "-o", "{out}"], "not found"),
+    "unknown_extension": (["render", "{d}/scene.stl", "-o", "{out}"], "unsupported file type"),
+    "empty_obj": (["render", "{d}/empty.obj", "-o", "{out}"], "empty"),
+    "no_faces": (["render", "{d}/noface.obj", "-o", "{out}"], "no triangles"),
+    "index_out_of_range": (["render", "{d}/oor.obj", "-o", "{out}"], "out of range"),
+    "nan_vertex": (["render", "{d}/nan.obj", "-o", "{out}"], "NaN"),
+    "malformed_obj": (["render", "{d}/junk.obj", "-o", "{out}"], "line 2"),
+    "malformed_gltf": (["render", "{d}/bad.gltf", "-o", "{out}"], "malformed"),
+    "inf_glb": (["render", "{d}/inf.glb", "-o", "{out}"], "NaN or Inf"),
+    "zero_size": (["render", SPOT, "-o", "{out}", "--size", "0x64"], "--size"),
+    "negative_size": (["render", SPOT, "-o", "{out}", "--size", "-64x64"], "--size"),
+    "malformed_size": (["render", SPOT, "-o", "{out}", "--size", "64by64"], "--size"),
+    "unknown_option": (["render", SPOT, "-o", "{out}", "--shiny"], "unrecognized"),
+    "unknown_command": (["draw", SPOT], "invalid choice"),
+    "no_command": ([], "required"),
+    "no_output": (["render", SPOT], "-o/--output"),
+    "bad_shading": (["render", SPOT, "-o", "{out}", "--shading", "toon"], "--shading"),
+    "bad_eye": (["render", SPOT, "-o", "{out}", "--eye", "1,2"], "--eye"),
+    "bad_eye_number": (["render", SPOT, "-o", "{out}", "--eye", "1,x,2"], "--eye"),
+    "nan_eye": (["render", SPOT, "-o", "{out}", "--eye", "nan,0,1"], "--eye"),
+    "bad_yfov": (["render", SPOT, "-o", "{out}", "--yfov", "180"], "--yfov"),
+    "bad_znear": (["render", SPOT, "-o", "{out}", "--znear", "0"], "--znear"),
+    "zfar_before_znear": (["render", SPOT, "-o", "{out}", "--znear", "2", "--zfar", "1"], "zfar"),
+    "bad_light": (["render", SPOT, "-o", "{out}", "--light", "spot:0,0,0:1,1,1"], "--light"),
+    "zero_direction": (["render", SPOT, "-o", "{out}", "--light", "dir:0,0,0:1,1,1"], "--light"),
+    "bad_ambient": (["render", SPOT, "-o", "{out}", "--ambient", "1,1"], "--ambient"),
+    "bad_aov": (["render", SPOT, "-o", "{out}", "--aov", "depth,albedo"], "--aov"),
+    "bad_ssaa": (["render", SPOT, "-o", "{out}", "--ssaa", "0"], "--ssaa"),
+    "bad_threads": (["render", SPOT, "-o", "{out}", "--threads", "two"], "--threads"),
+    "too_many_threads": (["render", SPOT, "-o", "{out}", "--threads", "100000"], "threads"),
+    "camera_out_of_range": (["render", "{d}/cams.gltf", "-o", "{out}", "--camera", "2"], "out of range"),
+    "camera_in_obj": (["render", SPOT, "-o", "{out}", "--camera", "0"], "no cameras"),
+    "camera_and_eye": (["render", "{d}/cams.gltf", "-o", "{out}", "--camera", "0", "--eye", "1,1,1"], "--camera"),
+    "up_parallel": (["render", SPOT, "-o", "{out}", "--up", "0,0,1"], "parallel"),
+    "output_extension": (["render", SPOT, "-o", "{d}/out.bmp"], "unsupported output format"),
+    "output_no_extension": (["render", SPOT, "-o", "{d}/out"], "unsupported output format"),
+    "output_folder_missing": (["render", SPOT, "-o", "{d}/no/such/folder/out.png"], "folder does not exist"),
+    "output_is_folder": (["render", SPOT, "-o", "{d}/dir.png"], "folder"),
+    "info_missing": (["info", "{d}/nothing.glb"], "not found"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_ARGS))
+def test_bad_input(tmp_path, capsys, name):
+    _bad_files(tmp_path)
+    (tmp_path / "dir.png").mkdir()
+    argv, fragment = BAD_ARGS[name]
+    out = tmp_path / "out.png"
+    before = set(os.listdir(tmp_path))
+    code, stdout, err = run([a.format(d=tmp_path, out=out) for a in argv], capsys)
+    assert code == 2, (code, err)
+    assert_one_error_line(err)
+    assert fragment in err, err
+    assert stdout == ""
+    assert set(os.listdir(tmp_path)) == before  # no output file, no temporary file left behind
+
+
+def test_keyboard_interrupt_exits_130_quietly(tmp_path, capsys, monkeypatch):
+    def interrupt(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_load", interrupt)
+    code, out, err = run(["render", SPOT, "-o", tmp_path / "x.png"], capsys)
+    assert code == 130 and out == "" and err == ""
+    assert os.listdir(tmp_path) == []
+
+
+def test_failure_while_writing_removes_every_output(tmp_path, capsys, monkeypatch):
+    from renderer import image_output
+
+    def broken(path, *a, **k):
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr(image_output, "write_color_image", broken)
+    code, _, err = run(["render", BOX_GLB, "-o", tmp_path / "x.png", "--size", "16x16",
+                        "--aov", "depth,normal,id"], capsys)
+    assert code == 2
+    assert_one_error_line(err)
+    assert "No space left on device" in err
+    assert os.listdir(tmp_path) == []
+
+
+def test_internal_error_is_one_line_with_status_1(tmp_path, capsys, monkeypatch):
+    render_module = sys.modules["renderer.render"]  # `renderer.render` the attribute is the function
+
+    def bug(*a, **k):
+        raise RuntimeError("kernel exploded\nsecond line")
+
+    monkeypatch.setattr(render_module, "render", bug)
+    code, _, err = run(["render", BOX_GLB, "-o", tmp_path / "x.png", "--size", "16x16"], capsys)
+    assert code == 1
+    assert_one_error_line(err)
+    assert "RuntimeError: kernel exploded second line" in err
+    assert os.listdir(tmp_path) == []
+
+
+# ------------------------------------------------------------------------------------------------
+# real processes: `python -m renderer` and the installed `renderer` script
+
+
+def _subprocess(cmd, tmp_path):
+    env = dict(os.environ)
+    env.pop("RENDERER_DEBUG", None)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=240, cwd=tmp_path, env=env)
+
+
+def test_python_m_renderer_bad_input(tmp_path):
+    write_text(tmp_path / "oor.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n")
+    proc = _subprocess([sys.executable, "-m", "renderer", "render", "oor.obj", "-o", "out.png",
+                        "--size", "32x32"], tmp_path)
+    assert proc.returncode == 2
+    assert_one_error_line(proc.stderr)
+    assert "oor.obj: line 4: vertex index 7 is out of range" in proc.stderr
+    assert proc.stdout == ""
+    assert sorted(os.listdir(tmp_path)) == ["oor.obj"]
+
+
+def test_renderer_script(tmp_path):
+    script = shutil.which("renderer") or os.path.join(os.path.dirname(sys.executable), "renderer")
+    if not os.path.exists(script):
+        pytest.skip("the `renderer` console script is not installed")
+    proc = _subprocess([script, "render", SPOT, "-o", "out.png", "--size", "0x10"], tmp_path)
+    assert proc.returncode == 2
+    assert_one_error_line(proc.stderr)
+    assert os.listdir(tmp_path) == []
+    proc = _subprocess([script, "render", SPOT, "-o", "out.png", "--size", "32x24", "--aov", "id"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(os.listdir(tmp_path)) == ["out.id.npy", "out.png"]
+    assert iio.imread(tmp_path / "out.png").shape == (24, 32, 3)

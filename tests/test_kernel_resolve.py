@@ -1,0 +1,73 @@
+"""kernels.resolve.resolve_box against numpy: colour is the box mean of each k x k block
+(reshape-mean in float64), depth, normal and triangle id are one sample of the block (never
+averaged), the same sample for all three, and the centre one when k is odd."""
+import numpy as np
+import pytest
+
+from kernels import resolve
+
+
+def run(color_hi, depth_hi, normal_hi, id_hi, k):
+    H, W = depth_hi.shape[0] // k, depth_hi.shape[1] // k
+    color = np.full((H, W, 3), np.nan, np.float32)
+    depth = np.full((H, W), np.nan, np.float32)
+    normal = np.full((H, W, 3), np.nan, np.float32)
+    tid = np.full((H, W), -99, np.int32)
+    resolve.resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, tid)
+    return color, depth, normal, tid
+
+
+def make(rng, H, W, k):
+    kh, kw = H * k, W * k
+    color_hi = rng.uniform(0, 10, size=(kh, kw, 3)).astype(np.float32)
+    # Encode each sample's position in the block in depth, normal and id, to see which one is taken.
+    sy, sx = np.meshgrid(np.arange(kh) % k, np.arange(kw) % k, indexing="ij")
+    by, bx = np.meshgrid(np.arange(kh) // k, np.arange(kw) // k, indexing="ij")
+    code = (by * W + bx) * k * k + sy * k + sx
+    depth_hi = (code + 0.25).astype(np.float32)
+    normal_hi = np.stack([code, -code, 2 * code], axis=-1).astype(np.float32)
+    id_hi = code.astype(np.int32)
+    return color_hi, depth_hi, normal_hi, id_hi
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_box_mean_and_single_sample(k):
+    rng = np.random.default_rng(k)
+    H, W = 5, 7  # non-square: swapped axes show
+    color_hi, depth_hi, normal_hi, id_hi = make(rng, H, W, k)
+    color, depth, normal, tid = run(color_hi, depth_hi, normal_hi, id_hi, k)
+    mean = color_hi.astype(np.float64).reshape(H, k, W, k, 3).mean(axis=(1, 3))
+    # float32 output of a float64 mean: within one float32 rounding.
+    np.testing.assert_allclose(color, mean, rtol=1.2e-7 * 2, atol=0)
+    # Which sample of each block was taken (decoded from the id), and it is the same for all.
+    block = (np.arange(H)[:, None] * W + np.arange(W)[None, :]) * k * k
+    local = tid - block
+    assert np.all((local >= 0) & (local < k * k))
+    np.testing.assert_array_equal(depth, (tid + 0.25).astype(np.float32))
+    np.testing.assert_array_equal(normal, np.stack([tid, -tid, 2 * tid], axis=-1).astype(np.float32))
+    sy, sx = local // k, local % k
+    if k % 2 == 1:
+        assert np.all(sy == k // 2) and np.all(sx == k // 2)   # the centre sample
+    else:
+        # No centre sample: one of the central 2 x 2, the same for every pixel.
+        assert np.all(np.isin(sy, (k // 2 - 1, k // 2))) and np.all(np.isin(sx, (k // 2 - 1, k // 2)))
+        assert len(np.unique(local)) == 1
+
+
+def test_background_and_partial_coverage():
+    # A 2x2 block with one covered sample: colour is a quarter of it plus three quarters of the
+    # background; depth / id come from one sample (here the covered one or the background).
+    k = 2
+    color_hi = np.zeros((2, 2, 3), np.float32)
+    color_hi[:] = (0.2, 0.4, 0.6)            # background
+    color_hi[1, 1] = (1.0, 1.0, 1.0)
+    depth_hi = np.zeros((2, 2), np.float32)
+    depth_hi[1, 1] = 3.0
+    normal_hi = np.zeros((2, 2, 3), np.float32)
+    normal_hi[1, 1] = (0, 0, 1)
+    id_hi = np.full((2, 2), -1, np.int32)
+    id_hi[1, 1] = 5
+    color, depth, normal, tid = run(color_hi, depth_hi, normal_hi, id_hi, k)
+    np.testing.assert_allclose(color[0, 0], [0.4, 0.55, 0.7], rtol=1e-6)
+    assert (tid[0, 0], depth[0, 0]) in ((5, 3.0), (-1, 0.0))
+    assert (tid[0, 0] == 5) == (normal[0, 0, 2] == 1.0)

@@ -1,0 +1,221 @@
+"""kernels.shade (light_sums, shade_vertices, shade_faces) against a float64 numpy Blinn-Phong
+written from DESIGN.md §2:
+
+    D = sum I/r² max(0, n·l),   S = sum I/r² max(0, n·h)^p,   L = ka Ia + kd D + ks S
+
+with l and v unit vectors from the point to the light and to the eye (the eye is at the origin:
+positions are camera-relative), h = (l + v)/|l + v|; a directional light's light_vec is the unit
+vector towards the light and has no falloff (I/r² becomes I).
+"""
+import math
+
+import numpy as np
+import pytest
+
+from kernels import shade
+
+POINT, DIRECTIONAL = 0, 1
+
+
+def reference_sums(p, n, shininess, light_vec, light_rgb, light_kind):
+    """(N, 6) float64 (D rgb, S rgb) at points p (N, 3) with unit normals n (N, 3)."""
+    p = np.asarray(p, np.float64)
+    n = np.asarray(n, np.float64)
+    shininess = np.broadcast_to(np.asarray(shininess, np.float64), (len(p),))
+    v = -p / np.linalg.norm(p, axis=1, keepdims=True)
+    D = np.zeros((len(p), 3))
+    S = np.zeros((len(p), 3))
+    for lv, rgb, kind in zip(np.asarray(light_vec, np.float64), np.asarray(light_rgb, np.float64), light_kind):
+        if kind == POINT:
+            d = lv[None, :] - p
+            r2 = np.sum(d * d, axis=1, keepdims=True)
+            l = d / np.sqrt(r2)
+            att = 1.0 / r2
+        else:
+            l = np.broadcast_to(lv / np.linalg.norm(lv), p.shape)
+            att = np.ones((len(p), 1))
+        h = l + v
+        h = h / np.linalg.norm(h, axis=1, keepdims=True)
+        ndl = np.maximum(0.0, np.sum(n * l, axis=1, keepdims=True))
+        ndh = np.maximum(0.0, np.sum(n * h, axis=1, keepdims=True))
+        D += att * ndl * rgb
+        S += att * ndh ** shininess[:, None] * rgb
+    return np.concatenate([D, S], axis=1)
+
+
+def unit(x):
+    return x / np.linalg.norm(x, axis=-1, keepdims=True)
+
+
+def random_lights(rng, n_point=3, n_dir=2):
+    vec = np.concatenate([rng.uniform(-8, 8, size=(n_point, 3)), unit(rng.normal(size=(n_dir, 3)))])
+    rgb = rng.uniform(0.1, 50.0, size=(n_point + n_dir, 3))
+    kind = np.array([POINT] * n_point + [DIRECTIONAL] * n_dir, np.int32)
+    perm = rng.permutation(len(kind))  # mixed order
+    return vec[perm].astype(np.float32), rgb[perm].astype(np.float32), kind[perm]
+
+
+def random_surface(rng, n):
+    p = rng.uniform(-5, 5, size=(n, 3))
+    p[:, 2] -= 8.0
+    # Normals biased towards the eye so that both lit and unlit, highlight and no highlight occur.
+    nrm = unit(unit(-p) + rng.normal(size=(n, 3)) * 0.8)
+    return p.astype(np.float32), nrm.astype(np.float32)
+
+
+def kernel_light_sums(p, n, shininess, lv, lrgb, lkind):
+    out = np.empty((len(p), 6))
+    for i in range(len(p)):
+        out[i] = shade.light_sums(float(p[i, 0]), float(p[i, 1]), float(p[i, 2]), float(n[i, 0]),
+                                  float(n[i, 1]), float(n[i, 2]), float(shininess), lv, lrgb, lkind)
+    return out
+
+
+def assert_sums_close(got, ref, rtol, what=""):
+    # Relative to each channel's own magnitude (S can be tiny at high shininess: compare with a
+    # floor of rtol times the largest value of that quantity, so float noise near 0 is not amplified).
+    floor = rtol * np.max(np.abs(ref), axis=0, keepdims=True) * 1e-3 + 1e-300
+    err = np.abs(got - ref) / np.maximum(np.abs(ref), floor)
+    worst = np.unravel_index(np.argmax(err), err.shape)
+    assert err.max() <= rtol, f"{what}: worst rel err {err.max():.3e} at {worst}: got {got[worst]!r}, ref {ref[worst]!r}"
+
+
+# Tolerance for the diffuse sums and low-exponent highlights; see test_high_shininess_precision.
+RTOL = 1e-6
+
+
+@pytest.mark.parametrize("shininess", [0.0, 1.0, 2.0])
+def test_light_sums_random(shininess):
+    rng = np.random.default_rng(int(shininess) + 1)
+    lv, lrgb, lkind = random_lights(rng)
+    p, n = random_surface(rng, 400)
+    got = kernel_light_sums(p, n, shininess, lv, lrgb, lkind)
+    ref = reference_sums(p, n, shininess, lv, lrgb, lkind)
+    assert_sums_close(got[:, :3], ref[:, :3], RTOL, "diffuse")
+    assert_sums_close(got[:, 3:], ref[:, 3:], RTOL, "specular")
+    assert np.all(np.isfinite(got))
+
+
+def _highlight_case(shininess):
+    rng = np.random.default_rng(int(shininess))
+    lv, lrgb, lkind = random_lights(rng)
+    p, n = random_surface(rng, 400)
+    # Put half the normals on the half vectors of the first light, so highlights are non-zero.
+    l0 = lv[0].astype(np.float64)
+    l0 = unit(l0[None] - p) if lkind[0] == POINT else np.broadcast_to(l0, p.shape)
+    h = unit(l0 + unit(-p.astype(np.float64)))
+    n[::2] = unit(h[::2] + rng.normal(size=h[::2].shape) * (0.3 / math.sqrt(shininess))).astype(np.float32)
+    got = kernel_light_sums(p, n, shininess, lv, lrgb, lkind)
+    ref = reference_sums(p, n, shininess, lv, lrgb, lkind)
+    assert np.sum(ref[:, 3] > 1e-3 * ref[:, 3].max()) > 50
+    return got, ref
+
+
+F32_POW_BUG = ("kernels.shade.light_sums rounds cos(n,h) to float32 before pow: the base's relative "
+               "rounding error 2^-24 is multiplied by p (relative error up to ~p * 6e-8: 1.2e-6 at "
+               "p = 20, 9e-6 at p = 150, 6e-4 at p = 1e4), not the ~1e-7 its comment claims")
+
+
+@pytest.mark.parametrize("shininess", [
+    pytest.param(150.0, marks=pytest.mark.xfail(strict=True, reason=F32_POW_BUG)),
+    pytest.param(1e4, marks=pytest.mark.xfail(strict=True, reason=F32_POW_BUG)),
+])
+def test_high_shininess_precision(shininess):
+    """rtol 1e-6 against float64 at the Spot material's p = 150 and an extreme p = 1e4."""
+    got, ref = _highlight_case(shininess)
+    assert_sums_close(got[:, :3], ref[:, :3], RTOL, "diffuse")
+    assert_sums_close(got[:, 3:], ref[:, 3:], RTOL, "specular")
+
+
+@pytest.mark.parametrize("shininess", [20.0, 150.0, 1e4])
+def test_high_shininess_within_float32_base_rounding(shininess):
+    """What the kernel guarantees today: the error of rounding n.h to float32, amplified by p.
+    Still catches any error in the model itself (a wrong half vector is off by O(1))."""
+    got, ref = _highlight_case(shininess)
+    assert_sums_close(got[:, :3], ref[:, :3], RTOL, "diffuse")
+    assert_sums_close(got[:, 3:], ref[:, 3:], (shininess + 4) * 2.0 ** -24, "specular")
+
+
+def test_single_point_light_analytic():
+    # Point (0, 0, -2) facing the eye, light at the eye: n·l = 1, h = v = l, r = 2.
+    lv = np.array([[0, 0, 0]], np.float32)
+    lrgb = np.array([[4.0, 8.0, 12.0]], np.float32)
+    lkind = np.array([POINT], np.int32)
+    d = shade.light_sums(0.0, 0.0, -2.0, 0.0, 0.0, 1.0, 50.0, lv, lrgb, lkind)
+    np.testing.assert_allclose(d, [1.0, 2.0, 3.0, 1.0, 2.0, 3.0], rtol=1e-12)
+    # Tilt the normal 60 degrees: n·l = 1/2, n·h = 1/2 (h = l), p = 3 -> 1/8.
+    c, s = 0.5, math.sqrt(3) / 2
+    d = shade.light_sums(0.0, 0.0, -2.0, s, 0.0, c, 3.0, lv, lrgb, lkind)
+    np.testing.assert_allclose(d, [0.5, 1.0, 1.5, 0.125, 0.25, 0.375], rtol=1e-6)
+
+
+def test_directional_light_has_no_falloff_and_points_towards_the_light():
+    lv = np.array([[0, 1, 0]], np.float32)     # towards the light: straight up
+    lrgb = np.array([[2.0, 2.0, 2.0]], np.float32)
+    lkind = np.array([DIRECTIONAL], np.int32)
+    for dist in (1.0, 1000.0):
+        up = shade.light_sums(0.0, 0.0, -dist, 0.0, 1.0, 0.0, 1.0, lv, lrgb, lkind)
+        down = shade.light_sums(0.0, 0.0, -dist, 0.0, -1.0, 0.0, 1.0, lv, lrgb, lkind)
+        np.testing.assert_allclose(up[:3], [2.0, 2.0, 2.0], rtol=1e-12)
+        assert down[:3] == (0.0, 0.0, 0.0)
+        # h = normalize(up + towards the eye (+z)): n·h = 1/sqrt(2)
+        np.testing.assert_allclose(up[3:], [2.0 / math.sqrt(2)] * 3, rtol=1e-6)
+        assert down[3:] == (0.0, 0.0, 0.0)
+
+
+def test_shininess_zero_is_max_power_zero():
+    # max(0, n·h)^0 = 1 even where n·h <= 0 (0^0 = 1): the specular sum is I/r² for every light.
+    lv = np.array([[0, 0, 5.0], [1, 0, 0]], np.float32)  # a point light behind the surface
+    lrgb = np.array([[1.0, 2.0, 3.0], [0.5, 0.5, 0.5]], np.float32)
+    lkind = np.array([POINT, DIRECTIONAL], np.int32)
+    d = shade.light_sums(0.0, 0.0, -5.0, 0.0, 0.0, -1.0, 0.0, lv, lrgb, lkind)
+    np.testing.assert_allclose(d[3:], np.array([1.0, 2.0, 3.0]) / 100.0 + 0.5, rtol=1e-6)
+
+
+def test_light_at_the_point_is_finite():
+    lv = np.array([[1.0, 2.0, -3.0], [0, 0, 10]], np.float32)
+    lrgb = np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]], np.float32)
+    lkind = np.array([POINT, POINT], np.int32)
+    for shininess in (0.0, 1.0, 150.0, 1e4):
+        d = shade.light_sums(1.0, 2.0, -3.0, 0.0, 0.0, 1.0, shininess, lv, lrgb, lkind)
+        assert np.all(np.isfinite(d)), (shininess, d)
+        assert min(d) >= 0.0
+        # The point at the eye (v undefined) too.
+        d = shade.light_sums(0.0, 0.0, 0.0, 0.0, 0.0, 1.0, shininess, lv, lrgb, lkind)
+        assert np.all(np.isfinite(d)), (shininess, d)
+
+
+def _materials(rng, q):
+    m = np.zeros((q, 10), np.float32)
+    m[:, :9] = rng.uniform(0, 1, size=(q, 9))
+    m[:, 9] = [0.0, 1.0, 2.0, 4.0][:q]  # low p: see F32_POW_BUG
+    return m
+
+
+def test_shade_vertices_matches_reference_with_per_vertex_materials():
+    rng = np.random.default_rng(21)
+    lv, lrgb, lkind = random_lights(rng)
+    p, n = random_surface(rng, 300)
+    materials = _materials(rng, 4)
+    vmat = rng.integers(0, 4, size=300).astype(np.int32)
+    out = np.full((300, 6), np.nan, np.float32)
+    shade.shade_vertices(p, n, vmat, materials, lv, lrgb, lkind, out)
+    ref = reference_sums(p, n, materials[vmat, 9], lv, lrgb, lkind)
+    # float32 output: compare at float32 precision.
+    assert_sums_close(out.astype(np.float64), ref, 2e-6, "shade_vertices")
+
+
+def test_shade_faces_at_centroid_with_face_normal_and_material():
+    rng = np.random.default_rng(22)
+    lv, lrgb, lkind = random_lights(rng)
+    pos, _ = random_surface(rng, 90)
+    faces = rng.permutation(90).reshape(-1, 3).astype(np.int32)
+    # Face normals deliberately unrelated to the geometry: the kernel must use the given ones.
+    fn = unit(rng.normal(size=(30, 3)) + np.array([0, 0, 1.5])).astype(np.float32)
+    materials = _materials(rng, 4)
+    fmat = rng.integers(0, 4, size=30).astype(np.int32)
+    out = np.full((30, 6), np.nan, np.float32)
+    shade.shade_faces(pos, faces, fn, fmat, materials, lv, lrgb, lkind, out)
+    centroid = pos[faces].astype(np.float64).mean(axis=1)
+    ref = reference_sums(centroid, fn, materials[fmat, 9], lv, lrgb, lkind)
+    assert_sums_close(out.astype(np.float64), ref, 2e-6, "shade_faces")

@@ -1,0 +1,631 @@
+"""Loading OBJ/MTL, glTF and GLB scenes (renderer.loading) and the `info` report."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import struct
+import warnings
+
+import numpy as np
+import pytest
+
+import renderer as rd
+from renderer.loading import (SceneFileNotFoundError, SceneLoadError, SceneLoadWarning, load_scene,
+                              pbr_to_blinn_phong, scene_from_trimesh)
+from renderer.scene_info import describe
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SPOT = os.path.join(ROOT, "scenes", "spot", "spot.obj")
+BOX_GLTF = os.path.join(ROOT, "scenes", "box_textured", "BoxTextured.gltf")
+BOX_GLB = os.path.join(ROOT, "scenes", "box_textured", "BoxTextured.glb")
+
+TRIANGLE = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+
+
+# ------------------------------------------------------------------------------------------------
+# helpers: write small glTF / GLB files by hand (independent of trimesh's exporter)
+
+
+def write_gltf(path, positions=TRIANGLE, indices=(0, 1, 2), nodes=None, cameras=None, materials=None,
+               extra=None, glb=False, normals=None):
+    """Write a one-mesh glTF (.gltf + .bin beside it) or GLB; returns the path."""
+    path = str(path)
+    positions = np.asarray(positions, dtype=np.float32)
+    indices = np.asarray(indices, dtype=np.uint32).reshape(-1)
+    blob = positions.tobytes()
+    accessors = [{"bufferView": 0, "componentType": 5126, "count": len(positions), "type": "VEC3",
+                  "min": np.nan_to_num(positions.min(0)).tolist(),
+                  "max": np.nan_to_num(positions.max(0)).tolist()}]
+    views = [{"buffer": 0, "byteOffset": 0, "byteLength": positions.nbytes}]
+    attributes = {"POSITION": 0}
+    if normals is not None:
+        normals = np.asarray(normals, dtype=np.float32)
+        views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": normals.nbytes})
+        accessors.append({"bufferView": len(views) - 1, "componentType": 5126, "count": len(normals),
+                          "type": "VEC3"})
+        attributes["NORMAL"] = len(accessors) - 1
+        blob += normals.tobytes()
+    views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": indices.nbytes})
+    accessors.append({"bufferView": len(views) - 1, "componentType": 5125, "count": len(indices),
+                      "type": "SCALAR"})
+    blob += indices.tobytes()
+    primitive = {"attributes": attributes, "indices": len(accessors) - 1, "mode": 4}
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "accessors": accessors, "bufferViews": views,
+           "meshes": [{"name": "tri", "primitives": [primitive]}]}
+    if materials:
+        doc["materials"] = materials
+        primitive["material"] = 0
+    nodes = [{"mesh": 0}] if nodes is None else nodes
+    children = {c for n in nodes for c in n.get("children", [])}
+    doc["nodes"] = nodes
+    doc["scenes"] = [{"nodes": [i for i in range(len(nodes)) if i not in children]}]
+    if cameras:
+        doc["cameras"] = cameras
+    if extra:
+        doc.update(extra)
+    if glb:
+        doc["buffers"] = [{"byteLength": len(blob)}]
+        js = json.dumps(doc).encode()
+        js += b" " * (-len(js) % 4)
+        blob += b"\0" * (-len(blob) % 4)
+        total = 12 + 8 + len(js) + 8 + len(blob)
+        data = (struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(js), b"JSON") + js
+                + struct.pack("<I4s", len(blob), b"BIN\0") + blob)
+        with open(path, "wb") as fh:
+            fh.write(data)
+    else:
+        bin_name = os.path.splitext(os.path.basename(path))[0] + ".bin"
+        doc["buffers"] = [{"byteLength": len(blob), "uri": bin_name}]
+        with open(os.path.join(os.path.dirname(path), bin_name), "wb") as fh:
+            fh.write(blob)
+        with open(path, "w") as fh:
+            json.dump(doc, fh)
+    return path
+
+
+def write_text(path, text):
+    with open(path, "w") as fh:
+        fh.write(text)
+    return str(path)
+
+
+def parse_obj_reference(path):
+    """An independent reading of a triangle OBJ with v/vt/vn faces: per-corner arrays."""
+    v, vt, vn, corners = [], [], [], []
+    with open(path) as fh:
+        for line in fh:
+            p = line.split()
+            if not p:
+                continue
+            if p[0] == "v":
+                v.append([float(x) for x in p[1:4]])
+            elif p[0] == "vt":
+                vt.append([float(x) for x in p[1:3]])
+            elif p[0] == "vn":
+                vn.append([float(x) for x in p[1:4]])
+            elif p[0] == "f":
+                corners.append([[int(i) - 1 for i in ref.split("/")] for ref in p[1:]])
+    c = np.array(corners)  # (m, 3, 3)
+    return np.array(v)[c[..., 0]], np.array(vt)[c[..., 1]], np.array(vn)[c[..., 2]]
+
+
+# ------------------------------------------------------------------------------------------------
+# Spot (OBJ + MTL + texture)
+
+
+@pytest.fixture(scope="module")
+def spot():
+    return load_scene(SPOT)
+
+
+def test_spot_counts(spot):
+    assert len(spot.meshes) == 1
+    mesh, pose = spot.meshes[0]
+    assert len(mesh.vertices) == 3225
+    assert len(mesh.faces) == 5856
+    assert spot.vertex_count == 3225 and spot.triangle_count == 5856
+    np.testing.assert_array_equal(pose, np.eye(4))
+
+
+def test_spot_geometry_normals_and_uvs_come_from_the_file(spot):
+    mesh, _ = spot.meshes[0]
+    assert mesh.normals is not None and mesh.uvs is not None
+    pos, uv, nrm = parse_obj_reference(SPOT)
+    np.testing.assert_array_equal(mesh.vertices[mesh.faces], pos)
+    np.testing.assert_array_equal(mesh.uvs[mesh.faces], uv)  # trimesh's convention, kept as is
+    np.testing.assert_array_equal(mesh.normals[mesh.faces], nrm)
+
+
+def test_spot_material_exact_values(spot):
+    mat = spot.meshes[0][0].material
+    assert mat.name == "spot"
+    assert mat.ambient.tolist() == [0.005, 0.005, 0.005]
+    assert mat.diffuse.tolist() == [1.0, 1.0, 1.0]
+    assert mat.specular.tolist() == [0.7937, 0.7937, 0.7937]
+    assert mat.shininess == 150.0
+    tex = mat.diffuse_texture
+    assert tex is not None
+    assert (tex.width, tex.height) == (1024, 1024)
+    assert tex.colorspace == "srgb"
+    assert os.path.basename(tex.path) == "spot_texture.png"
+
+
+def test_spot_scene_level_defaults(spot):
+    assert spot.lights == [] and spot.cameras == []
+    assert spot.ambient.tolist() == [0.0, 0.0, 0.0]
+    b = spot.bounds()
+    pos, _, _ = parse_obj_reference(SPOT)
+    np.testing.assert_array_equal(b, [pos.reshape(-1, 3).min(0), pos.reshape(-1, 3).max(0)])
+
+
+def test_scene_load_classmethod_delegates():
+    scene = rd.Scene.load(SPOT)
+    assert scene.triangle_count == 5856
+
+
+# ------------------------------------------------------------------------------------------------
+# BoxTextured (glTF and GLB)
+
+
+@pytest.mark.parametrize("path", [BOX_GLTF, BOX_GLB])
+def test_box_textured(path):
+    scene = load_scene(path)
+    assert len(scene.meshes) == 1
+    mesh, pose = scene.meshes[0]
+    assert (len(mesh.vertices), len(mesh.faces)) == (24, 12)
+    # the root node's matrix [1,0,0,0, 0,0,-1,0, 0,1,0,0, 0,0,0,1] (column-major): x stays,
+    # model y -> world -z, model z -> world y
+    expected = np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]], dtype=float)
+    np.testing.assert_allclose(pose, expected, atol=1e-12)
+    np.testing.assert_allclose(scene.bounds(), [[-0.5, -0.5, -0.5], [0.5, 0.5, 0.5]], atol=1e-6)
+    assert mesh.normals is not None and mesh.uvs is not None
+    mat = mesh.material
+    assert mat.name == "Texture"
+    tex = mat.diffuse_texture
+    assert tex is not None and (tex.width, tex.height) == (211, 211)
+    assert tex.colorspace == "srgb"
+    # metallicFactor 0, roughness default 1, no baseColorFactor
+    assert mat.diffuse.tolist() == [1.0, 1.0, 1.0]
+    np.testing.assert_allclose(mat.specular, [0.04] * 3)
+    assert mat.shininess == 1.0
+    np.testing.assert_allclose(mat.ambient, [0.1] * 3)
+
+
+def test_box_sampler_wrap_modes():
+    # the .gltf's sampler is wrapS MIRRORED_REPEAT, wrapT CLAMP_TO_EDGE -> "mirror";
+    # the .glb's is REPEAT on both axes
+    assert load_scene(BOX_GLTF).meshes[0][0].material.diffuse_texture.wrap == "mirror"
+    assert load_scene(BOX_GLB).meshes[0][0].material.diffuse_texture.wrap == "repeat"
+
+
+def test_box_texture_texels_match_the_png():
+    import imageio.v3 as iio
+
+    from renderer.colorspace import srgb_to_linear
+
+    tex = load_scene(BOX_GLB).meshes[0][0].material.diffuse_texture  # embedded (PIL, mode P)
+    png = iio.imread(os.path.join(ROOT, "scenes", "box_textured", "CesiumLogoFlat.png"))[..., :3]
+    expected = srgb_to_linear(png / 255.0)[::-1]  # rows bottom-up
+    np.testing.assert_allclose(tex.texels, expected, atol=1e-6)
+
+
+# ------------------------------------------------------------------------------------------------
+# generated files
+
+
+MULTI_MTL = """newmtl red
+Ka 0.1 0 0
+Kd 0.8 0.1 0.1
+Ks 0.5 0.25 0.125
+Ns 20
+newmtl blue
+Ka 0.01 0.02 0.03
+Kd 0.1 0.2 0.9
+Ks 0.3
+Ns 64.5
+"""
+
+MULTI_OBJ = """mtllib multi.mtl
+v 0 0 0
+v 1 0 0
+v 0 1 0
+v 1 1 0
+v 2 0 0
+v 2 1 0
+usemtl red
+f 1 2 3
+f 2 4 3
+usemtl blue
+f 2 5 6
+f 2 6 4
+f 4 6 3
+"""
+
+
+def test_multi_material_obj(tmp_path):
+    write_text(tmp_path / "multi.mtl", MULTI_MTL)
+    path = write_text(tmp_path / "multi.obj", MULTI_OBJ)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # nothing is missing: no warning
+        scene = load_scene(path)
+    assert len(scene.meshes) == 2
+    (red, _), (blue, _) = scene.meshes  # in the order the materials appear in the file
+    assert red.material.name == "red" and blue.material.name == "blue"
+    assert len(red.faces) == 2 and len(blue.faces) == 3
+    np.testing.assert_array_equal(red.vertices[red.faces], np.array(
+        [[[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[1, 0, 0], [1, 1, 0], [0, 1, 0]]], dtype=float))
+    np.testing.assert_array_equal(blue.vertices[blue.faces][0], [[1, 0, 0], [2, 0, 0], [2, 1, 0]])
+    assert red.material.ambient.tolist() == [0.1, 0.0, 0.0]
+    assert red.material.diffuse.tolist() == [0.8, 0.1, 0.1]
+    assert red.material.specular.tolist() == [0.5, 0.25, 0.125]
+    assert red.material.shininess == 20.0
+    assert blue.material.ambient.tolist() == [0.01, 0.02, 0.03]
+    assert blue.material.diffuse.tolist() == [0.1, 0.2, 0.9]
+    assert blue.material.specular.tolist() == [0.3, 0.3, 0.3]
+    assert blue.material.shininess == 64.5
+    assert red.normals is None and blue.normals is None  # no vn in the file
+    assert red.uvs is None
+    assert scene.triangle_count == 5
+
+
+def test_several_material_libraries(tmp_path):
+    write_text(tmp_path / "a.mtl", "newmtl first\nKd 0.25 0.5 0.75\n")
+    write_text(tmp_path / "b.mtl", "newmtl second\nKd 0.125 0.0625 1\n")
+    path = write_text(tmp_path / "two.obj", "mtllib a.mtl b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                      "usemtl first\nf 1 2 3\nusemtl second\nf 3 2 1\n")
+    scene = load_scene(path)
+    assert [m.material.name for m, _ in scene.meshes] == ["first", "second"]
+    assert scene.meshes[0][0].material.diffuse.tolist() == [0.25, 0.5, 0.75]
+    assert scene.meshes[1][0].material.diffuse.tolist() == [0.125, 0.0625, 1.0]
+
+
+def test_obj_without_mtl_gets_the_default_material(tmp_path):
+    path = write_text(tmp_path / "plain.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\n")
+    scene = load_scene(path)
+    mesh = scene.meshes[0][0]
+    assert len(mesh.faces) == 2  # the quad is split
+    assert mesh.material.name == "default"
+    assert mesh.material.diffuse.tolist() == [0.8, 0.8, 0.8]
+    assert mesh.normals is None and mesh.uvs is None
+
+
+def test_obj_negative_indices(tmp_path):
+    path = write_text(tmp_path / "neg.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n")
+    mesh = load_scene(path).meshes[0][0]
+    np.testing.assert_array_equal(mesh.vertices[mesh.faces[0]], TRIANGLE)
+
+
+def test_missing_texture_warns_and_keeps_the_flat_colour(tmp_path):
+    write_text(tmp_path / "m.mtl", "newmtl painted\nKd 0.2 0.4 0.6\nmap_Kd nowhere.png\n")
+    path = write_text(tmp_path / "m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\n"
+                      "vt 1 0\nvt 0 1\nusemtl painted\nf 1/1 2/2 3/3\n")
+    with pytest.warns(SceneLoadWarning) as record:
+        scene = load_scene(path)
+    messages = [str(w.message) for w in record]
+    assert any("m.mtl" in m and "'painted'" in m and "nowhere.png" in m for m in messages), messages
+    mat = scene.meshes[0][0].material
+    assert mat.diffuse_texture is None
+    assert mat.diffuse.tolist() == [0.2, 0.4, 0.6]
+
+
+def test_missing_mtl_warns(tmp_path):
+    path = write_text(tmp_path / "nolib.obj", "mtllib gone.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                      "usemtl x\nf 1 2 3\n")
+    with pytest.warns(SceneLoadWarning, match="gone.mtl"):
+        scene = load_scene(path)
+    assert scene.meshes[0][0].material.name == "default"
+
+
+def test_texture_found_beside_the_mtl(tmp_path):
+    import imageio.v3 as iio
+
+    (tmp_path / "mat").mkdir()
+    iio.imwrite(tmp_path / "mat" / "t.png", np.full((4, 8, 3), 255, np.uint8))
+    write_text(tmp_path / "mat" / "m.mtl", "newmtl t\nmap_Kd -s 1 1 1 t.png\n")
+    path = write_text(tmp_path / "m.obj", "mtllib mat/m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\n"
+                      "usemtl t\nf 1/1 2/1 3/1\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mat = load_scene(path).meshes[0][0].material
+    assert (mat.diffuse_texture.width, mat.diffuse_texture.height) == (8, 4)
+    assert mat.diffuse.tolist() == [1.0, 1.0, 1.0]  # Kd defaults to 1 under a map_Kd
+
+
+def test_obj_text_variants(tmp_path):
+    # CRLF line ends, tabs, leading blanks, a comment that mentions mtllib before the real one,
+    # and a single-value Ks (trimesh alone drops every material of such a library)
+    write_text(tmp_path / "v.mtl", "newmtl shiny\r\nKd 0.5 0.25 0.125\r\nKs 0.75\r\nNs 10\r\n")
+    text = ("# written by a tool that also reads mtllib files\r\n"
+            "mtllib v.mtl\r\n  v\t0 0 0\r\nv 1\t0 0\r\n\tv 0 1 0\r\nusemtl shiny\r\nf\t1 2 3\r\n")
+    path = tmp_path / "v.obj"
+    path.write_bytes(text.encode())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        scene = load_scene(path)
+    mesh = scene.meshes[0][0]
+    np.testing.assert_array_equal(mesh.vertices[mesh.faces[0]], TRIANGLE)
+    assert mesh.material.name == "shiny"
+    assert mesh.material.diffuse.tolist() == [0.5, 0.25, 0.125]
+    assert mesh.material.specular.tolist() == [0.75, 0.75, 0.75]
+    assert mesh.material.shininess == 10.0
+
+
+def test_bad_mtl_value(tmp_path):
+    write_text(tmp_path / "b.mtl", "newmtl m\nKd 0.5 half 0.5\n")
+    path = write_text(tmp_path / "b.obj", "mtllib b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n")
+    with pytest.raises(SceneLoadError, match=r"b\.mtl: line 2: material 'm': Kd must be numbers"):
+        load_scene(path)
+
+
+def test_gltf_missing_image_warns_and_keeps_the_base_colour(tmp_path):
+    mats = [{"name": "img", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0},
+                                                     "baseColorFactor": [0.5, 0.25, 0.5, 1], "metallicFactor": 0}}]
+    extra = {"textures": [{"source": 0}], "images": [{"uri": "gone.png"}]}
+    with pytest.warns(SceneLoadWarning, match=r"material 'img': texture 'gone\.png' not found"):
+        scene = load_scene(write_gltf(tmp_path / "mi.gltf", materials=mats, extra=extra))
+    mat = scene.meshes[0][0].material
+    assert mat.diffuse_texture is None and mat.diffuse.tolist() == [0.5, 0.25, 0.5]
+
+
+def test_gltf_orthographic_camera_is_skipped_with_a_warning(tmp_path):
+    cams = [{"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}},
+            {"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.5}}]
+    path = write_gltf(tmp_path / "o.gltf", nodes=[{"mesh": 0}, {"camera": 0}, {"camera": 1}], cameras=cams)
+    with pytest.warns(SceneLoadWarning, match="orthographic"):
+        scene = load_scene(path)
+    assert len(scene.cameras) == 1 and scene.cameras[0].yfov == 1.0
+
+
+def _quat_y(deg):
+    a = math.radians(deg) / 2
+    return [0.0, math.sin(a), 0.0, math.cos(a)]
+
+
+TWO_CAMERAS = dict(
+    nodes=[
+        {"mesh": 0, "translation": [0.0, 0.0, -2.0]},
+        {"camera": 0, "translation": [0.0, 1.0, 5.0]},
+        # a parent that moves +10 in x, then a child camera turned 90 degrees about +Y
+        {"translation": [10.0, 0.0, 0.0], "children": [3]},
+        {"camera": 1, "translation": [5.0, 0.0, 0.0], "rotation": _quat_y(90.0)},
+    ],
+    cameras=[
+        {"type": "perspective", "name": "front",
+         "perspective": {"yfov": 0.8, "znear": 0.1, "zfar": 100.0, "aspectRatio": 1.5}},
+        {"type": "perspective", "name": "side", "perspective": {"yfov": 0.5, "znear": 0.25}},
+    ])
+
+
+@pytest.mark.parametrize("glb", [False, True])
+def test_gltf_with_two_cameras(tmp_path, glb):
+    path = write_gltf(tmp_path / ("cams.glb" if glb else "cams.gltf"), glb=glb, **TWO_CAMERAS)
+    scene = load_scene(path)
+    # node translation applied to the mesh
+    np.testing.assert_allclose(scene.bounds(), [[0, 0, -2], [1, 1, -2]])
+    assert len(scene.cameras) == 2
+    front, side = scene.cameras
+    assert front.name == "front" and side.name == "side"
+    np.testing.assert_allclose(front.pose, [[1, 0, 0, 0], [0, 1, 0, 1], [0, 0, 1, 5], [0, 0, 0, 1]],
+                               atol=1e-12)
+    assert front.yfov == 0.8 and front.znear == 0.1 and front.zfar == 100.0
+    # R_y(90): local x -> world -z, local z -> world +x; the camera looks down its -Z = world -x
+    np.testing.assert_allclose(side.pose, [[0, 0, 1, 15], [0, 1, 0, 0], [-1, 0, 0, 0], [0, 0, 0, 1]],
+                               atol=1e-7)
+    np.testing.assert_allclose(-side.pose[:3, 2], [-1, 0, 0], atol=1e-7)
+    assert side.yfov == 0.5 and side.znear == 0.25 and side.zfar is None  # no zfar: infinite
+
+
+def test_gltf_matrix_node_and_hierarchy(tmp_path):
+    # parent scales by 2 (matrix, column-major), child translates by (1, 0, 0)
+    matrix = [2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 3, 1]
+    path = write_gltf(tmp_path / "h.gltf", nodes=[{"matrix": matrix, "children": [1]},
+                                                    {"mesh": 0, "translation": [1.0, 0.0, 0.0]}])
+    scene = load_scene(path)
+    np.testing.assert_allclose(scene.meshes[0][1], [[2, 0, 0, 2], [0, 2, 0, 0], [0, 0, 2, 3], [0, 0, 0, 1]])
+    np.testing.assert_allclose(scene.bounds(), [[2, 0, 3], [4, 2, 3]])
+
+
+def test_gltf_same_mesh_in_two_nodes(tmp_path):
+    path = write_gltf(tmp_path / "inst.gltf", nodes=[{"mesh": 0}, {"mesh": 0, "translation": [0, 0, 1]}])
+    scene = load_scene(path)
+    assert len(scene.meshes) == 2 and scene.triangle_count == 2
+    np.testing.assert_allclose(scene.bounds(), [[0, 0, 0], [1, 1, 1]])
+
+
+def test_gltf_material_values_are_exact(tmp_path):
+    mats = [{"name": "paint", "pbrMetallicRoughness": {
+        "baseColorFactor": [0.3, 0.2, 0.1, 1.0], "metallicFactor": 0.5, "roughnessFactor": 0.5}}]
+    scene = load_scene(write_gltf(tmp_path / "mat.gltf", materials=mats))
+    mat = scene.meshes[0][0].material
+    assert mat.name == "paint"
+    assert mat.diffuse.tolist() == [0.3, 0.2, 0.1]  # not rounded to 8 bits as trimesh stores it
+    np.testing.assert_allclose(mat.specular, [0.04 * 0.5 + 0.3 * 0.5, 0.04 * 0.5 + 0.2 * 0.5,
+                                              0.04 * 0.5 + 0.1 * 0.5])
+    assert mat.shininess == pytest.approx(2.0 / 0.25 ** 2 - 2.0)  # alpha = 0.25 -> 30
+    np.testing.assert_allclose(mat.ambient, [0.03, 0.02, 0.01])
+
+
+def test_pbr_mapping_limits():
+    smooth = pbr_to_blinn_phong([1, 1, 1], metallic=0.0, roughness=0.0)
+    assert smooth.shininess == 1e4 and smooth.specular.tolist() == [0.04] * 3
+    rough_metal = pbr_to_blinn_phong([0.5, 0.6, 0.7], metallic=None, roughness=None)  # spec defaults 1, 1
+    assert rough_metal.shininess == 1.0
+    assert rough_metal.specular.tolist() == [0.5, 0.6, 0.7]
+    assert rough_metal.diffuse.tolist() == [0.5, 0.6, 0.7]
+
+
+def test_gltf_file_normals_are_kept(tmp_path):
+    normals = [[0, 0, 1], [0, 0.6, 0.8], [0.6, 0, 0.8]]
+    scene = load_scene(write_gltf(tmp_path / "n.gltf", normals=normals))
+    np.testing.assert_allclose(scene.meshes[0][0].normals, normals, atol=1e-7)
+    scene = load_scene(write_gltf(tmp_path / "nn.gltf"))
+    assert scene.meshes[0][0].normals is None
+
+
+def test_gltf_punctual_lights(tmp_path):
+    extra = {"extensionsUsed": ["KHR_lights_punctual"], "extensions": {"KHR_lights_punctual": {"lights": [
+        {"type": "point", "color": [1.0, 0.5, 0.25], "intensity": 8.0},
+        {"type": "directional", "intensity": 2.0}]}}}
+    nodes = [{"mesh": 0},
+             {"translation": [1, 2, 3], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+             {"rotation": _quat_y(90.0), "extensions": {"KHR_lights_punctual": {"light": 1}}}]
+    scene = load_scene(write_gltf(tmp_path / "l.gltf", nodes=nodes, extra=extra))
+    point, sun = scene.lights
+    assert isinstance(point, rd.PointLight) and isinstance(sun, rd.DirectionalLight)
+    np.testing.assert_allclose(point.position, [1, 2, 3])
+    np.testing.assert_allclose(point.intensity, [8, 4, 2])
+    np.testing.assert_allclose(sun.direction, [-1, 0, 0], atol=1e-7)
+    np.testing.assert_allclose(sun.intensity, [2, 2, 2])
+    assert load_scene(write_gltf(tmp_path / "l2.gltf", nodes=nodes, extra=extra), lights=False).lights == []
+
+
+def test_scene_from_trimesh():
+    import trimesh
+
+    tm = trimesh.Trimesh(vertices=TRIANGLE, faces=[[0, 1, 2]], process=False)
+    scene = scene_from_trimesh(tm)
+    assert scene.triangle_count == 1
+    np.testing.assert_array_equal(scene.meshes[0][0].vertices, TRIANGLE)
+    ts = trimesh.Scene()
+    ts.add_geometry(tm, transform=trimesh.transformations.translation_matrix([0, 0, 4]))
+    scene = rd.Scene.from_trimesh(ts)
+    np.testing.assert_allclose(scene.bounds(), [[0, 0, 4], [1, 1, 4]])
+    with pytest.raises(TypeError):
+        scene_from_trimesh("not a mesh")
+
+
+# ------------------------------------------------------------------------------------------------
+# bad input: the right exception type, one line naming the file
+
+
+TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+BAD_OBJ = {
+    "empty": ("", "empty"),
+    "blank": ("\n  \n\t\n", "empty"),
+    "no_faces": (TRI, "no triangles"),
+    "comments_only": ("# nothing here\n", "no triangles"),
+    "not_a_number": ("v 0 0 0\nv 1 zero 0\nv 0 1 0\nf 1 2 3\n", "line 2"),
+    "two_coordinates": ("v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n", "line 2"),
+    "index_too_big": (TRI + "f 1 2 4\n", "out of range"),
+    "index_far_too_big": (TRI + "f 1 2 3\nf 1 2 99\n", "line 5"),
+    "index_zero": (TRI + "f 0 1 2\n", "index 0"),
+    "relative_too_far": (TRI + "f -1 -2 -4\n", "out of range"),
+    "texcoord_out_of_range": (TRI + "vt 0 0\nf 1/1 2/2 3/1\n", "texture coordinate index 2"),
+    "normal_out_of_range": (TRI + "vn 0 0 1\nf 1//1 2//1 3//2\n", "normal index 2"),
+    "face_with_two_vertices": (TRI + "f 1 2\n", "line 4"),
+    "face_not_integer": (TRI + "f 1 2 x\n", "line 4"),
+    "nan": ("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", "NaN or Inf"),
+    "inf": ("v 0 0 0\nv 1 -inf 0\nv 0 1 0\nf 1 2 3\n", "NaN or Inf"),
+    "overflow": ("v 0 0 0\nv 1e999 0 0\nv 0 1 0\nf 1 2 3\n", "NaN or Inf"),
+    "nan_unused_vertex": ("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan nan nan\nf 1 2 3\n", "NaN or Inf"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_OBJ))
+def test_bad_obj(tmp_path, name):
+    text, fragment = BAD_OBJ[name]
+    path = write_text(tmp_path / f"{name}.obj", text)
+    with pytest.raises(SceneLoadError) as info:
+        load_scene(path)
+    message = str(info.value)
+    assert isinstance(info.value, ValueError)
+    assert "\n" not in message and path in message and fragment in message, message
+
+
+def test_binary_obj(tmp_path):
+    path = tmp_path / "bin.obj"
+    path.write_bytes(b"\x00\x01\x02\xff" * 10)
+    with pytest.raises(SceneLoadError, match="binary"):
+        load_scene(path)
+
+
+def _nan_positions():
+    return [[0, 0, 0], [float("nan"), 0, 0], [0, 1, 0]]
+
+
+BAD_GLTF = {
+    "nan": (dict(positions=_nan_positions()), "NaN or Inf"),
+    "inf": (dict(positions=[[0, 0, 0], [0, float("inf"), 0], [0, 1, 0]]), "NaN or Inf"),
+    "index_out_of_range": (dict(indices=(0, 1, 5)), "out of range"),
+    "no_meshes": (dict(extra={"meshes": []}), "no triangles"),
+    "camera_bad_yfov": (dict(nodes=[{"mesh": 0}, {"camera": 0}],
+                             cameras=[{"type": "perspective", "perspective": {"yfov": -1, "znear": 0.1}}]),
+                        "camera 0"),
+    "camera_missing": (dict(nodes=[{"mesh": 0}, {"camera": 3}]), "camera 3"),
+    "node_cycle": (dict(nodes=[{"mesh": 0, "children": [1]}, {"children": [0]}],
+                        extra={"scenes": [{"nodes": [0]}]}), "cycle"),
+}
+
+
+@pytest.mark.parametrize("glb", [False, True])
+@pytest.mark.parametrize("name", sorted(BAD_GLTF))
+def test_bad_gltf(tmp_path, name, glb):
+    kwargs, fragment = BAD_GLTF[name]
+    path = write_gltf(tmp_path / (name + (".glb" if glb else ".gltf")), glb=glb, **kwargs)
+    with pytest.raises(SceneLoadError) as info:
+        load_scene(path)
+    message = str(info.value)
+    assert "\n" not in message and path in message and fragment in message, message
+
+
+@pytest.mark.parametrize("name, content, fragment", [
+    ("empty.gltf", b"", "empty"),
+    ("truncated.gltf", b'{"asset": {"version": "2.0"}, "meshes": [', "malformed glTF JSON"),
+    ("array.gltf", b"[1, 2, 3]", "not an object"),
+    ("no_asset.gltf", b'{"meshes": []}', "asset"),
+    ("version1.gltf", b'{"asset": {"version": "1.0"}}', "version"),
+    ("empty.glb", b"", "empty"),
+    ("text.glb", b"hello, not a glb file", "bad header"),
+    ("truncated.glb", b"glTF" + struct.pack("<II", 2, 1000) + b"\0" * 12, "truncated"),
+])
+def test_malformed_gltf_files(tmp_path, name, content, fragment):
+    path = tmp_path / name
+    path.write_bytes(content)
+    with pytest.raises(SceneLoadError) as info:
+        load_scene(path)
+    assert fragment in str(info.value) and str(path) in str(info.value)
+
+
+def test_missing_buffer(tmp_path):
+    path = write_gltf(tmp_path / "lost.gltf")
+    os.remove(tmp_path / "lost.bin")
+    with pytest.raises(FileNotFoundError) as info:
+        load_scene(path)
+    assert isinstance(info.value, SceneFileNotFoundError)
+    assert "lost.bin" in str(info.value) and path in str(info.value)
+
+
+def test_missing_file_and_unknown_extension(tmp_path):
+    with pytest.raises(FileNotFoundError) as info:
+        load_scene(tmp_path / "nothing.obj")
+    assert str(tmp_path / "nothing.obj") in str(info.value)
+    other = write_text(tmp_path / "mesh.stl", "solid x\nendsolid x\n")
+    with pytest.raises(SceneLoadError, match=r"unsupported file type '\.stl'"):
+        load_scene(other)
+    with pytest.raises(SceneLoadError, match="folder"):
+        load_scene(tmp_path)
+
+
+# ------------------------------------------------------------------------------------------------
+# the info report
+
+
+def test_describe_spot(spot):
+    text = describe(spot, SPOT)
+    assert text.splitlines()[0] == f"scene: {SPOT}"
+    assert ("  [0] spot.obj: 3225 vertices, 5856 triangles, material 'spot', normals from file, uvs"
+            in text.splitlines())
+    assert "total: 3225 vertices, 5856 triangles" in text
+    assert "  'spot': ka 0.005, kd 1, ks 0.7937, shininess 150, diffuse texture 1024x1024" in text.splitlines()
+    assert "  spot_texture.png 1024x1024 srgb wrap=repeat" in text.splitlines()
+    assert "cameras: none" in text
+
+
+def test_describe_cameras_and_bounds(tmp_path):
+    scene = load_scene(write_gltf(tmp_path / "c.gltf", **TWO_CAMERAS))
+    lines = describe(scene, "c.gltf").splitlines()
+    assert "cameras: 2" in lines
+    assert any(l.startswith("  [1] side: eye (15, 0, 0), looking along (-1, 0, 0)") and "zfar inf" in l
+               for l in lines), lines
+    assert "bounds: min (0, 0, -2) max (1, 1, -2)" in lines
