@@ -33,50 +33,49 @@ def _plane_distance(k, x, y, w, znear, zfar, gx, gy):
     return gy * w + y
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _outcode(x, y, w, znear, zfar, gx, gy):
+    """Bits 0-5: outside the view frustum's planes; bit 6: outside a clipping plane."""
+    code = 0
+    if x > w:
+        code |= 1
+    if x < -w:
+        code |= 2
+    if y > w:
+        code |= 4
+    if y < -w:
+        code |= 8
+    if w < znear:
+        code |= 16 | 64
+    if zfar > 0 and w > zfar:
+        code |= 32 | 64
+    if x > gx * w or x < -gx * w or y > gy * w or y < -gy * w:
+        code |= 64
+    return code
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _classify(clip, faces, t, cull_back, znear, zfar, gx, gy):
     """0: dropped (outside the frustum, back-facing or edge-on), 1: inside every clipping plane,
     2: must be clipped."""
     i0 = faces[t, 0]
     i1 = faces[t, 1]
     i2 = faces[t, 2]
-    # Outcodes against the view frustum: all three outside one plane -> invisible.
-    common = 0x3F
-    needs = 0
-    for i in (i0, i1, i2):
-        x = clip[i, 0]
-        y = clip[i, 1]
-        w = clip[i, 3]
-        code = 0
-        if x > w:
-            code |= 1
-        if x < -w:
-            code |= 2
-        if y > w:
-            code |= 4
-        if y < -w:
-            code |= 8
-        if w < znear:
-            code |= 16
-        if zfar > 0 and w > zfar:
-            code |= 32
-        common &= code
-        for k in range(N_PLANES):
-            if k == 1 and zfar <= 0:
-                continue
-            if _plane_distance(k, x, y, w, znear, zfar, gx, gy) < 0:
-                needs = 1
-    if common != 0:
-        return 0
-    # Orientation from the homogeneous determinant det[x y w]: it has the sign of the projected
-    # triangle's NDC area on every visible (w > 0) part, even when some vertices lie behind the eye.
     x0 = np.float64(clip[i0, 0]); y0 = np.float64(clip[i0, 1]); w0 = np.float64(clip[i0, 3])
     x1 = np.float64(clip[i1, 0]); y1 = np.float64(clip[i1, 1]); w1 = np.float64(clip[i1, 3])
     x2 = np.float64(clip[i2, 0]); y2 = np.float64(clip[i2, 1]); w2 = np.float64(clip[i2, 3])
+    c0 = _outcode(x0, y0, w0, znear, zfar, gx, gy)
+    c1 = _outcode(x1, y1, w1, znear, zfar, gx, gy)
+    c2 = _outcode(x2, y2, w2, znear, zfar, gx, gy)
+    # All three outside one frustum plane -> invisible.
+    if (c0 & c1 & c2 & 63) != 0:
+        return 0
+    # Orientation from the homogeneous determinant det[x y w]: it has the sign of the projected
+    # triangle's NDC area on every visible (w > 0) part, even when some vertices lie behind the eye.
     det = x0 * (y1 * w2 - w1 * y2) - y0 * (x1 * w2 - w1 * x2) + w0 * (x1 * y2 - y1 * x2)
     if det == 0.0 or (cull_back and det < 0.0):
         return 0
-    return 1 + needs
+    return 2 if ((c0 | c1 | c2) & 64) != 0 else 1
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -125,8 +124,9 @@ def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
 def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
                        sub_count, clipped_count):
     """Pass 1. clip (n, 4) float32; faces (m, 3) int32; order (m,) int32, the drawing order.
-    Writes sub_count (m,) int32 (sub-triangles of the i-th triangle drawn) and clipped_count
-    (m,) int32 (those of them that need stored vertices)."""
+    Writes sub_count (m,) int32 (sub-triangles of the i-th triangle drawn; for triangles that
+    need no clipping, 1 if kept, 0 if dropped) and clipped_count (m,) int32 (-1 for a triangle
+    that needs no clipping, else its sub-triangles, which need stored vertices)."""
     m = order.shape[0]
     for chunk in nb.prange(n_chunks):
         poly = np.empty((MAX_POLY, 7))
@@ -141,13 +141,15 @@ def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chu
                 clipped_count[i] = c
             else:
                 sub_count[i] = kind
-                clipped_count[i] = 0
+                clipped_count[i] = -1
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
-def fill_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
-                      sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip, clipped_bary):
-    """Pass 2, after an exclusive prefix sum of the counts (sub_offset, clipped_offset (m,) int64).
+def fill_subtriangles(clip, faces, order, znear, zfar, gx, gy, n_chunks, sub_count,
+                      clipped_count, sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip,
+                      clipped_bary):
+    """Pass 2, after exclusive prefix sums of the counts (sub_offset, clipped_offset (m,) int64,
+    the latter of max(clipped_count, 0)); reads clipped_count to tell the kinds apart.
     Writes sub_src (k,) int32 source triangle, sub_slot (k,) int32 (-1: use the source vertices,
     else a row of clipped_clip (c, 3, 4) float32 and clipped_bary (c, 3, 3) float32)."""
     m = order.shape[0]
@@ -156,12 +158,12 @@ def fill_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chun
         tmp = np.empty((MAX_POLY, 7))
         for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
             t = order[i]
-            kind = _classify(clip, faces, t, cull_back, znear, zfar, gx, gy)
             k = sub_offset[i]
-            if kind == 1:
-                sub_src[k] = t
-                sub_slot[k] = -1
-            elif kind == 2:
+            if clipped_count[i] < 0:
+                if sub_count[i] == 1:
+                    sub_src[k] = t
+                    sub_slot[k] = -1
+            elif clipped_count[i] > 0:
                 n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
                 s = clipped_offset[i]
                 for j in range(1, n - 1):  # a fan around the first vertex

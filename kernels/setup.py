@@ -61,9 +61,9 @@ def _edge(edges, k, e, Xa, Ya, Xb, Yb):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, det):
-    ga = ((f1 - f0) * dy2 - (f2 - f0) * dy1) / det
-    gb = (dx1 * (f2 - f0) - dx2 * (f1 - f0)) / det
+def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, inv_det):
+    ga = ((f1 - f0) * dy2 - (f2 - f0) * dy1) * inv_det
+    gb = (dx1 * (f2 - f0) - dx2 * (f1 - f0)) * inv_det
     planes[k, p, 0] = ga
     planes[k, p, 1] = gb
     planes[k, p, 2] = f0 - ga * x0 - gb * y0
@@ -125,7 +125,7 @@ def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, 
         dy1 = Y1 / SUBPIXEL - y0
         dx2 = X2 / SUBPIXEL - x0
         dy2 = Y2 / SUBPIXEL - y0
-        det = dx1 * dy2 - dx2 * dy1
-        _plane(planes, k, 0, iw0, iw1, iw2, x0, y0, dx1, dy1, dx2, dy2, det)
-        _plane(planes, k, 1, p0, p1, p2, x0, y0, dx1, dy1, dx2, dy2, det)
-        _plane(planes, k, 2, r0, r1, r2, x0, y0, dx1, dy1, dx2, dy2, det)
+        inv_det = 1.0 / (dx1 * dy2 - dx2 * dy1)  # area2 != 0, so this is finite
+        _plane(planes, k, 0, iw0, iw1, iw2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
+        _plane(planes, k, 1, p0, p1, p2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
+        _plane(planes, k, 2, r0, r1, r2, x0, y0, dx1, dy1, dx2, dy2, inv_det)

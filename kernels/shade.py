@@ -29,7 +29,6 @@ def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_ki
     v2 = px * px + py * py + pz * pz
     inv_v = 1.0 / math.sqrt(v2) if v2 > 0.0 else 0.0
     vx = -px * inv_v; vy = -py * inv_v; vz = -pz * inv_v
-    p32 = np.float32(shininess)
     for k in range(light_kind.shape[0]):
         if light_kind[k] == LIGHT_POINT:
             lx = light_vec[k, 0] - px
@@ -50,9 +49,7 @@ def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_ki
         ndh = nx * hx + ny * hy + nz * hz
         spec = 0.0
         if ndh > 0.0:
-            # float32 pow is about three times faster than float64 and exact to ~1e-7 relative.
-            cos_h = np.float32(ndh / math.sqrt(hx * hx + hy * hy + hz * hz))
-            spec = att * np.float64(math.pow(cos_h, p32))
+            spec = att * math.pow(min(ndh / math.sqrt(hx * hx + hy * hy + hz * hz), 1.0), shininess)
         elif shininess == 0.0:
             spec = att  # max(0, n.h)^0 = 1, as pow(0, 0) is
         dr += light_rgb[k, 0] * diff; dg += light_rgb[k, 1] * diff; db += light_rgb[k, 2] * diff

@@ -30,17 +30,50 @@ SPAN_TILES = 8  # tiles per work unit, along x
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
+def _edge_span(a, c, lo, hi):
+    """Narrow the pixel range [lo, hi] of a row to where a*x + c >= 0 (int64 a, c: an edge
+    function along the row, x the pixel column). A float estimate of the crossing is corrected
+    with exact integer tests, so the span is exactly the set the edge function accepts."""
+    if a == 0:
+        return (lo, hi) if c >= 0 else (hi + 1, hi)
+    xf = -np.float64(c) / np.float64(a)
+    if a > 0:  # x >= -c / a
+        if xf <= lo:
+            return lo, hi
+        if xf > hi + 1:
+            return hi + 1, hi
+        x = np.int64(math.ceil(xf))
+        while x > lo and a * (x - 1) + c >= 0:
+            x -= 1
+        while x <= hi and a * x + c < 0:
+            x += 1
+        return x, hi
+    if xf >= hi:  # a < 0: x <= -c / a
+        return lo, hi
+    if xf < lo - 1:
+        return hi + 1, hi
+    x = np.int64(math.floor(xf))
+    while x < hi and a * (x + 1) + c >= 0:
+        x += 1
+    while x >= lo and a * x + c < 0:
+        x -= 1
+    return lo, x
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, b1, depth_test,
                  zbuf, sid):
     """Rasterise the sub-triangles bins[b0:b1] into the pixels [tx0, tx1) x [ty0, ty1).
 
-    zbuf (float64, 1/w) and sid (int32 sub-triangle, -1 = empty) are span buffers whose pixel
-    (x, y) lives at (y - ty0) * stride + (x - ox); the caller has cleared them.
+    zbuf (float32, 1/w: float32 keeps 24 bits of relative precision at every distance) and sid
+    (int32 sub-triangle, -1 = empty) are span buffers whose pixel (x, y) lives at
+    (y - ty0) * stride + (x - ox); they arrive cleared. Each row's
+    covered run is found from the three edge functions, so only covered pixels are visited.
     """
     for q in range(b0, b1):
         s = bins[q]
-        x0 = max(bbox[s, 0], tx0)
-        x1 = min(bbox[s, 1], tx1 - 1)
+        x0 = np.int64(max(bbox[s, 0], tx0))
+        x1 = np.int64(min(bbox[s, 1], tx1 - 1))
         y0 = max(bbox[s, 2], ty0)
         y1 = min(bbox[s, 3], ty1 - 1)
         if x0 > x1 or y0 > y1:
@@ -49,23 +82,29 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
         A1 = edges[s, 1, 0]; B1 = edges[s, 1, 1]; C1 = edges[s, 1, 2]
         A2 = edges[s, 2, 0]; B2 = edges[s, 2, 1]; C2 = edges[s, 2, 2]
         pa = planes[s, 0, 0]; pb = planes[s, 0, 1]; pc = planes[s, 0, 2]
-        sx = np.int64(x0) * SUBPIXEL + HALF
-        dx0 = A0 * SUBPIXEL; dx1 = A1 * SUBPIXEL; dx2 = A2 * SUBPIXEL
+        # E(x) = A * (SUBPIXEL * x + HALF) + B * sy + C = a * x + c along a row.
+        a0 = A0 * SUBPIXEL; a1 = A1 * SUBPIXEL; a2 = A2 * SUBPIXEL
         for y in range(y0, y1 + 1):
             sy = np.int64(y) * SUBPIXEL + HALF
-            e0 = A0 * sx + B0 * sy + C0
-            e1 = A1 * sx + B1 * sy + C1
-            e2 = A2 * sx + B2 * sy + C2
+            lo, hi = _edge_span(a0, A0 * HALF + B0 * sy + C0, x0, x1)
+            lo, hi = _edge_span(a1, A1 * HALF + B1 * sy + C1, lo, hi)
+            lo, hi = _edge_span(a2, A2 * HALF + B2 * sy + C2, lo, hi)
+            if lo > hi:
+                continue
             row = pb * (y + 0.5) + pc
             base = (y - ty0) * stride - ox
-            for x in range(x0, x1 + 1):
-                if (e0 | e1 | e2) >= 0:
-                    iw = pa * (x + 0.5) + row
+            if depth_test:
+                for x in range(lo, hi + 1):
+                    iw = np.float32(pa * (x + 0.5) + row)
                     idx = base + x
-                    if (not depth_test) or iw > zbuf[idx]:
+                    if iw > zbuf[idx]:
                         zbuf[idx] = iw
                         sid[idx] = s
-                e0 += dx0; e1 += dx1; e2 += dx2
+            else:
+                for x in range(lo, hi + 1):
+                    idx = base + x
+                    zbuf[idx] = pa * (x + 0.5) + row
+                    sid[idx] = s
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
@@ -96,8 +135,9 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     n_units = tiles_y * spans_x
     stride = SPAN_TILES * tile_size
     for worker in nb.prange(n_workers):
-        zbuf = np.empty(stride * tile_size)
-        sid = np.empty(stride * tile_size, np.int32)
+        # Cleared once here; afterwards the gather pass clears each pixel as it reads it.
+        zbuf = np.zeros(stride * tile_size, np.float32)
+        sid = np.full(stride * tile_size, -1, np.int32)
         F = np.empty((N_FIELDS, stride))
         xs = np.empty(stride, np.int64)
         mats = np.empty(stride, np.int64)
@@ -110,11 +150,6 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
             y0 = ty * tile_size
             y1 = min(y0 + tile_size, height)
             ox1 = min(tx_last * tile_size, width)
-            for y in range(y0, y1):
-                for x in range(ox, ox1):
-                    idx = (y - y0) * stride + (x - ox)
-                    zbuf[idx] = 0.0
-                    sid[idx] = -1
             for tx in range(tx_first, tx_last):
                 tile = ty * tiles_x + tx
                 x0 = tx * tile_size
@@ -122,7 +157,7 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                              planes, bins, tile_start[tile], tile_start[tile + 1], depth_test,
                              zbuf, sid)
             for y in range(y0, y1):
-                n = _gather_row(y, ox, ox1, sid, (y - y0) * stride - ox, planes, sub_src, shading,
+                n = _gather_row(y, ox, ox1, zbuf, sid, (y - y0) * stride - ox, planes, sub_src, shading,
                                 faces, rel_pos, normals, uvs, face_normals, face_material,
                                 materials, material_texture, texels, tex_info, tex_filter,
                                 background, vertex_light, face_light, color, depth, normal_out,
@@ -138,16 +173,19 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _gather_row(y, x_begin, x_end, sid, sid_base, planes, sub_src, shading, faces, rel_pos, normals,
+def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading, faces, rel_pos, normals,
                 uvs, face_normals, face_material, materials, material_texture, texels, tex_info,
                 tex_filter, background, vertex_light, face_light, color, depth, normal_out,
                 triangle_id, F, xs, mats):
     """Write background, depth, normal and triangle id of row y in [x_begin, x_end), and gather
-    the visible pixels' shading inputs into F / xs / mats. Returns how many were gathered."""
+    the visible pixels' shading inputs into F / xs / mats, clearing zbuf / sid behind it for the
+    next unit. Returns how many were gathered."""
     py = y + 0.5
     n = 0
     for x in range(x_begin, x_end):
         s = sid[sid_base + x]
+        sid[sid_base + x] = -1
+        zbuf[sid_base + x] = 0.0
         if s < 0:
             color[y, x, 0] = background[0]
             color[y, x, 1] = background[1]

@@ -72,19 +72,30 @@ class Camera:
 
     @classmethod
     def framing(cls, bounds, yfov: float = math.radians(45.0), aspect: float = 1.0,
-                direction=(0.0, 0.0, 1.0), up=(0.0, 1.0, 0.0)) -> "Camera":
+                direction=(0.0, 0.0, 1.0), up=(0.0, 1.0, 0.0), margin: float = 1.05) -> "Camera":
         """A camera that sees the whole box `bounds` ((2, 3) min and max), looking at its centre
-        from `direction` (a vector from the centre towards the eye)."""
+        from `direction` (a vector from the centre towards the eye), as close as it can be with
+        every corner of the box inside the view (`margin` > 1 leaves a border)."""
         bounds = np.asarray(bounds, dtype=np.float64)
         centre = bounds.mean(axis=0)
-        radius = max(float(np.linalg.norm(bounds[1] - bounds[0])) / 2.0, 1e-6)
-        half = min(yfov / 2.0, math.atan(math.tan(yfov / 2.0) * aspect))
-        distance = radius / math.sin(half) * 1.05
+        half_diag = max(float(np.linalg.norm(bounds[1] - bounds[0])) / 2.0, 1e-6)
         d = np.asarray(direction, dtype=np.float64)
         d = d / np.linalg.norm(d)
-        eye = centre + d * distance
-        return cls.look_at(eye, centre, up, yfov=yfov, znear=max(distance - radius, distance) * 1e-3,
-                           zfar=(distance + radius) * 4.0)
+        # The camera's axes for this direction, from look_at's construction.
+        axes = cls.look_at(centre + d, centre, up).pose[:3, :3]
+        corners = np.array([[bounds[i][0], bounds[j][1], bounds[k][2]]
+                            for i in (0, 1) for j in (0, 1) for k in (0, 1)]) - centre
+        local = corners @ axes  # x right, y up, z towards the eye
+        tan_y = math.tan(yfov / 2.0)
+        tan_x = tan_y * aspect
+        # A corner at depth (distance - z) is inside when |x| <= tan_x (distance - z), likewise y.
+        distance = float(np.max(local[:, 2] + np.maximum(np.abs(local[:, 0]) / tan_x,
+                                                          np.abs(local[:, 1]) / tan_y)))
+        distance = max(distance * margin, half_diag * 1e-3)
+        nearest = distance - half_diag
+        znear = max(nearest * 0.5, distance * 1e-3)
+        return cls.look_at(centre + d * distance, centre, up, yfov=yfov, znear=znear,
+                           zfar=(distance + half_diag) * 2.0)
 
     @property
     def position(self) -> np.ndarray:

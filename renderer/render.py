@@ -110,15 +110,16 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     sub_offset = np.zeros(m + 1, np.int64)
     np.cumsum(sub_count, out=sub_offset[1:])
     clipped_offset = np.zeros(m + 1, np.int64)
-    np.cumsum(clipped_count, out=clipped_offset[1:])
+    np.cumsum(np.maximum(clipped_count, 0), out=clipped_offset[1:])
     k = int(sub_offset[-1])
     c = int(clipped_offset[-1])
     sub_src = scratch("sub_src", (k,), np.int32)
     sub_slot = scratch("sub_slot", (k,), np.int32)
     clipped_clip = scratch("clipped_clip", (c, 3, 4), np.float32)
     clipped_bary = scratch("clipped_bary", (c, 3, 3), np.float32)
-    clip.fill_subtriangles(clip_pos, flat.faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
-                           sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip, clipped_bary)
+    clip.fill_subtriangles(clip_pos, flat.faces, order, znear, zfar, gx, gy, n_chunks, sub_count,
+                           clipped_count, sub_offset, clipped_offset, sub_src, sub_slot,
+                           clipped_clip, clipped_bary)
     lap("clip")
 
     # Setup.
