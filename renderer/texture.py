@@ -38,20 +38,18 @@ def _to_float(img: np.ndarray, colorspace: str, what: str) -> np.ndarray:
         raise ValueError(f"{what}: not a 2-D image (shape {arr.shape})")
     if max(arr.shape[:2]) > MAX_SIDE:
         raise ValueError(f"{what}: {arr.shape[1]}x{arr.shape[0]} exceeds {MAX_SIDE} texels on a side")
-    if np.issubdtype(arr.dtype, np.integer):
-        scale = float(np.iinfo(arr.dtype).max)
-        data = arr.astype(np.float64) / scale
-    else:
-        data = arr.astype(np.float64)
-        data = np.where(np.isfinite(data), data, 0.0)
-    channels = data.shape[2]
-    if channels in (1, 2):
-        rgb = np.repeat(data[:, :, :1], 3, axis=2)
-    else:
-        rgb = data[:, :, :3]
-    if colorspace == "srgb" and np.issubdtype(arr.dtype, np.integer):
-        rgb = srgb_to_linear(rgb)
-    return rgb.astype(np.float32)
+    channels = arr.shape[2]
+    rgb = np.repeat(arr[:, :, :1], 3, axis=2) if channels in (1, 2) else arr[:, :, :3]
+    if np.issubdtype(rgb.dtype, np.integer):
+        if rgb.dtype.itemsize > 2:
+            raise ValueError(f"{what}: {rgb.dtype} images are not supported (8 or 16 bits, or float)")
+        # One table entry per code value: decoding a 1024² image then costs a gather, not a pow.
+        top = np.iinfo(rgb.dtype).max
+        codes = np.arange(top + 1, dtype=np.float64) / top
+        table = (srgb_to_linear(codes) if colorspace == "srgb" else codes).astype(np.float32)
+        return table[np.clip(rgb, 0, top) if rgb.dtype.kind == "i" else rgb]
+    data = rgb.astype(np.float32)
+    return np.where(np.isfinite(data), data, np.float32(0.0))
 
 
 class Texture:

@@ -42,19 +42,28 @@ def run_clip(clip, faces, order=None, cull_back=False, znear=ZNEAR, zfar=ZFAR, g
     clipped_count = np.full(m, -7, np.int32)
     kclip.count_subtriangles(clip, faces, order, cull_back, np.float64(znear), np.float64(zfar),
                              np.float64(gx), np.float64(gy), n_chunks, sub_count, clipped_count)
+    # Passed by index (-1): kept (1) or dropped (0); clipped: as many sub-triangles as stored.
+    unclipped = clipped_count == -1
+    assert np.all(np.isin(sub_count[unclipped], (0, 1)))
+    assert np.all(sub_count[~unclipped] == clipped_count[~unclipped])
+    assert np.all(clipped_count[~unclipped] >= 0)
     sub_offset = np.zeros(m + 1, np.int64)
     np.cumsum(sub_count, out=sub_offset[1:])
     clipped_offset = np.zeros(m + 1, np.int64)
-    np.cumsum(clipped_count, out=clipped_offset[1:])
+    np.cumsum(np.maximum(clipped_count, 0), out=clipped_offset[1:])
     k = int(sub_offset[-1])
     c = int(clipped_offset[-1])
     sub_src = np.full(k, -7, np.int32)
     sub_slot = np.full(k, -7, np.int32)
     clipped_clip = np.full((c, 3, 4), np.nan, np.float32)
     clipped_bary = np.full((c, 3, 3), np.nan, np.float32)
-    kclip.fill_subtriangles(clip, faces, order, cull_back, np.float64(znear), np.float64(zfar),
-                            np.float64(gx), np.float64(gy), n_chunks, sub_offset, clipped_offset,
-                            sub_src, sub_slot, clipped_clip, clipped_bary)
+    kclip.fill_subtriangles(clip, faces, order, np.float64(znear), np.float64(zfar),
+                            np.float64(gx), np.float64(gy), n_chunks, sub_count, clipped_count,
+                            sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip,
+                            clipped_bary)
+    # Every sub-triangle slot was written.
+    assert np.all(sub_src >= 0) and np.all(sub_slot >= -1)
+    assert np.all(np.isfinite(clipped_clip)) and np.all(np.isfinite(clipped_bary))
     return dict(sub_count=sub_count, clipped_count=clipped_count, sub_src=sub_src,
                 sub_slot=sub_slot, clipped_clip=clipped_clip, clipped_bary=clipped_bary)
 
@@ -153,7 +162,7 @@ def test_fully_inside_is_passed_by_index():
     clip = to_clip([(-1, -1, -3), (1, -1, -3), (0, 1, -3)])
     res = run_clip(clip, [(0, 1, 2)])
     assert res["sub_count"].tolist() == [1]
-    assert res["clipped_count"].tolist() == [0]
+    assert res["clipped_count"].tolist() == [-1]  # needs no clipping
     assert res["sub_src"].tolist() == [0]
     assert res["sub_slot"].tolist() == [-1]
 
@@ -225,6 +234,20 @@ def test_far_plane_clipping():
     # An infinite far plane (zfar <= 0) does not clip.
     res_inf = run_clip(clip, faces, zfar=-1.0)
     assert res_inf["sub_slot"].tolist() == [-1]
+
+
+def test_vertex_on_the_eye_plane():
+    # w = 0 at one vertex (a direction at infinity in NDC): the clipped polygon is finite.
+    _check_near_split([(-1, -1, -3), (1, -1, -3), (0, 5, 0)], 2)
+    _check_near_split([(-1, -1, -3), (1, -1, -3), (-4, 5, 0)], 2)
+
+
+def test_vertex_at_the_eye_is_edge_on():
+    # A triangle through the eye lies in a plane through the eye: it is seen edge-on, and
+    # nothing (in particular no NaN from x / w with w = 0) comes out.
+    clip = to_clip([(-1, -1, -3), (1, -1, -3), (0, 0, 0)])
+    res = run_clip(clip, [(0, 1, 2)])
+    assert res["sub_count"].tolist() == [0]
 
 
 @pytest.mark.parametrize("eye, what", [

@@ -32,7 +32,11 @@ def reference_sums(p, n, shininess, light_vec, light_rgb, light_kind):
             l = d / np.sqrt(r2)
             att = 1.0 / r2
         else:
-            l = np.broadcast_to(lv / np.linalg.norm(lv), p.shape)
+            # light_vec holds the unit vector towards the light (kernels.shade): used as given.
+            # (Renormalising its float32 value changes |l| by ~6e-8, which p = 1e4 turns into
+            # a 1e-4 relative change of the highlight: that is the input's precision, not the
+            # kernel's.)
+            l = np.broadcast_to(lv, p.shape)
             att = np.ones((len(p), 1))
         h = l + v
         h = h / np.linalg.norm(h, axis=1, keepdims=True)
@@ -96,44 +100,36 @@ def test_light_sums_random(shininess):
     assert np.all(np.isfinite(got))
 
 
-def _highlight_case(shininess):
+def _highlight_inputs(shininess):
+    """Random points and lights with half the normals near the half vectors of the first light,
+    so that highlights are non-zero even at p = 1e4."""
     rng = np.random.default_rng(int(shininess))
     lv, lrgb, lkind = random_lights(rng)
     p, n = random_surface(rng, 400)
-    # Put half the normals on the half vectors of the first light, so highlights are non-zero.
     l0 = lv[0].astype(np.float64)
     l0 = unit(l0[None] - p) if lkind[0] == POINT else np.broadcast_to(l0, p.shape)
     h = unit(l0 + unit(-p.astype(np.float64)))
-    n[::2] = unit(h[::2] + rng.normal(size=h[::2].shape) * (0.3 / math.sqrt(shininess))).astype(np.float32)
+    spread = 0.3 / math.sqrt(max(shininess, 1.0))
+    n[::2] = unit(h[::2] + rng.normal(size=h[::2].shape) * spread).astype(np.float32)
+    return p, n, lv, lrgb, lkind
+
+
+def _highlight_case(shininess):
+    p, n, lv, lrgb, lkind = _highlight_inputs(shininess)
     got = kernel_light_sums(p, n, shininess, lv, lrgb, lkind)
     ref = reference_sums(p, n, shininess, lv, lrgb, lkind)
     assert np.sum(ref[:, 3] > 1e-3 * ref[:, 3].max()) > 50
     return got, ref
 
 
-F32_POW_BUG = ("kernels.shade.light_sums rounds cos(n,h) to float32 before pow: the base's relative "
-               "rounding error 2^-24 is multiplied by p (relative error up to ~p * 6e-8: 1.2e-6 at "
-               "p = 20, 9e-6 at p = 150, 6e-4 at p = 1e4), not the ~1e-7 its comment claims")
-
-
-@pytest.mark.parametrize("shininess", [
-    pytest.param(150.0, marks=pytest.mark.xfail(strict=True, reason=F32_POW_BUG)),
-    pytest.param(1e4, marks=pytest.mark.xfail(strict=True, reason=F32_POW_BUG)),
-])
+@pytest.mark.parametrize("shininess", [20.0, 150.0, 1e4])
 def test_high_shininess_precision(shininess):
-    """rtol 1e-6 against float64 at the Spot material's p = 150 and an extreme p = 1e4."""
+    """rtol 1e-6 against float64 at p = 20, the Spot material's p = 150 and an extreme p = 1e4.
+    (Rounding n.h to float32 before pow, as an earlier version did, fails this: the base's
+    relative error 2^-24 is multiplied by p, 9e-6 at p = 150 and 6e-4 at p = 1e4.)"""
     got, ref = _highlight_case(shininess)
     assert_sums_close(got[:, :3], ref[:, :3], RTOL, "diffuse")
     assert_sums_close(got[:, 3:], ref[:, 3:], RTOL, "specular")
-
-
-@pytest.mark.parametrize("shininess", [20.0, 150.0, 1e4])
-def test_high_shininess_within_float32_base_rounding(shininess):
-    """What the kernel guarantees today: the error of rounding n.h to float32, amplified by p.
-    Still catches any error in the model itself (a wrong half vector is off by O(1))."""
-    got, ref = _highlight_case(shininess)
-    assert_sums_close(got[:, :3], ref[:, :3], RTOL, "diffuse")
-    assert_sums_close(got[:, 3:], ref[:, 3:], (shininess + 4) * 2.0 ** -24, "specular")
 
 
 def test_single_point_light_analytic():
@@ -188,7 +184,7 @@ def test_light_at_the_point_is_finite():
 def _materials(rng, q):
     m = np.zeros((q, 10), np.float32)
     m[:, :9] = rng.uniform(0, 1, size=(q, 9))
-    m[:, 9] = [0.0, 1.0, 2.0, 4.0][:q]  # low p: see F32_POW_BUG
+    m[:, 9] = [0.0, 1.0, 30.0, 150.0][:q]
     return m
 
 
@@ -219,3 +215,51 @@ def test_shade_faces_at_centroid_with_face_normal_and_material():
     centroid = pos[faces].astype(np.float64).mean(axis=1)
     ref = reference_sums(centroid, fn, materials[fmat, 9], lv, lrgb, lkind)
     assert_sums_close(out.astype(np.float64), ref, 2e-6, "shade_faces")
+
+
+# ----------------------------------------------------------------------------- per-pixel (Phong) span version
+
+def kernel_span_sums(p, n, shininess, lv, lrgb, lkind, width=None):
+    """shade.light_sums_span on one span holding the points (in a wider scratch, as tiles uses it)."""
+    count = len(p)
+    width = width or count + 5
+    F = np.full((shade.N_FIELDS, width), np.nan)
+    F[shade.F_PX, :count] = p[:, 0]; F[shade.F_PY, :count] = p[:, 1]; F[shade.F_PZ, :count] = p[:, 2]
+    F[shade.F_NX, :count] = n[:, 0]; F[shade.F_NY, :count] = n[:, 1]; F[shade.F_NZ, :count] = n[:, 2]
+    F[shade.F_SHIN, :count] = shininess
+    scratch_i = np.zeros(width, np.int64)
+    shade.light_sums_span(count, F, lv, lrgb, lkind, scratch_i)
+    rows = [shade.F_DR, shade.F_DG, shade.F_DB, shade.F_SR, shade.F_SG, shade.F_SB]
+    return F[rows, :count].T.copy()
+
+
+@pytest.mark.parametrize("shininess", [0.0, 1.0, 2.0, 20.0, 150.0, 1e4])
+def test_light_sums_span_matches_reference(shininess):
+    p, n, lv, lrgb, lkind = _highlight_inputs(shininess)
+    got = kernel_span_sums(p.astype(np.float64), n.astype(np.float64), shininess, lv, lrgb, lkind)
+    ref = reference_sums(p, n, shininess, lv, lrgb, lkind)
+    assert_sums_close(got[:, :3], ref[:, :3], RTOL, "span diffuse")
+    assert_sums_close(got[:, 3:], ref[:, 3:], RTOL, "span specular")
+
+
+def test_light_sums_span_mixed_shininess_and_degenerate_points():
+    rng = np.random.default_rng(31)
+    lv, lrgb, lkind = random_lights(rng)
+    p, n = random_surface(rng, 64)
+    p = p.astype(np.float64)
+    n = n.astype(np.float64)
+    shin = np.array([0.0, 1.0, 150.0, 1e4] * 16)
+    # A point exactly at a point light, and one at the eye: finite results.
+    point_light = int(np.nonzero(lkind == POINT)[0][0])
+    p[5] = lv[point_light]
+    p[6] = 0.0
+    got = kernel_span_sums(p, n, shin, lv, lrgb, lkind)
+    assert np.all(np.isfinite(got)) and np.all(got >= 0)
+    ok = np.ones(64, bool)
+    ok[[5, 6]] = False
+    ref = reference_sums(p[ok], n[ok], shin[ok], lv, lrgb, lkind)
+    assert_sums_close(got[ok][:, :3], ref[:, :3], RTOL, "span diffuse")
+    assert_sums_close(got[ok][:, 3:], ref[:, 3:], RTOL, "span specular")
+    # The scalar version gives the same at the regular points.
+    scalar = np.array([shade.light_sums(*p[i], *n[i], shin[i], lv, lrgb, lkind) for i in range(64)])
+    np.testing.assert_allclose(got[ok], scalar[ok], rtol=1e-9, atol=0)
