@@ -30,34 +30,45 @@ SPAN_TILES = 8  # tiles per work unit, along x
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _edge_span(a, c, lo, hi):
+def _edge_span(a, c, xf, lo, hi):
     """Narrow the pixel range [lo, hi] of a row to where a*x + c >= 0 (int64 a, c: an edge
-    function along the row, x the pixel column). A float estimate of the crossing is corrected
-    with exact integer tests, so the span is exactly the set the edge function accepts."""
+    function along the row, x the pixel column). xf is a float estimate of the crossing -c/a;
+    exact integer tests correct it, so the span is exactly the set the edge function accepts."""
     if a == 0:
         return (lo, hi) if c >= 0 else (hi + 1, hi)
-    xf = -np.float64(c) / np.float64(a)
     if a > 0:  # x >= -c / a
-        if xf <= lo:
-            return lo, hi
-        if xf > hi + 1:
+        if xf <= lo - 1:
+            x = lo
+        elif xf > hi + 1:
             return hi + 1, hi
-        x = np.int64(math.ceil(xf))
+        else:
+            x = np.int64(math.ceil(xf))
         while x > lo and a * (x - 1) + c >= 0:
             x -= 1
         while x <= hi and a * x + c < 0:
             x += 1
         return x, hi
-    if xf >= hi:  # a < 0: x <= -c / a
-        return lo, hi
-    if xf < lo - 1:
+    if xf >= hi + 1:  # a < 0: x <= -c / a
+        x = hi
+    elif xf < lo - 1:
         return hi + 1, hi
-    x = np.int64(math.floor(xf))
+    else:
+        x = np.int64(math.floor(xf))
     while x < hi and a * (x + 1) + c >= 0:
         x += 1
     while x >= lo and a * x + c < 0:
         x -= 1
     return lo, x
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _crossing(A, B, C):
+    """The column where the edge function of a row crosses zero, as f0 + fy * y (float64):
+    E = A * (SUBPIXEL x + HALF) + B * (SUBPIXEL y + HALF) + C = 0. Zeros when A = 0 (unused)."""
+    if A == 0:
+        return 0.0, 0.0
+    a = np.float64(A * SUBPIXEL)
+    return -np.float64(A * HALF + B * HALF + C) / a, -np.float64(B * SUBPIXEL) / a
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -67,8 +78,8 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
 
     zbuf (float32, 1/w: float32 keeps 24 bits of relative precision at every distance) and sid
     (int32 sub-triangle, -1 = empty) are span buffers whose pixel (x, y) lives at
-    (y - ty0) * stride + (x - ox); they arrive cleared. Each row's
-    covered run is found from the three edge functions, so only covered pixels are visited.
+    (y - ty0) * stride + (x - ox); they arrive cleared. Each row's covered run is found from the
+    three edge functions, so only covered pixels are visited.
     """
     for q in range(b0, b1):
         s = bins[q]
@@ -81,14 +92,17 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
         A0 = edges[s, 0, 0]; B0 = edges[s, 0, 1]; C0 = edges[s, 0, 2]
         A1 = edges[s, 1, 0]; B1 = edges[s, 1, 1]; C1 = edges[s, 1, 2]
         A2 = edges[s, 2, 0]; B2 = edges[s, 2, 1]; C2 = edges[s, 2, 2]
+        f0, g0 = _crossing(A0, B0, C0)
+        f1, g1 = _crossing(A1, B1, C1)
+        f2, g2 = _crossing(A2, B2, C2)
         pa = planes[s, 0, 0]; pb = planes[s, 0, 1]; pc = planes[s, 0, 2]
-        # E(x) = A * (SUBPIXEL * x + HALF) + B * sy + C = a * x + c along a row.
+        # Along a row, E(x) = A * (SUBPIXEL * x + HALF) + B * sy + C = a * x + c.
         a0 = A0 * SUBPIXEL; a1 = A1 * SUBPIXEL; a2 = A2 * SUBPIXEL
         for y in range(y0, y1 + 1):
             sy = np.int64(y) * SUBPIXEL + HALF
-            lo, hi = _edge_span(a0, A0 * HALF + B0 * sy + C0, x0, x1)
-            lo, hi = _edge_span(a1, A1 * HALF + B1 * sy + C1, lo, hi)
-            lo, hi = _edge_span(a2, A2 * HALF + B2 * sy + C2, lo, hi)
+            lo, hi = _edge_span(a0, A0 * HALF + B0 * sy + C0, f0 + g0 * y, x0, x1)
+            lo, hi = _edge_span(a1, A1 * HALF + B1 * sy + C1, f1 + g1 * y, lo, hi)
+            lo, hi = _edge_span(a2, A2 * HALF + B2 * sy + C2, f2 + g2 * y, lo, hi)
             if lo > hi:
                 continue
             row = pb * (y + 0.5) + pc
@@ -182,20 +196,28 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
     next unit. Returns how many were gathered."""
     py = y + 0.5
     n = 0
-    for x in range(x_begin, x_end):
+    x = x_begin
+    while x < x_end:
         s = sid[sid_base + x]
+        if s < 0:
+            # A run of background: plain fills, which LLVM turns into wide stores.
+            run_end = x + 1
+            while run_end < x_end and sid[sid_base + run_end] < 0:
+                run_end += 1
+            for r in range(x, run_end):
+                color[y, r, 0] = background[0]
+                color[y, r, 1] = background[1]
+                color[y, r, 2] = background[2]
+                normal_out[y, r, 0] = 0.0
+                normal_out[y, r, 1] = 0.0
+                normal_out[y, r, 2] = 0.0
+            for r in range(x, run_end):
+                depth[y, r] = 0.0
+                triangle_id[y, r] = -1
+            x = run_end
+            continue
         sid[sid_base + x] = -1
         zbuf[sid_base + x] = 0.0
-        if s < 0:
-            color[y, x, 0] = background[0]
-            color[y, x, 1] = background[1]
-            color[y, x, 2] = background[2]
-            depth[y, x] = 0.0
-            normal_out[y, x, 0] = 0.0
-            normal_out[y, x, 1] = 0.0
-            normal_out[y, x, 2] = 0.0
-            triangle_id[y, x] = -1
-            continue
         px = x + 0.5
         t = sub_src[s]
         iw = planes[s, 0, 0] * px + planes[s, 0, 1] * py + planes[s, 0, 2]
@@ -245,4 +267,5 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
         normal_out[y, x, 2] = nz
         triangle_id[y, x] = t
         n += 1
+        x += 1
     return n
