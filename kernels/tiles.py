@@ -27,6 +27,7 @@ SHADE_FLAT = 0
 SHADE_GOURAUD = 1
 SHADE_PHONG = 2
 SPAN_TILES = 8  # tiles per work unit, along x
+SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the L1 cache
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -152,10 +153,10 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
         # Cleared once here; afterwards the gather pass clears each pixel as it reads it.
         zbuf = np.zeros(stride * tile_size, np.float32)
         sid = np.full(stride * tile_size, -1, np.int32)
-        F = np.empty((N_FIELDS, stride))
-        xs = np.empty(stride, np.int64)
-        mats = np.empty(stride, np.int64)
-        scratch_i = np.empty(stride, np.int64)
+        F = np.empty((N_FIELDS, SHADE_CHUNK))
+        xs = np.empty(SHADE_CHUNK, np.int64)
+        mats = np.empty(SHADE_CHUNK, np.int64)
+        scratch_i = np.empty(SHADE_CHUNK, np.int64)
         for unit in range(worker, n_units, n_workers):
             ty = unit // spans_x
             tx_first = (unit - ty * spans_x) * SPAN_TILES
@@ -171,19 +172,21 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                              planes, bins, tile_start[tile], tile_start[tile + 1], depth_test,
                              zbuf, sid)
             for y in range(y0, y1):
-                n = _gather_row(y, ox, ox1, zbuf, sid, (y - y0) * stride - ox, planes, sub_src, shading,
-                                faces, rel_pos, normals, uvs, face_normals, face_material,
-                                materials, material_texture, texels, tex_info, tex_filter,
-                                background, vertex_light, face_light, color, depth, normal_out,
-                                triangle_id, F, xs, mats)
-                if shading == SHADE_PHONG:
-                    light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
-                for i in range(n):
-                    x = xs[i]
-                    mat = mats[i]
-                    color[y, x, 0] = materials[mat, 0] * ambient[0] + F[F_KR, i] * F[F_DR, i] + materials[mat, 6] * F[F_SR, i]
-                    color[y, x, 1] = materials[mat, 1] * ambient[1] + F[F_KG, i] * F[F_DG, i] + materials[mat, 7] * F[F_SG, i]
-                    color[y, x, 2] = materials[mat, 2] * ambient[2] + F[F_KB, i] * F[F_DB, i] + materials[mat, 8] * F[F_SB, i]
+                for xc in range(ox, ox1, SHADE_CHUNK):
+                    n = _gather_row(y, xc, min(xc + SHADE_CHUNK, ox1), zbuf, sid,
+                                    (y - y0) * stride - ox, planes, sub_src, shading, faces,
+                                    rel_pos, normals, uvs, face_normals, face_material, materials,
+                                    material_texture, texels, tex_info, tex_filter, background,
+                                    vertex_light, face_light, color, depth, normal_out,
+                                    triangle_id, F, xs, mats)
+                    if shading == SHADE_PHONG:
+                        light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
+                    for i in range(n):
+                        x = xs[i]
+                        mat = mats[i]
+                        color[y, x, 0] = materials[mat, 0] * ambient[0] + F[F_KR, i] * F[F_DR, i] + materials[mat, 6] * F[F_SR, i]
+                        color[y, x, 1] = materials[mat, 1] * ambient[1] + F[F_KG, i] * F[F_DG, i] + materials[mat, 7] * F[F_SG, i]
+                        color[y, x, 2] = materials[mat, 2] * ambient[2] + F[F_KB, i] * F[F_DB, i] + materials[mat, 8] * F[F_SB, i]
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -216,56 +219,73 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
                 triangle_id[y, r] = -1
             x = run_end
             continue
-        sid[sid_base + x] = -1
-        zbuf[sid_base + x] = 0.0
-        px = x + 0.5
+        # A run of pixels of one sub-triangle: its data is loaded once for the run.
+        run_end = x + 1
+        while run_end < x_end and sid[sid_base + run_end] == s:
+            run_end += 1
         t = sub_src[s]
-        iw = planes[s, 0, 0] * px + planes[s, 0, 1] * py + planes[s, 0, 2]
-        w = 1.0 / iw
-        # Perspective-correct barycentrics in the source triangle: b_i = (b_i / w) / (1 / w).
-        b1 = (planes[s, 1, 0] * px + planes[s, 1, 1] * py + planes[s, 1, 2]) * w
-        b2 = (planes[s, 2, 0] * px + planes[s, 2, 1] * py + planes[s, 2, 2]) * w
-        b0 = 1.0 - b1 - b2
+        pa0 = planes[s, 0, 0]; pb0 = planes[s, 0, 1]; pc0 = planes[s, 0, 2] + planes[s, 0, 1] * py
+        pa1 = planes[s, 1, 0]; pc1 = planes[s, 1, 2] + planes[s, 1, 1] * py
+        pa2 = planes[s, 2, 0]; pc2 = planes[s, 2, 2] + planes[s, 2, 1] * py
         i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
         mat = face_material[t]
-        kr = np.float64(materials[mat, 3]); kg = np.float64(materials[mat, 4]); kb = np.float64(materials[mat, 5])
+        kr0 = np.float64(materials[mat, 3]); kg0 = np.float64(materials[mat, 4]); kb0 = np.float64(materials[mat, 5])
+        shin = materials[mat, 9]
         tex = material_texture[mat]
-        if tex >= 0:
-            u = b0 * uvs[i0, 0] + b1 * uvs[i1, 0] + b2 * uvs[i2, 0]
-            v = b0 * uvs[i0, 1] + b1 * uvs[i1, 1] + b2 * uvs[i2, 1]
-            tr, tg, tb = sample_texture(texels, tex_info, tex, u, v, tex_filter)
-            kr *= tr; kg *= tg; kb *= tb
-        if shading == SHADE_FLAT:
-            nx = np.float64(face_normals[t, 0]); ny = np.float64(face_normals[t, 1]); nz = np.float64(face_normals[t, 2])
-            for c in range(6):
-                F[F_DR + c, n] = face_light[t, c]
-        else:
-            nx = b0 * normals[i0, 0] + b1 * normals[i1, 0] + b2 * normals[i2, 0]
-            ny = b0 * normals[i0, 1] + b1 * normals[i1, 1] + b2 * normals[i2, 1]
-            nz = b0 * normals[i0, 2] + b1 * normals[i1, 2] + b2 * normals[i2, 2]
-            n2 = nx * nx + ny * ny + nz * nz
-            if n2 > 1e-24:
-                inv = 1.0 / math.sqrt(n2)
-                nx *= inv; ny *= inv; nz *= inv
-            else:  # opposite or zero vertex normals: fall back to the face's own
-                nx = np.float64(face_normals[t, 0]); ny = np.float64(face_normals[t, 1]); nz = np.float64(face_normals[t, 2])
-            if shading == SHADE_GOURAUD:
+        fnx = np.float64(face_normals[t, 0]); fny = np.float64(face_normals[t, 1]); fnz = np.float64(face_normals[t, 2])
+        # Vertex attributes in locals: the stores below could alias them as far as LLVM knows.
+        n0x = np.float64(normals[i0, 0]); n0y = np.float64(normals[i0, 1]); n0z = np.float64(normals[i0, 2])
+        n1x = np.float64(normals[i1, 0]); n1y = np.float64(normals[i1, 1]); n1z = np.float64(normals[i1, 2])
+        n2x = np.float64(normals[i2, 0]); n2y = np.float64(normals[i2, 1]); n2z = np.float64(normals[i2, 2])
+        p0x = np.float64(rel_pos[i0, 0]); p0y = np.float64(rel_pos[i0, 1]); p0z = np.float64(rel_pos[i0, 2])
+        p1x = np.float64(rel_pos[i1, 0]); p1y = np.float64(rel_pos[i1, 1]); p1z = np.float64(rel_pos[i1, 2])
+        p2x = np.float64(rel_pos[i2, 0]); p2y = np.float64(rel_pos[i2, 1]); p2z = np.float64(rel_pos[i2, 2])
+        for xr in range(x, run_end):
+            sid[sid_base + xr] = -1
+            zbuf[sid_base + xr] = 0.0
+            px = xr + 0.5
+            w = 1.0 / (pa0 * px + pc0)
+            # Perspective-correct barycentrics in the source triangle: b_i = (b_i / w) / (1 / w).
+            b1 = (pa1 * px + pc1) * w
+            b2 = (pa2 * px + pc2) * w
+            b0 = 1.0 - b1 - b2
+            kr = kr0; kg = kg0; kb = kb0
+            if tex >= 0:
+                u = b0 * uvs[i0, 0] + b1 * uvs[i1, 0] + b2 * uvs[i2, 0]
+                v = b0 * uvs[i0, 1] + b1 * uvs[i1, 1] + b2 * uvs[i2, 1]
+                tr, tg, tb = sample_texture(texels, tex_info, tex, u, v, tex_filter)
+                kr *= tr; kg *= tg; kb *= tb
+            if shading == SHADE_FLAT:
+                nx = fnx; ny = fny; nz = fnz
                 for c in range(6):
-                    F[F_DR + c, n] = b0 * vertex_light[i0, c] + b1 * vertex_light[i1, c] + b2 * vertex_light[i2, c]
+                    F[F_DR + c, n] = face_light[t, c]
             else:
-                F[F_PX, n] = b0 * rel_pos[i0, 0] + b1 * rel_pos[i1, 0] + b2 * rel_pos[i2, 0]
-                F[F_PY, n] = b0 * rel_pos[i0, 1] + b1 * rel_pos[i1, 1] + b2 * rel_pos[i2, 1]
-                F[F_PZ, n] = b0 * rel_pos[i0, 2] + b1 * rel_pos[i1, 2] + b2 * rel_pos[i2, 2]
-                F[F_NX, n] = nx; F[F_NY, n] = ny; F[F_NZ, n] = nz
-                F[F_SHIN, n] = materials[mat, 9]
-        F[F_KR, n] = kr; F[F_KG, n] = kg; F[F_KB, n] = kb
-        xs[n] = x
-        mats[n] = mat
-        depth[y, x] = w
-        normal_out[y, x, 0] = nx
-        normal_out[y, x, 1] = ny
-        normal_out[y, x, 2] = nz
-        triangle_id[y, x] = t
-        n += 1
-        x += 1
+                nx = b0 * n0x + b1 * n1x + b2 * n2x
+                ny = b0 * n0y + b1 * n1y + b2 * n2y
+                nz = b0 * n0z + b1 * n1z + b2 * n2z
+                n2 = nx * nx + ny * ny + nz * nz
+                if n2 > 1e-24:
+                    inv = 1.0 / math.sqrt(n2)
+                    nx *= inv; ny *= inv; nz *= inv
+                else:  # opposite or zero vertex normals: fall back to the face's own
+                    nx = fnx; ny = fny; nz = fnz
+                if shading == SHADE_GOURAUD:
+                    for c in range(6):
+                        F[F_DR + c, n] = b0 * vertex_light[i0, c] + b1 * vertex_light[i1, c] + b2 * vertex_light[i2, c]
+                else:
+                    F[F_PX, n] = b0 * p0x + b1 * p1x + b2 * p2x
+                    F[F_PY, n] = b0 * p0y + b1 * p1y + b2 * p2y
+                    F[F_PZ, n] = b0 * p0z + b1 * p1z + b2 * p2z
+                    F[F_NX, n] = nx; F[F_NY, n] = ny; F[F_NZ, n] = nz
+                    F[F_SHIN, n] = shin
+            F[F_KR, n] = kr; F[F_KG, n] = kg; F[F_KB, n] = kb
+            xs[n] = xr
+            mats[n] = mat
+            depth[y, xr] = w
+            normal_out[y, xr, 0] = nx
+            normal_out[y, xr, 1] = ny
+            normal_out[y, xr, 2] = nz
+            triangle_id[y, xr] = t
+            n += 1
+        x = run_end
     return n
