@@ -32,8 +32,8 @@ class FlatGeometry:
 
 @dataclass
 class FlatScene:
-    """Everything one frame's kernels read. Positions are camera-relative (eye at the origin)."""
-    rel_pos: np.ndarray          # (n, 3) float32
+    """Everything one frame's kernels read (the vertex stage adds camera-relative positions)."""
+    positions: np.ndarray        # (n, 3) float64 world
     normals: np.ndarray          # (n, 3) float32
     uvs: np.ndarray              # (n, 2) float32
     faces: np.ndarray            # (m, 3) int32
@@ -134,10 +134,21 @@ def _pack_textures(textures: list):
 _pack_textures.cache = {}
 
 
+def _expand(geo: FlatGeometry, which: str, mesh_material: np.ndarray) -> np.ndarray:
+    """Per-face or per-vertex material ids (int32) from per-mesh ones, cached on the geometry
+    while the assignment is unchanged."""
+    key = (which, mesh_material.tobytes())
+    cache = geo.__dict__.setdefault("_material_cache", {})
+    if key not in cache:
+        owner = geo.face_mesh if which == "face" else geo.vertex_mesh
+        cache[key] = mesh_material[owner] if len(owner) else np.zeros(0, np.int32)
+    return cache[key]
+
+
 def flatten_scene(scene: Scene, eye: np.ndarray) -> FlatScene:
-    """All kernel inputs for one frame seen from `eye` ((3,) float64 world position)."""
+    """All kernel inputs for one frame seen from `eye` ((3,) float64 world position); lights are
+    given relative to the eye, as the vertex stage makes the positions."""
     geo = flatten_geometry(scene)
-    rel_pos = (geo.positions - eye).astype(np.float32)
 
     textures: list = []
     rows = []
@@ -176,10 +187,10 @@ def flatten_scene(scene: Scene, eye: np.ndarray) -> FlatScene:
             light_vec[k] = -light.direction
             light_kind[k] = 1
     return FlatScene(
-        rel_pos=rel_pos, normals=geo.normals, uvs=geo.uvs, faces=geo.faces,
+        positions=geo.positions, normals=geo.normals, uvs=geo.uvs, faces=geo.faces,
         face_normals=geo.face_normals,
-        face_material=mesh_material[geo.face_mesh] if len(geo.face_mesh) else np.zeros(0, np.int32),
-        vertex_material=mesh_material[geo.vertex_mesh] if len(geo.vertex_mesh) else np.zeros(0, np.int32),
+        face_material=_expand(geo, "face", mesh_material),
+        vertex_material=_expand(geo, "vertex", mesh_material),
         materials=materials, material_texture=np.array(tex_ids, np.int32),
         texels=texels, tex_info=tex_info,
         light_vec=light_vec.astype(np.float32), light_rgb=light_rgb.astype(np.float32),

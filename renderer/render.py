@@ -23,7 +23,11 @@ SHADINGS = {"flat": tiles.SHADE_FLAT, "gouraud": tiles.SHADE_GOURAUD, "phong": t
 TEXTURE_FILTERS = {"nearest": FILTER_NEAREST, "bilinear": FILTER_BILINEAR}
 VISIBILITIES = ("zbuffer", "painter")
 CULLS = ("none", "back")
-GUARD_BAND_PIXELS = 1 << 20  # with 8 sub-pixel bits, coordinates stay below 2^29
+# The fixed-point bound: the guard band (2^20 pixels beyond the screen centre) plus half a side
+# of at most MAX_SIDE keeps |screen coordinates| < 2^21 pixels = 2^29 sub-pixel units, so edge
+# function products stay below 2^61 in int64 (kernels/setup.py).
+GUARD_BAND_PIXELS = 1 << 20
+MAX_SIDE = 1 << 15
 MAX_PIXELS = 1 << 28
 
 
@@ -43,6 +47,8 @@ def _check_args(scene, camera, width, height, shading, texture_filter, ssaa, vis
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
     if width * height * ssaa * ssaa > MAX_PIXELS:
         raise ValueError(f"{width}x{height} with ssaa={ssaa} exceeds {MAX_PIXELS} samples")
+    if max(width, height) * ssaa > MAX_SIDE:
+        raise ValueError(f"{width}x{height} with ssaa={ssaa} exceeds {MAX_SIDE} samples on a side")
     _check_choice("shading", shading, tuple(SHADINGS))
     _check_choice("texture_filter", texture_filter, tuple(TEXTURE_FILTERS))
     _check_choice("visibility", visibility, VISIBILITIES)
@@ -81,13 +87,14 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     flat = flatten_scene(scene, camera.position)
     lap("flatten")
 
-    # Vertex stage: camera-relative world -> clip space (the translation is already removed).
+    # Vertex stage: world -> camera-relative (float64, then float32) -> clip space.
     view = np.eye(4)
     view[:3, :3] = camera.pose[:3, :3].T
-    view_projection = (camera.projection_matrix(W / H) @ view).astype(np.float32)
-    n_vertices = len(flat.rel_pos)
+    view_projection = camera.projection_matrix(W / H) @ view
+    n_vertices = len(flat.positions)
+    rel_pos = scratch("rel_pos", (n_vertices, 3), np.float32)
     clip_pos = scratch("clip_pos", (n_vertices, 4), np.float32)
-    vertex.project_vertices(flat.rel_pos, view_projection, clip_pos)
+    vertex.project_vertices(flat.positions, camera.position, view_projection, rel_pos, clip_pos)
     lap("vertex")
 
     # Clip & cull.
@@ -151,11 +158,11 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     face_light = np.zeros((1, 6), np.float32)
     if mode == tiles.SHADE_GOURAUD:
         vertex_light = scratch("vertex_light", (n_vertices, 6), np.float32)
-        shade.shade_vertices(flat.rel_pos, flat.normals, flat.vertex_material, flat.materials,
+        shade.shade_vertices(rel_pos, flat.normals, flat.vertex_material, flat.materials,
                              flat.light_vec, flat.light_rgb, flat.light_kind, vertex_light)
     elif mode == tiles.SHADE_FLAT:
         face_light = scratch("face_light", (m, 6), np.float32)
-        shade.shade_faces(flat.rel_pos, flat.faces, flat.face_normals, flat.face_material,
+        shade.shade_faces(rel_pos, flat.faces, flat.face_normals, flat.face_material,
                           flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind, face_light)
     lap("light")
 
@@ -167,7 +174,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     triangle_id = take("triangle_id", (H, W), np.int32)
     n_workers = min(n_threads, n_tiles)
     tiles.render_tiles(edges, bbox, planes, sub_src, bins, tile_start, W, H, tile_size, tiles_x,
-                       n_workers, visibility == "zbuffer", mode, flat.faces, flat.rel_pos,
+                       n_workers, visibility == "zbuffer", mode, flat.faces, rel_pos,
                        flat.normals, flat.uvs, flat.face_normals, flat.face_material, flat.materials,
                        flat.material_texture, flat.texels, flat.tex_info,
                        TEXTURE_FILTERS[texture_filter], flat.light_vec, flat.light_rgb,

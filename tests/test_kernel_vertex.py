@@ -33,10 +33,16 @@ def rotation(rng):
 
 
 def run(rel, m):
+    """Project float32 camera-relative points: the kernel takes float64 world positions and the
+    eye; here world = rel + eye with an eye that makes the subtraction exact."""
     rel = np.ascontiguousarray(rel, dtype=np.float32)
-    m = np.ascontiguousarray(m, dtype=np.float32)
+    m = np.ascontiguousarray(m, dtype=np.float32).astype(np.float64)
+    eye = np.array([1024.0, -512.0, 256.0])
+    world = rel.astype(np.float64) + eye
     out = np.full((len(rel), 4), np.nan, np.float32)
-    vertex.project_vertices(rel, m, out)
+    rel_out = np.full((len(rel), 3), np.nan, np.float32)
+    vertex.project_vertices(world, eye, m, rel_out, out)
+    np.testing.assert_array_equal(rel_out, (world - eye).astype(np.float32))
     return out
 
 

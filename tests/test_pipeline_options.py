@@ -493,3 +493,13 @@ def test_triangle_ids_follow_scene_order_across_meshes(visibility, cull):
         assert frame.triangle_id[j, i] == k, (k, frame.triangle_id[j, i])
         np.testing.assert_allclose(frame.depth[j, i], depths[k], rtol=1e-5)
     assert set(np.unique(frame.triangle_id).tolist()) == set(range(-1, 11))
+
+
+def test_sizes_beyond_the_fixed_point_bound_are_refused():
+    """Screen coordinates must stay below 2^21 pixels for the int64 edge functions: a side over
+    32768 samples (including supersampling) is a clear ValueError, not an overflow."""
+    scene = rd.Scene()
+    with pytest.raises(ValueError, match="32768"):
+        rd.render(scene, rd.Camera(), 32769, 1)
+    with pytest.raises(ValueError, match="32768"):
+        rd.render(scene, rd.Camera(), 20000, 1, ssaa=2)
