@@ -13,6 +13,7 @@ import threading
 import numpy as np
 
 _local = threading.local()
+OUTPUT_SETS = 3  # output buffers kept per name
 
 
 def _pool(kind: str) -> dict:
@@ -39,16 +40,19 @@ def scratch(name: str, shape, dtype) -> np.ndarray:
 
 
 def output(name: str, shape, dtype) -> np.ndarray:
-    """An uninitialised array that is handed to the caller (in a Frame). The previous one of this
-    name is recycled when only the pool still refers to it."""
+    """An uninitialised array that is handed to the caller (in a Frame). Arrays of this name from
+    earlier renders are recycled when only the pool still refers to them; the pool keeps a few,
+    so that a caller holding the previous frame while rendering the next still gets reuse."""
     shape = tuple(int(s) for s in shape)
     dtype = np.dtype(dtype)
     pool = _pool("output")
-    arr = pool.get(name)
-    # Two references: the pool's and getrefcount's own argument. Views keep their base alive
-    # and so count too.
-    if arr is not None and arr.shape == shape and arr.dtype == dtype and sys.getrefcount(arr) <= 2:
-        return arr
+    kept = pool.setdefault(name, [])
+    for i in range(len(kept)):
+        # References: the pool's list and getrefcount's own argument. Views keep their base
+        # alive and so count too.
+        if kept[i].shape == shape and kept[i].dtype == dtype and sys.getrefcount(kept[i]) <= 2:
+            return kept[i]
     arr = np.empty(shape, dtype)
-    pool[name] = arr
+    kept.append(arr)
+    del kept[:-OUTPUT_SETS]
     return arr
