@@ -77,17 +77,23 @@ def cli_figures(runs=3):
         return [timed_process(cmd, dict(os.environ))[0] for _ in range(runs)]
 
 
-def frame_times(scene, camera, threads, rounds):
-    rd.render(scene, camera, WIDTH, HEIGHT, threads=threads)
-    times = []
-    stats = None
+def frame_times(scene, camera, rounds):
+    """{threads: (seconds per frame, stats of the fastest frame)} for 1 and 2 threads, the two
+    interleaved frame by frame so that a noisy machine affects both alike."""
+    times = {1: [], 2: []}
+    best = {}
+    for threads in (1, 2):
+        rd.render(scene, camera, WIDTH, HEIGHT, threads=threads)
     for _ in range(rounds):
-        t0 = time.perf_counter()
-        frame = rd.render(scene, camera, WIDTH, HEIGHT, threads=threads)
-        times.append(time.perf_counter() - t0)
-        stats = frame.stats
-        del frame
-    return times, stats
+        for threads in (1, 2):
+            t0 = time.perf_counter()
+            frame = rd.render(scene, camera, WIDTH, HEIGHT, threads=threads)
+            elapsed = time.perf_counter() - t0
+            if not times[threads] or elapsed < min(times[threads]):
+                best[threads] = frame.stats
+            times[threads].append(elapsed)
+            del frame
+    return {k: (times[k], best[k]) for k in times}
 
 
 def reference_error(scene, camera, scale):
@@ -116,15 +122,20 @@ def main():
 
     lines = ["# Core pipeline figures", "",
              f"Machine: {os.cpu_count()} cores; `python bench/core_figures.py` "
-             f"({args.rounds} timed frames after one warm-up; median, with min in brackets).", "",
+             f"({args.rounds} timed frames per thread count after a warm-up, 1 and 2 threads interleaved; "
+             "median, with the minimum in brackets; the machine is shared and noisy, so medians "
+             "move by 10-30 % between runs).", "",
              f"## Frame time, {WIDTH}x{HEIGHT}, Phong, and error against the float64 reference", "",
-             "| scene | triangles | 1 thread ms | 2 threads ms | speed-up | stages at 2 threads (ms) "
+             "| scene | triangles | 1 thread ms | 2 threads ms | speed-up | stages of the fastest 2-thread frame (ms) "
              "| reference size | RMSE | p99 abs err | pixels within 1e-3 | same triangle |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    measured = {}
     for name in ("sphere20k", "sphere330k", "spot"):
         scene, camera = SCENES[name]()
-        t1, _ = frame_times(scene, camera, 1, args.rounds)
-        t2, stats = frame_times(scene, camera, 2, args.rounds)
+        measured[name] = (scene, camera, frame_times(scene, camera, args.rounds))
+    # The reference runs after every timing: its numpy work must not disturb them.
+    for name, (scene, camera, runs) in measured.items():
+        (t1, _), (t2, stats) = runs[1], runs[2]
         m1, m2 = statistics.median(t1) * 1e3, statistics.median(t2) * 1e3
         stages = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in stats.items() if isinstance(v, float))
         if args.skip_reference:

@@ -117,7 +117,8 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     sub_offset = np.zeros(m + 1, np.int64)
     np.cumsum(sub_count, out=sub_offset[1:])
     clipped_offset = np.zeros(m + 1, np.int64)
-    np.cumsum(np.maximum(clipped_count, 0), out=clipped_offset[1:])
+    if m and clipped_count.max() > 0:  # most frames clip nothing: skip the second prefix sum
+        np.cumsum(np.maximum(clipped_count, 0), out=clipped_offset[1:])
     k = int(sub_offset[-1])
     c = int(clipped_offset[-1])
     sub_src = scratch("sub_src", (k,), np.int32)
