@@ -2,25 +2,33 @@
 parallel passes (count, fill) over contiguous chunks of sub-triangles.
 
 Each chunk writes only its own row of counts and its own ranges of the bins, so no two threads
-write one location, and every tile lists its triangles in drawing order (the chunks are
+write one location, whichever thread takes the chunk from the shared counter
+(kernels.work_queue); and every tile lists its triangles in drawing order (the chunks are
 contiguous and laid out chunk by chunk) -- the z-test's tie rule and the painter's algorithm
 depend on that order.
 """
 import numba as nb
 import numpy as np
 
+from .work_queue import next_unit
+
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
 def count_tiles(bbox, tile_size, tiles_x, n_chunks, counts):
     """bbox (k, 4) int32 from setup; counts (n_chunks, n_tiles) int32, zeroed, output."""
     k = bbox.shape[0]
-    for chunk in nb.prange(n_chunks):
-        for s in range(chunk * k // n_chunks, (chunk + 1) * k // n_chunks):
-            if bbox[s, 0] > bbox[s, 1] or bbox[s, 2] > bbox[s, 3]:
-                continue
-            for ty in range(bbox[s, 2] // tile_size, bbox[s, 3] // tile_size + 1):
-                for tx in range(bbox[s, 0] // tile_size, bbox[s, 1] // tile_size + 1):
-                    counts[chunk, ty * tiles_x + tx] += 1
+    counter = np.zeros(1, np.int64)
+    for _ in nb.prange(n_chunks):  # each thread's first iteration drains the queue
+        while True:
+            chunk = next_unit(counter)
+            if chunk >= n_chunks:
+                break
+            for s in range(chunk * k // n_chunks, (chunk + 1) * k // n_chunks):
+                if bbox[s, 0] > bbox[s, 1] or bbox[s, 2] > bbox[s, 3]:
+                    continue
+                for ty in range(bbox[s, 2] // tile_size, bbox[s, 3] // tile_size + 1):
+                    for tx in range(bbox[s, 0] // tile_size, bbox[s, 1] // tile_size + 1):
+                        counts[chunk, ty * tiles_x + tx] += 1
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
@@ -29,12 +37,17 @@ def fill_tiles(bbox, tile_size, tiles_x, n_chunks, offsets, bins):
     bins (an exclusive prefix sum of counts, tile-major). bins (total,) int32 output: sub-triangle
     indices. offsets is advanced in place."""
     k = bbox.shape[0]
-    for chunk in nb.prange(n_chunks):
-        for s in range(chunk * k // n_chunks, (chunk + 1) * k // n_chunks):
-            if bbox[s, 0] > bbox[s, 1] or bbox[s, 2] > bbox[s, 3]:
-                continue
-            for ty in range(bbox[s, 2] // tile_size, bbox[s, 3] // tile_size + 1):
-                for tx in range(bbox[s, 0] // tile_size, bbox[s, 1] // tile_size + 1):
-                    t = ty * tiles_x + tx
-                    bins[offsets[chunk, t]] = s
-                    offsets[chunk, t] += 1
+    counter = np.zeros(1, np.int64)
+    for _ in nb.prange(n_chunks):  # each thread's first iteration drains the queue
+        while True:
+            chunk = next_unit(counter)
+            if chunk >= n_chunks:
+                break
+            for s in range(chunk * k // n_chunks, (chunk + 1) * k // n_chunks):
+                if bbox[s, 0] > bbox[s, 1] or bbox[s, 2] > bbox[s, 3]:
+                    continue
+                for ty in range(bbox[s, 2] // tile_size, bbox[s, 3] // tile_size + 1):
+                    for tx in range(bbox[s, 0] // tile_size, bbox[s, 1] // tile_size + 1):
+                        t = ty * tiles_x + tx
+                        bins[offsets[chunk, t]] = s
+                        offsets[chunk, t] += 1

@@ -14,6 +14,8 @@ Clipping planes, as distances that are >= 0 inside:
 import numba as nb
 import numpy as np
 
+from .work_queue import next_unit
+
 MAX_POLY = 12  # 3 vertices + at most one more per clipping plane (6 planes)
 N_PLANES = 6
 
@@ -128,20 +130,25 @@ def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chu
     need no clipping, 1 if kept, 0 if dropped) and clipped_count (m,) int32 (-1 for a triangle
     that needs no clipping, else its sub-triangles, which need stored vertices)."""
     m = order.shape[0]
-    for chunk in nb.prange(n_chunks):
+    counter = np.zeros(1, np.int64)
+    for _ in nb.prange(n_chunks):  # each thread's first iteration drains the queue
         poly = np.empty((MAX_POLY, 7))
         tmp = np.empty((MAX_POLY, 7))
-        for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
-            t = order[i]
-            kind = _classify(clip, faces, t, cull_back, znear, zfar, gx, gy)
-            if kind == 2:
-                n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
-                c = n - 2 if n >= 3 else 0
-                sub_count[i] = c
-                clipped_count[i] = c
-            else:
-                sub_count[i] = kind
-                clipped_count[i] = -1
+        while True:
+            chunk = next_unit(counter)
+            if chunk >= n_chunks:
+                break
+            for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
+                t = order[i]
+                kind = _classify(clip, faces, t, cull_back, znear, zfar, gx, gy)
+                if kind == 2:
+                    n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
+                    c = n - 2 if n >= 3 else 0
+                    sub_count[i] = c
+                    clipped_count[i] = c
+                else:
+                    sub_count[i] = kind
+                    clipped_count[i] = -1
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
@@ -153,29 +160,34 @@ def fill_subtriangles(clip, faces, order, znear, zfar, gx, gy, n_chunks, sub_cou
     Writes sub_src (k,) int32 source triangle, sub_slot (k,) int32 (-1: use the source vertices,
     else a row of clipped_clip (c, 3, 4) float32 and clipped_bary (c, 3, 3) float32)."""
     m = order.shape[0]
-    for chunk in nb.prange(n_chunks):
+    counter = np.zeros(1, np.int64)
+    for _ in nb.prange(n_chunks):  # each thread's first iteration drains the queue
         poly = np.empty((MAX_POLY, 7))
         tmp = np.empty((MAX_POLY, 7))
-        for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
-            t = order[i]
-            k = sub_offset[i]
-            if clipped_count[i] < 0:
-                if sub_count[i] == 1:
-                    sub_src[k] = t
-                    sub_slot[k] = -1
-            elif clipped_count[i] > 0:
-                n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
-                s = clipped_offset[i]
-                for j in range(1, n - 1):  # a fan around the first vertex
-                    sub_src[k] = t
-                    sub_slot[k] = s
-                    for c in range(4):
-                        clipped_clip[s, 0, c] = poly[0, c]
-                        clipped_clip[s, 1, c] = poly[j, c]
-                        clipped_clip[s, 2, c] = poly[j + 1, c]
-                    for c in range(3):
-                        clipped_bary[s, 0, c] = poly[0, 4 + c]
-                        clipped_bary[s, 1, c] = poly[j, 4 + c]
-                        clipped_bary[s, 2, c] = poly[j + 1, 4 + c]
-                    k += 1
-                    s += 1
+        while True:
+            chunk = next_unit(counter)
+            if chunk >= n_chunks:
+                break
+            for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
+                t = order[i]
+                k = sub_offset[i]
+                if clipped_count[i] < 0:
+                    if sub_count[i] == 1:
+                        sub_src[k] = t
+                        sub_slot[k] = -1
+                elif clipped_count[i] > 0:
+                    n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
+                    s = clipped_offset[i]
+                    for j in range(1, n - 1):  # a fan around the first vertex
+                        sub_src[k] = t
+                        sub_slot[k] = s
+                        for c in range(4):
+                            clipped_clip[s, 0, c] = poly[0, c]
+                            clipped_clip[s, 1, c] = poly[j, c]
+                            clipped_clip[s, 2, c] = poly[j + 1, c]
+                        for c in range(3):
+                            clipped_bary[s, 0, c] = poly[0, 4 + c]
+                            clipped_bary[s, 1, c] = poly[j, 4 + c]
+                            clipped_bary[s, 2, c] = poly[j + 1, 4 + c]
+                        k += 1
+                        s += 1

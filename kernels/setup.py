@@ -12,9 +12,12 @@ is E >= 0 for all three edges. Shared edges are therefore drawn exactly once.
 import numba as nb
 import numpy as np
 
+from .work_queue import next_unit
+
 SUBPIXEL_BITS = 8
 SUBPIXEL = 1 << SUBPIXEL_BITS
 HALF = SUBPIXEL // 2
+SETUP_CHUNK = 2048  # sub-triangles per work unit
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -82,50 +85,58 @@ def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, 
         coordinates (x, y) (a pixel centre is (i + 0.5, j + 0.5)); b_i are barycentric
         coordinates in the source triangle, so b_i = plane_i / plane_0 and b0 = 1 - b1 - b2.
     """
-    for k in nb.prange(sub_src.shape[0]):
-        t = sub_src[k]
-        s = sub_slot[k]
-        X0, Y0, iw0, p0, r0 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 0, width, height)
-        X1, Y1, iw1, p1, r1 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 1, width, height)
-        X2, Y2, iw2, p2, r2 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 2, width, height)
-        area2 = (X1 - X0) * (Y2 - Y0) - (Y1 - Y0) * (X2 - X0)
-        # Front faces are counter-clockwise in NDC, which is negative area with y pointing down.
-        if area2 == 0 or (cull_back and area2 > 0):
-            bbox[k, 0] = 1
-            bbox[k, 1] = 0
-            bbox[k, 2] = 1
-            bbox[k, 3] = 0
-            continue
-        if area2 < 0:
-            X1, X2 = X2, X1
-            Y1, Y2 = Y2, Y1
-            iw1, iw2 = iw2, iw1
-            p1, p2 = p2, p1
-            r1, r2 = r2, r1
-        _edge(edges, k, 0, X0, Y0, X1, Y1)
-        _edge(edges, k, 1, X1, Y1, X2, Y2)
-        _edge(edges, k, 2, X2, Y2, X0, Y0)
-        xmin = min(X0, min(X1, X2))
-        xmax = max(X0, max(X1, X2))
-        ymin = min(Y0, min(Y1, Y2))
-        ymax = max(Y0, max(Y1, Y2))
-        # Pixel centres at SUBPIXEL * i + HALF inside [min, max].
-        i0 = -_floor_div(-(xmin - HALF), SUBPIXEL)
-        i1 = _floor_div(xmax - HALF, SUBPIXEL)
-        j0 = -_floor_div(-(ymin - HALF), SUBPIXEL)
-        j1 = _floor_div(ymax - HALF, SUBPIXEL)
-        bbox[k, 0] = max(i0, 0)
-        bbox[k, 1] = min(i1, width - 1)
-        bbox[k, 2] = max(j0, 0)
-        bbox[k, 3] = min(j1, height - 1)
-        # Plane equations through the snapped vertices, in pixel units.
-        x0 = X0 / SUBPIXEL
-        y0 = Y0 / SUBPIXEL
-        dx1 = X1 / SUBPIXEL - x0
-        dy1 = Y1 / SUBPIXEL - y0
-        dx2 = X2 / SUBPIXEL - x0
-        dy2 = Y2 / SUBPIXEL - y0
-        inv_det = 1.0 / (dx1 * dy2 - dx2 * dy1)  # area2 != 0, so this is finite
-        _plane(planes, k, 0, iw0, iw1, iw2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
-        _plane(planes, k, 1, p0, p1, p2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
-        _plane(planes, k, 2, r0, r1, r2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
+    n = sub_src.shape[0]
+    n_chunks = (n + SETUP_CHUNK - 1) // SETUP_CHUNK
+    counter = np.zeros(1, np.int64)
+    for _ in nb.prange(n_chunks):  # each thread's first iteration drains the queue
+        while True:
+            chunk = next_unit(counter)
+            if chunk >= n_chunks:
+                break
+            for k in range(chunk * SETUP_CHUNK, min((chunk + 1) * SETUP_CHUNK, n)):
+                t = sub_src[k]
+                s = sub_slot[k]
+                X0, Y0, iw0, p0, r0 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 0, width, height)
+                X1, Y1, iw1, p1, r1 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 1, width, height)
+                X2, Y2, iw2, p2, r2 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 2, width, height)
+                area2 = (X1 - X0) * (Y2 - Y0) - (Y1 - Y0) * (X2 - X0)
+                # Front faces are counter-clockwise in NDC, which is negative area with y pointing down.
+                if area2 == 0 or (cull_back and area2 > 0):
+                    bbox[k, 0] = 1
+                    bbox[k, 1] = 0
+                    bbox[k, 2] = 1
+                    bbox[k, 3] = 0
+                    continue
+                if area2 < 0:
+                    X1, X2 = X2, X1
+                    Y1, Y2 = Y2, Y1
+                    iw1, iw2 = iw2, iw1
+                    p1, p2 = p2, p1
+                    r1, r2 = r2, r1
+                _edge(edges, k, 0, X0, Y0, X1, Y1)
+                _edge(edges, k, 1, X1, Y1, X2, Y2)
+                _edge(edges, k, 2, X2, Y2, X0, Y0)
+                xmin = min(X0, min(X1, X2))
+                xmax = max(X0, max(X1, X2))
+                ymin = min(Y0, min(Y1, Y2))
+                ymax = max(Y0, max(Y1, Y2))
+                # Pixel centres at SUBPIXEL * i + HALF inside [min, max].
+                i0 = -_floor_div(-(xmin - HALF), SUBPIXEL)
+                i1 = _floor_div(xmax - HALF, SUBPIXEL)
+                j0 = -_floor_div(-(ymin - HALF), SUBPIXEL)
+                j1 = _floor_div(ymax - HALF, SUBPIXEL)
+                bbox[k, 0] = max(i0, 0)
+                bbox[k, 1] = min(i1, width - 1)
+                bbox[k, 2] = max(j0, 0)
+                bbox[k, 3] = min(j1, height - 1)
+                # Plane equations through the snapped vertices, in pixel units.
+                x0 = X0 / SUBPIXEL
+                y0 = Y0 / SUBPIXEL
+                dx1 = X1 / SUBPIXEL - x0
+                dy1 = Y1 / SUBPIXEL - y0
+                dx2 = X2 / SUBPIXEL - x0
+                dy2 = Y2 / SUBPIXEL - y0
+                inv_det = 1.0 / (dx1 * dy2 - dx2 * dy1)  # area2 != 0, so this is finite
+                _plane(planes, k, 0, iw0, iw1, iw2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
+                _plane(planes, k, 1, p0, p1, p2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
+                _plane(planes, k, 2, r0, r1, r2, x0, y0, dx1, dy1, dx2, dy2, inv_det)

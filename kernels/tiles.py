@@ -22,6 +22,7 @@ from .setup import HALF, SUBPIXEL
 from .shade import (F_DB, F_DG, F_DR, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ,
                     F_SB, F_SG, F_SHIN, F_SR, N_FIELDS, light_sums_span)
 from .texture_sample import sample_texture
+from .work_queue import next_unit
 
 SHADE_FLAT = 0
 SHADE_GOURAUD = 1
@@ -68,8 +69,8 @@ def _crossing(A, B, C):
     E = A * (SUBPIXEL x + HALF) + B * (SUBPIXEL y + HALF) + C = 0. Zeros when A = 0 (unused)."""
     if A == 0:
         return 0.0, 0.0
-    a = np.float64(A * SUBPIXEL)
-    return -np.float64(A * HALF + B * HALF + C) / a, -np.float64(B * SUBPIXEL) / a
+    inv = -1.0 / np.float64(A * SUBPIXEL)
+    return np.float64(A * HALF + B * HALF + C) * inv, np.float64(B * SUBPIXEL) * inv
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -142,13 +143,15 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
 
     Work is handed out in spans of SPAN_TILES tiles along a row of tiles: writing the frame in
     row segments several tiles long streams through memory, where tile-by-tile writes (64 short
-    rows per tile) ran about four times slower; spans are still small enough to balance two or
-    more workers.
+    rows per tile) ran about four times slower. Each worker takes the next span from a shared
+    counter until none is left, so a worker slowed by the machine takes fewer spans. Which
+    worker renders a span does not change its pixels.
     """
     tiles_y = (height + tile_size - 1) // tile_size
     spans_x = (tiles_x + SPAN_TILES - 1) // SPAN_TILES
     n_units = tiles_y * spans_x
     stride = SPAN_TILES * tile_size
+    work_counter = np.zeros(1, np.int64)
     for worker in nb.prange(n_workers):
         # Cleared once here; afterwards the gather pass clears each pixel as it reads it.
         zbuf = np.zeros(stride * tile_size, np.float32)
@@ -157,7 +160,10 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
         xs = np.empty(SHADE_CHUNK, np.int64)
         mats = np.empty(SHADE_CHUNK, np.int64)
         scratch_i = np.empty(SHADE_CHUNK, np.int64)
-        for unit in range(worker, n_units, n_workers):
+        while True:
+            unit = next_unit(work_counter)
+            if unit >= n_units:
+                break
             ty = unit // spans_x
             tx_first = (unit - ty * spans_x) * SPAN_TILES
             tx_last = min(tx_first + SPAN_TILES, tiles_x)

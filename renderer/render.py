@@ -29,6 +29,8 @@ CULLS = ("none", "back")
 GUARD_BAND_PIXELS = 1 << 20
 MAX_SIDE = 1 << 15
 MAX_PIXELS = 1 << 28
+MAX_CHUNKS = 64
+MIN_CHUNK = 1024
 
 
 def _check_choice(name, value, choices):
@@ -109,7 +111,9 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     gx = 2.0 * GUARD_BAND_PIXELS / W
     gy = 2.0 * GUARD_BAND_PIXELS / H
     cull_back = cull == "back"
-    n_chunks = max(1, min(4 * n_threads, m))
+    # Work units for the per-triangle passes, taken dynamically by the threads; each has a row
+    # of tile counts in the bin stage, so there are not many.
+    n_chunks = max(1, min(MAX_CHUNKS, m // MIN_CHUNK))
     sub_count = scratch("sub_count", (m,), np.int32)
     clipped_count = scratch("clipped_count", (m,), np.int32)
     clip.count_subtriangles(clip_pos, flat.faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
@@ -142,7 +146,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     tiles_x = (W + tile_size - 1) // tile_size
     tiles_y = (H + tile_size - 1) // tile_size
     n_tiles = tiles_x * tiles_y
-    bin_chunks = max(1, min(4 * n_threads, k))
+    bin_chunks = max(1, min(MAX_CHUNKS, k // MIN_CHUNK))
     counts = np.zeros((bin_chunks, n_tiles), np.int32)
     binning.count_tiles(bbox, tile_size, tiles_x, bin_chunks, counts)
     per_tile = counts.sum(axis=0, dtype=np.int64)
