@@ -29,6 +29,7 @@ import renderer as rd  # noqa: E402
 from scenes import SCENES  # noqa: E402
 
 WIDTH, HEIGHT = 1920, 1080
+BLOCK = 5
 
 COMPILE_SNIPPET = """
 import time, math
@@ -79,20 +80,22 @@ def cli_figures(runs=3):
 
 def frame_times(scene, camera, rounds):
     """{threads: (seconds per frame, stats of the fastest frame)} for 1 and 2 threads, the two
-    interleaved frame by frame so that a noisy machine affects both alike."""
+    alternating in blocks of BLOCK frames so that a noisy machine affects both alike (changing
+    the thread count at every frame costs time of its own)."""
     times = {1: [], 2: []}
     best = {}
     for threads in (1, 2):
         rd.render(scene, camera, WIDTH, HEIGHT, threads=threads)
-    for _ in range(rounds):
+    for _ in range(0, rounds, BLOCK):
         for threads in (1, 2):
-            t0 = time.perf_counter()
-            frame = rd.render(scene, camera, WIDTH, HEIGHT, threads=threads)
-            elapsed = time.perf_counter() - t0
-            if not times[threads] or elapsed < min(times[threads]):
-                best[threads] = frame.stats
-            times[threads].append(elapsed)
-            del frame
+            for _ in range(BLOCK):
+                t0 = time.perf_counter()
+                frame = rd.render(scene, camera, WIDTH, HEIGHT, threads=threads)
+                elapsed = time.perf_counter() - t0
+                if not times[threads] or elapsed < min(times[threads]):
+                    best[threads] = frame.stats
+                times[threads].append(elapsed)
+                del frame
     return {k: (times[k], best[k]) for k in times}
 
 
@@ -122,7 +125,8 @@ def main():
 
     lines = ["# Core pipeline figures", "",
              f"Machine: {os.cpu_count()} cores; `python bench/core_figures.py` "
-             f"({args.rounds} timed frames per thread count after a warm-up, 1 and 2 threads interleaved; "
+             f"({args.rounds} timed frames per thread count after a warm-up, 1 and 2 threads alternating "
+             f"in blocks of {BLOCK}; "
              "median, with the minimum in brackets; the machine is shared and noisy, so medians "
              "move by 10-30 % between runs).", "",
              f"## Frame time, {WIDTH}x{HEIGHT}, Phong, and error against the float64 reference", "",
