@@ -1,5 +1,5 @@
 import os
 import sys
 
-# The accuracy tests import the reference renderer that lives beside them.
+# Tests import the helpers that live beside them (the reference renderer, gl_matrices).
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))

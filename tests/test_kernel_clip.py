@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+import gl_matrices
 from kernels import clip as kclip
 
 ZNEAR = 0.1
@@ -16,14 +17,7 @@ F32_ULP = float(np.finfo(np.float32).eps)
 
 
 def perspective(yfov=math.radians(90), aspect=1.0, znear=ZNEAR, zfar=ZFAR):
-    f = 1.0 / math.tan(yfov / 2.0)
-    p = np.zeros((4, 4))
-    p[0, 0] = f / aspect
-    p[1, 1] = f
-    p[2, 2] = (zfar + znear) / (znear - zfar)
-    p[2, 3] = 2.0 * zfar * znear / (znear - zfar)
-    p[3, 2] = -1.0
-    return p
+    return gl_matrices.perspective(yfov, aspect, znear, zfar)
 
 
 def to_clip(eye_points, **kw):

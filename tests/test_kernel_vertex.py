@@ -7,21 +7,12 @@ sum_k |m_rk x_k| (plus |m_r3|).
 import math
 
 import numpy as np
+from gl_matrices import perspective
 from kernels import vertex
 
 EPS32 = float(np.finfo(np.float32).eps)
 
 
-def perspective(yfov, aspect, znear, zfar):
-    """OpenGL perspective matrix (float64), written here independently of renderer.camera."""
-    f = 1.0 / math.tan(yfov / 2.0)
-    p = np.zeros((4, 4))
-    p[0, 0] = f / aspect
-    p[1, 1] = f
-    p[2, 2] = (zfar + znear) / (znear - zfar)
-    p[2, 3] = 2.0 * zfar * znear / (znear - zfar)
-    p[3, 2] = -1.0
-    return p
 
 
 def rotation(rng):
