@@ -73,8 +73,22 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     """
     _check_args(scene, camera, width, height, shading, texture_filter, ssaa, visibility, cull,
                 threads, tile_size)
-    if threads is not None:
-        numba.set_num_threads(int(threads))
+    if threads is None:
+        return _render(scene, camera, width, height, shading, texture_filter, ssaa, visibility,
+                       cull, tile_size)
+    # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
+    previous = numba.get_num_threads()
+    numba.set_num_threads(int(threads))
+    try:
+        return _render(scene, camera, width, height, shading, texture_filter, ssaa, visibility,
+                       cull, tile_size)
+    finally:
+        numba.set_num_threads(previous)
+
+
+def _render(scene, camera, width, height, shading, texture_filter, ssaa, visibility, cull,
+            tile_size) -> Frame:
+    """The stages of one frame, in order (arguments checked by `render`)."""
     n_threads = numba.get_num_threads()
     stats = {}
     clock = time.perf_counter()

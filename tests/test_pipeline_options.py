@@ -503,3 +503,12 @@ def test_sizes_beyond_the_fixed_point_bound_are_refused():
         rd.render(scene, rd.Camera(), 32769, 1)
     with pytest.raises(ValueError, match="32768"):
         rd.render(scene, rd.Camera(), 20000, 1, ssaa=2)
+
+
+def test_threads_applies_to_one_frame_only():
+    """render(threads=1) must not leave the process-wide Numba thread count at 1."""
+    before = numba.get_num_threads()
+    scene = rd.Scene()
+    scene.add(rd.Mesh([[-1, -1, -3], [1, -1, -3], [0, 1, -3]], [[0, 1, 2]]))
+    rd.render(scene, rd.Camera(), 16, 16, threads=1)
+    assert numba.get_num_threads() == before
