@@ -1,12 +1,24 @@
-"""Texture sampling: wrap modes and the base-level nearest and bilinear filters.
+"""Texture sampling: wrap modes, base-level magnification filters, level of detail and the
+mipmapped filters (trilinear, anisotropic, EWA).
 
-Textures are packed into one flat (T, 3) float32 array of linear texels; tex_info (t, 4) int64
-holds each texture's (offset, width, height, wrap) with rows stored bottom-up (row 0 is v = 0).
-Texel k spans [k, k + 1) in texel units, its centre at k + 0.5 (GL).
+Packed layout (built by renderer.flatten):
+- texels (T, 3) float32: linear texels of every level of every texture, each level's rows
+  stored bottom-up (row 0 is v = 0) so that texel (i, j) of a level is texels[offset + j * w + i];
+- levels (L, 3) int64: (offset, width, height) of each packed level;
+- tex_info (t, TEX_INFO_FIELDS) int64: first level, packed level count, full pyramid level count,
+  wrap_s, wrap_t, filter. A texture whose pyramid was not built has one packed level;
+- tex_lod (t, 3) float64: lod bias, min lod, max lod.
+
+Texel k spans [k, k + 1) in texel units, its centre at k + 0.5 (GL). Coordinates arrive as
+float64 so that large repeat counts (u ~ 1e4) stay exact to well below a texel.
+
+Level of detail follows DESIGN.md §1 from the screen-space derivatives of u and v, which the
+raster stage computes analytically from the triangle's plane equations (kernels/tiles.py).
 """
 import math
 
 import numba as nb
+import numpy as np
 
 WRAP_REPEAT = 0
 WRAP_CLAMP = 1
@@ -14,6 +26,33 @@ WRAP_MIRROR = 2
 
 FILTER_NEAREST = 0
 FILTER_BILINEAR = 1
+FILTER_BICUBIC = 2
+FILTER_TRILINEAR = 3
+FILTER_ANISOTROPIC = 4
+FILTER_EWA = 5
+FIRST_MIP_FILTER = FILTER_TRILINEAR  # filters from here on read the pyramid
+
+TI_FIRST = 0
+TI_LEVELS = 1
+TI_FULL_LEVELS = 2
+TI_WRAP_S = 3
+TI_WRAP_T = 4
+TI_FILTER = 5
+TEX_INFO_FIELDS = 6
+
+TL_BIAS = 0
+TL_MIN = 1
+TL_MAX = 2
+
+# EWA: a Gaussian whose covariance is that of the box pixel (variance 1/12 per axis) mapped into
+# texture space by the Jacobian, plus the variance of the bilinear tent (1/6 per axis) as the
+# reconstruction filter of the texels; cut at 3 sigma. (With 1/12, the box of one texel, the
+# grazing-plane RMSE against the box-filtered truth was 0.057; with 1/6 it is 0.030.)
+EWA_PIXEL_VARIANCE = 1.0 / 12.0
+EWA_TEXEL_VARIANCE = 1.0 / 6.0
+EWA_CUTOFF = 9.0  # squared Mahalanobis radius
+# Footprints beyond this many texels (derivatives at the horizon, or inf) take the coarsest level.
+HUGE_FOOTPRINT = 1e15
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -28,39 +67,298 @@ def wrap_index(i, n, mode):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def sample_texture(texels, tex_info, tex, u, v, filter_mode):
-    """Filtered linear RGB of texture `tex` at (u, v); u, v float64 in texture space."""
-    offset = tex_info[tex, 0]
-    w = tex_info[tex, 1]
-    h = tex_info[tex, 2]
-    mode = tex_info[tex, 3]
-    # float64 keeps large repeat counts (u ~ 1e4) exact to well below a texel.
-    x = u * w
-    y = v * h
-    if filter_mode == FILTER_NEAREST:
-        i = wrap_index(int(math.floor(x)), w, mode)
-        j = wrap_index(int(math.floor(y)), h, mode)
-        p = offset + j * w + i
-        return texels[p, 0], texels[p, 1], texels[p, 2]
-    x -= 0.5
-    y -= 0.5
+def _wrap_coord(x, n, mode):
+    """A texel-space coordinate reduced into one period before it is floored: keeps int() of
+    huge or non-finite values out of the index arithmetic. Repeat and mirror are periodic in
+    n and 2n; clamp only needs x held a little beyond [0, n]."""
+    if not (abs(x) < 1e15):
+        return 0.0
+    if mode == WRAP_CLAMP:
+        return min(max(x, -2.0), n + 2.0)
+    period = n if mode == WRAP_REPEAT else 2 * n
+    return x - period * math.floor(x / period)
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def nearest_level(texels, levels, lv, ws, wt, u, v):
+    """GL NEAREST on packed level lv: the texel containing (u, v)."""
+    offset = levels[lv, 0]
+    w = levels[lv, 1]
+    h = levels[lv, 2]
+    i = wrap_index(int(math.floor(_wrap_coord(u * w, w, ws))), w, ws)
+    j = wrap_index(int(math.floor(_wrap_coord(v * h, h, wt))), h, wt)
+    p = offset + j * w + i
+    return np.float64(texels[p, 0]), np.float64(texels[p, 1]), np.float64(texels[p, 2])
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def bilinear_level(texels, levels, lv, ws, wt, u, v):
+    """GL LINEAR on packed level lv: taps floor(u w - 0.5) and the next, in each axis."""
+    offset = levels[lv, 0]
+    w = levels[lv, 1]
+    h = levels[lv, 2]
+    x = _wrap_coord(u * w, w, ws) - 0.5
+    y = _wrap_coord(v * h, h, wt) - 0.5
     fx = math.floor(x)
     fy = math.floor(y)
     ax = x - fx
     ay = y - fy
-    i0 = wrap_index(int(fx), w, mode)
-    i1 = wrap_index(int(fx) + 1, w, mode)
-    j0 = wrap_index(int(fy), h, mode)
-    j1 = wrap_index(int(fy) + 1, h, mode)
-    p00 = offset + j0 * w + i0
-    p10 = offset + j0 * w + i1
-    p01 = offset + j1 * w + i0
-    p11 = offset + j1 * w + i1
+    ix = int(fx)
+    iy = int(fy)
+    i0 = wrap_index(ix, w, ws)
+    i1 = wrap_index(ix + 1, w, ws)
+    r0 = offset + wrap_index(iy, h, wt) * w
+    r1 = offset + wrap_index(iy + 1, h, wt) * w
     w00 = (1.0 - ax) * (1.0 - ay)
     w10 = ax * (1.0 - ay)
     w01 = (1.0 - ax) * ay
     w11 = ax * ay
+    p00 = r0 + i0
+    p10 = r0 + i1
+    p01 = r1 + i0
+    p11 = r1 + i1
     r = w00 * texels[p00, 0] + w10 * texels[p10, 0] + w01 * texels[p01, 0] + w11 * texels[p11, 0]
     g = w00 * texels[p00, 1] + w10 * texels[p10, 1] + w01 * texels[p01, 1] + w11 * texels[p11, 1]
     b = w00 * texels[p00, 2] + w10 * texels[p10, 2] + w01 * texels[p01, 2] + w11 * texels[p11, 2]
     return r, g, b
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _catmull_rom(t):
+    """Catmull-Rom weights (B = 0, C = 1/2, as VK_EXT_filter_cubic) of the taps at -1, 0, 1, 2
+    for a sample t in [0, 1) past tap 0."""
+    t2 = t * t
+    t3 = t2 * t
+    return (-0.5 * t + t2 - 0.5 * t3, 1.0 - 2.5 * t2 + 1.5 * t3,
+            0.5 * t + 2.0 * t2 - 1.5 * t3, -0.5 * t2 + 0.5 * t3)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def bicubic_level(texels, levels, lv, ws, wt, u, v):
+    """Catmull-Rom on packed level lv: the 4 x 4 taps floor(u w - 0.5) - 1 ... + 2."""
+    offset = levels[lv, 0]
+    w = levels[lv, 1]
+    h = levels[lv, 2]
+    x = _wrap_coord(u * w, w, ws) - 0.5
+    y = _wrap_coord(v * h, h, wt) - 0.5
+    fx = math.floor(x)
+    fy = math.floor(y)
+    wx0, wx1, wx2, wx3 = _catmull_rom(x - fx)
+    wy0, wy1, wy2, wy3 = _catmull_rom(y - fy)
+    ix = int(fx) - 1
+    iy = int(fy) - 1
+    r = 0.0
+    g = 0.0
+    b = 0.0
+    for dj in range(4):
+        wy = wy0 if dj == 0 else (wy1 if dj == 1 else (wy2 if dj == 2 else wy3))
+        row = offset + wrap_index(iy + dj, h, wt) * w
+        for di in range(4):
+            wx = wx0 if di == 0 else (wx1 if di == 1 else (wx2 if di == 2 else wx3))
+            p = row + wrap_index(ix + di, w, ws)
+            k = wx * wy
+            r += k * texels[p, 0]
+            g += k * texels[p, 1]
+            b += k * texels[p, 2]
+    return r, g, b
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def clamp_lod(tex_lod, tex, lam):
+    """GL's lambda' = clamp(lambda + bias, min lod, max lod); NaN (no footprint) counts as -inf."""
+    lam = lam + tex_lod[tex, TL_BIAS]
+    if not (lam >= tex_lod[tex, TL_MIN]):
+        lam = tex_lod[tex, TL_MIN]
+    if lam > tex_lod[tex, TL_MAX]:
+        lam = tex_lod[tex, TL_MAX]
+    return lam
+
+
+@nb.njit(cache=True, error_model="numpy")
+def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
+    """GL LINEAR_MIPMAP_LINEAR at level of detail lam (already clamped): bilinear on levels
+    floor(lam) and the next, blended linearly; lam <= 0 magnifies with bilinear at the base."""
+    if lam <= 0.0:
+        return bilinear_level(texels, levels, first, ws, wt, u, v)
+    top = n_levels - 1
+    if lam >= top:
+        return bilinear_level(texels, levels, first + top, ws, wt, u, v)
+    d = int(math.floor(lam))
+    f = lam - d
+    r0, g0, b0 = bilinear_level(texels, levels, first + d, ws, wt, u, v)
+    if f == 0.0:
+        return r0, g0, b0
+    r1, g1, b1 = bilinear_level(texels, levels, first + d + 1, ws, wt, u, v)
+    return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy, max_aniso, tex_lod, tex):
+    """Elliptical weighted average (Heckbert; Greene and Heckbert): a Gaussian over the pixel's
+    elliptical footprint in texture space. ux = du/dx * width etc. are the derivatives in
+    base-level texels. The ellipse's eccentricity is capped at max_aniso by widening its minor
+    axis, and the level is chosen so that the minor axis spans one to two texels, blending two
+    levels as trilinear does, which bounds the work per pixel. Returns (r, g, b, lambda) with
+    the level of detail it wanted before clamping to the packed levels."""
+    W0 = np.float64(levels[first, 1])
+    H0 = np.float64(levels[first, 2])
+    # Footprint covariance in base texels: J (I / 12) J^T, J = [[ux, uy], [vx, vy]].
+    a = (ux * ux + uy * uy) * EWA_PIXEL_VARIANCE
+    b = (ux * vx + uy * vy) * EWA_PIXEL_VARIANCE
+    c = (vx * vx + vy * vy) * EWA_PIXEL_VARIANCE
+    half_trace = 0.5 * (a + c)
+    disc = math.sqrt(max(0.0, 0.25 * (a - c) * (a - c) + b * b))
+    major = half_trace + disc
+    minor = half_trace - disc
+    if not (major < HUGE_FOOTPRINT):
+        r, g, b = bilinear_level(texels, levels, first + n_levels - 1, ws, wt, u, v)
+        return r, g, b, math.inf
+    floor_minor = major / (max_aniso * max_aniso)
+    if minor < floor_minor:
+        # Widen along the minor eigenvector e2: add (floor - minor) e2 e2^T.
+        if disc > 0.0:
+            if a >= c:
+                ex = b
+                ey = minor - a
+            else:
+                ex = minor - c
+                ey = b
+            norm2 = ex * ex + ey * ey
+            if norm2 > 0.0:
+                k = (floor_minor - minor) / norm2
+                a += k * ex * ex
+                b += k * ex * ey
+                c += k * ey * ey
+        minor = floor_minor
+    # The level where the minor axis (standard deviation times sqrt 12, i.e. in pixels' worth
+    # of texels) is one texel.
+    wanted = clamp_lod(tex_lod, tex, 0.5 * math.log2(minor / EWA_PIXEL_VARIANCE) if minor > 0.0 else -math.inf)
+    top = n_levels - 1
+    lam = min(max(wanted, 0.0), np.float64(top))
+    d = int(math.floor(lam))
+    f = lam - d
+    r = 0.0
+    g = 0.0
+    bl = 0.0
+    for step in range(2):
+        lv = d + step
+        weight_level = 1.0 - f if step == 0 else f
+        if weight_level == 0.0 or lv > top:
+            continue
+        offset = levels[first + lv, 0]
+        w = levels[first + lv, 1]
+        h = levels[first + lv, 2]
+        sx = w / W0
+        sy = h / H0
+        la = a * sx * sx + EWA_TEXEL_VARIANCE
+        lb = b * sx * sy
+        lc = c * sy * sy + EWA_TEXEL_VARIANCE
+        det = la * lc - lb * lb
+        x = _wrap_coord(u * w, w, ws)
+        y = _wrap_coord(v * h, h, wt)
+        ru = math.sqrt(EWA_CUTOFF * la)
+        rv = math.sqrt(EWA_CUTOFF * lc)
+        i_lo = int(math.ceil(x - ru - 0.5))
+        i_hi = int(math.floor(x + ru - 0.5))
+        j_lo = int(math.ceil(y - rv - 0.5))
+        j_hi = int(math.floor(y + rv - 0.5))
+        inv_det = 1.0 / det
+        sr = 0.0
+        sg = 0.0
+        sb = 0.0
+        sw = 0.0
+        for j in range(j_lo, j_hi + 1):
+            dv = j + 0.5 - y
+            row = offset + wrap_index(j, h, wt) * w
+            for i in range(i_lo, i_hi + 1):
+                du = i + 0.5 - x
+                q = (lc * du * du - 2.0 * lb * du * dv + la * dv * dv) * inv_det
+                if q < EWA_CUTOFF:
+                    k = math.exp(-0.5 * q)
+                    p = row + wrap_index(i, w, ws)
+                    sr += k * texels[p, 0]
+                    sg += k * texels[p, 1]
+                    sb += k * texels[p, 2]
+                    sw += k
+        if sw > 0.0:
+            scale = weight_level / sw
+            r += sr * scale
+            g += sg * scale
+            bl += sb * scale
+    return r, g, bl, wanted
+
+
+@nb.njit(cache=True, error_model="numpy")
+def sample_texture(texels, levels, tex_info, tex_lod, tex, u, v, dudx, dvdx, dudy, dvdy,
+                   max_aniso):
+    """Filtered linear RGB of texture `tex` at (u, v) with the filter in its tex_info row.
+
+    u, v and their screen-space derivatives (per pixel) are float64 in texture space.
+    Returns (r, g, b, wants_pyramid): the last is True when a mipmapped filter asked for a
+    level above 0 while only the base level is packed (the driver then builds the pyramid
+    and renders again; the colour returned meanwhile is the base level's).
+    """
+    first = tex_info[tex, TI_FIRST]
+    n_levels = tex_info[tex, TI_LEVELS]
+    ws = tex_info[tex, TI_WRAP_S]
+    wt = tex_info[tex, TI_WRAP_T]
+    mode = tex_info[tex, TI_FILTER]
+    if mode == FILTER_NEAREST:
+        r, g, b = nearest_level(texels, levels, first, ws, wt, u, v)
+        return r, g, b, False
+    if mode == FILTER_BILINEAR:
+        r, g, b = bilinear_level(texels, levels, first, ws, wt, u, v)
+        return r, g, b, False
+    if mode == FILTER_BICUBIC:
+        r, g, b = bicubic_level(texels, levels, first, ws, wt, u, v)
+        return r, g, b, False
+    W0 = np.float64(levels[first, 1])
+    H0 = np.float64(levels[first, 2])
+    ux = dudx * W0
+    vx = dvdx * H0
+    uy = dudy * W0
+    vy = dvdy * H0
+    px = math.sqrt(ux * ux + vx * vx)
+    py = math.sqrt(uy * uy + vy * vy)
+    pmax = max(px, py)
+    if mode == FILTER_EWA:
+        r, g, b, lam = ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy,
+                           max_aniso, tex_lod, tex)
+        return r, g, b, n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
+    if not (pmax < HUGE_FOOTPRINT):
+        wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1
+        r, g, b = bilinear_level(texels, levels, first + n_levels - 1, ws, wt, u, v)
+        return r, g, b, wants
+    if mode == FILTER_TRILINEAR:
+        lam = clamp_lod(tex_lod, tex, math.log2(pmax) if pmax > 0.0 else -math.inf)
+        wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
+        r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, min(lam, n_levels - 1.0))
+        return r, g, b, wants
+    # Anisotropic (EXT_texture_filter_anisotropic): N probes along the major axis, each a
+    # trilinear lookup at the level of the footprint's extent divided by N.
+    pmin = min(px, py)
+    ratio = pmax / pmin if pmin > 0.0 else np.float64(max_aniso)
+    n_probes = int(min(math.ceil(ratio), max_aniso)) if ratio > 1.0 else 1
+    lam = clamp_lod(tex_lod, tex, math.log2(pmax / n_probes) if pmax > 0.0 else -math.inf)
+    wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
+    lam = min(lam, n_levels - 1.0)
+    if n_probes == 1:
+        r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam)
+        return r, g, b, wants
+    if px >= py:
+        au = dudx
+        av = dvdx
+    else:
+        au = dudy
+        av = dvdy
+    r = 0.0
+    g = 0.0
+    b = 0.0
+    for k in range(n_probes):
+        t = (k + 0.5) / n_probes - 0.5
+        sr, sg, sb = trilinear(texels, levels, first, n_levels, ws, wt, u + t * au, v + t * av, lam)
+        r += sr
+        g += sg
+        b += sb
+    inv = 1.0 / n_probes
+    return r * inv, g * inv, b * inv, wants

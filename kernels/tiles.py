@@ -21,7 +21,7 @@ import numpy as np
 from .setup import HALF, SUBPIXEL
 from .shade import (F_DB, F_DG, F_DR, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ,
                     F_SB, F_SG, F_SHIN, F_SR, N_FIELDS, light_sums_span)
-from .texture_sample import sample_texture
+from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, sample_texture
 from .work_queue import next_unit
 
 SHADE_FLAT = 0
@@ -126,20 +126,22 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
 def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, tile_size, tiles_x,
                  n_workers, depth_test, shading, faces, rel_pos, normals, uvs, face_normals,
-                 face_material, materials, material_texture, texels, tex_info, tex_filter,
-                 light_vec, light_rgb, light_kind, ambient, background, vertex_light, face_light,
-                 color, depth, normal_out, triangle_id):
+                 face_material, materials, material_texture, texels, levels, tex_info, tex_lod,
+                 max_aniso, light_vec, light_rgb, light_kind, ambient, background, vertex_light,
+                 face_light, color, depth, normal_out, triangle_id, wants_pyramid):
     """Rasterise, shade and write every tile.
 
     Inputs from setup/binning: edges (k, 3, 3) int64, bbox (k, 4) int32, planes (k, 3, 3) float64,
     sub_src (k,) int32, bins (b,) int32, tile_start (n_tiles + 1,) int64.
     Scene arrays: faces (m, 3) int32; rel_pos, normals (n, 3) float32; uvs (n, 2) float32;
     face_normals (m, 3) float32; face_material (m,) int32; materials (q, 10) float32;
-    material_texture (q,) int32 (-1: none); texels (T, 3) float32; tex_info (t, 4) int64;
+    material_texture (q,) int32 (-1: none); texels, levels, tex_info, tex_lod as in
+    kernels.texture_sample, max_aniso float64 (anisotropic and EWA filters);
     lights as in kernels.shade; ambient, background (3,) float32; vertex_light (n, 6) and
     face_light (m, 6) float32 light sums for Gouraud and flat (unused otherwise).
     Outputs: color (H, W, 3) float32, depth (H, W) float32, normal_out (H, W, 3) float32,
-    triangle_id (H, W) int32.
+    triangle_id (H, W) int32, wants_pyramid (n_workers, t) int32: set to 1 where a worker
+    minified texture t while its pyramid was not packed.
 
     Work is handed out in spans of SPAN_TILES tiles along a row of tiles: writing the frame in
     row segments several tiles long streams through memory, where tile-by-tile writes (64 short
@@ -182,9 +184,9 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                     n = _gather_row(y, xc, min(xc + SHADE_CHUNK, ox1), zbuf, sid,
                                     (y - y0) * stride - ox, planes, sub_src, shading, faces,
                                     rel_pos, normals, uvs, face_normals, face_material, materials,
-                                    material_texture, texels, tex_info, tex_filter, background,
-                                    vertex_light, face_light, color, depth, normal_out,
-                                    triangle_id, F, xs, mats)
+                                    material_texture, texels, levels, tex_info, tex_lod,
+                                    max_aniso, background, vertex_light, face_light, color, depth,
+                                    normal_out, triangle_id, F, xs, mats, wants_pyramid[worker])
                     if shading == SHADE_PHONG:
                         light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
                     for i in range(n):
@@ -195,11 +197,11 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                         color[y, x, 2] = materials[mat, 2] * ambient[2] + F[F_KB, i] * F[F_DB, i] + materials[mat, 8] * F[F_SB, i]
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@nb.njit(cache=True, error_model="numpy")
 def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading, faces, rel_pos, normals,
-                uvs, face_normals, face_material, materials, material_texture, texels, tex_info,
-                tex_filter, background, vertex_light, face_light, color, depth, normal_out,
-                triangle_id, F, xs, mats):
+                uvs, face_normals, face_material, materials, material_texture, texels, levels,
+                tex_info, tex_lod, max_aniso, background, vertex_light, face_light, color, depth,
+                normal_out, triangle_id, F, xs, mats, wants_pyramid):
     """Write background, depth, normal and triangle id of row y in [x_begin, x_end), and gather
     the visible pixels' shading inputs into F / xs / mats, clearing zbuf / sid behind it for the
     next unit. Returns how many were gathered."""
@@ -231,13 +233,19 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
             run_end += 1
         t = sub_src[s]
         pa0 = planes[s, 0, 0]; pb0 = planes[s, 0, 1]; pc0 = planes[s, 0, 2] + planes[s, 0, 1] * py
-        pa1 = planes[s, 1, 0]; pc1 = planes[s, 1, 2] + planes[s, 1, 1] * py
-        pa2 = planes[s, 2, 0]; pc2 = planes[s, 2, 2] + planes[s, 2, 1] * py
+        pa1 = planes[s, 1, 0]; pb1 = planes[s, 1, 1]; pc1 = planes[s, 1, 2] + pb1 * py
+        pa2 = planes[s, 2, 0]; pb2 = planes[s, 2, 1]; pc2 = planes[s, 2, 2] + pb2 * py
         i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
         mat = face_material[t]
         kr0 = np.float64(materials[mat, 3]); kg0 = np.float64(materials[mat, 4]); kb0 = np.float64(materials[mat, 5])
         shin = materials[mat, 9]
         tex = material_texture[mat]
+        mipmapped = False
+        u0 = 0.0; u1 = 0.0; u2 = 0.0; v0 = 0.0; v1 = 0.0; v2 = 0.0
+        if tex >= 0:
+            mipmapped = tex_info[tex, TI_FILTER] >= FIRST_MIP_FILTER
+            u0 = np.float64(uvs[i0, 0]); u1 = np.float64(uvs[i1, 0]); u2 = np.float64(uvs[i2, 0])
+            v0 = np.float64(uvs[i0, 1]); v1 = np.float64(uvs[i1, 1]); v2 = np.float64(uvs[i2, 1])
         fnx = np.float64(face_normals[t, 0]); fny = np.float64(face_normals[t, 1]); fnz = np.float64(face_normals[t, 2])
         # Vertex attributes in locals: the stores below could alias them as far as LLVM knows.
         n0x = np.float64(normals[i0, 0]); n0y = np.float64(normals[i0, 1]); n0z = np.float64(normals[i0, 2])
@@ -257,9 +265,22 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
             b0 = 1.0 - b1 - b2
             kr = kr0; kg = kg0; kb = kb0
             if tex >= 0:
-                u = b0 * uvs[i0, 0] + b1 * uvs[i1, 0] + b2 * uvs[i2, 0]
-                v = b0 * uvs[i0, 1] + b1 * uvs[i1, 1] + b2 * uvs[i2, 1]
-                tr, tg, tb = sample_texture(texels, tex_info, tex, u, v, tex_filter)
+                u = b0 * u0 + b1 * u1 + b2 * u2
+                v = b0 * v0 + b1 * v1 + b2 * v2
+                dudx = 0.0; dvdx = 0.0; dudy = 0.0; dvdy = 0.0
+                if mipmapped:
+                    # Exact screen-space derivatives: b_i = P_i / Q with P_i, Q linear in x, y,
+                    # so d b_i / dx = (P_i,x - b_i Q_x) w (and b_0 = 1 - b_1 - b_2).
+                    d1x = (pa1 - b1 * pa0) * w; d2x = (pa2 - b2 * pa0) * w
+                    d1y = (pb1 - b1 * pb0) * w; d2y = (pb2 - b2 * pb0) * w
+                    dudx = (u1 - u0) * d1x + (u2 - u0) * d2x
+                    dvdx = (v1 - v0) * d1x + (v2 - v0) * d2x
+                    dudy = (u1 - u0) * d1y + (u2 - u0) * d2y
+                    dvdy = (v1 - v0) * d1y + (v2 - v0) * d2y
+                tr, tg, tb, wants = sample_texture(texels, levels, tex_info, tex_lod, tex, u, v,
+                                                   dudx, dvdx, dudy, dvdy, max_aniso)
+                if wants:
+                    wants_pyramid[tex] = 1
                 kr *= tr; kg *= tg; kb *= tb
             if shading == SHADE_FLAT:
                 nx = fnx; ny = fny; nz = fnz

@@ -236,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     q = r.add_argument_group("quality and output")
     q.add_argument("--visibility", choices=VISIBILITIES, default="zbuffer", help="z-buffer or painter's algorithm")
     q.add_argument("--cull", choices=CULLS, default="none", help="back-face culling (default none)")
-    q.add_argument("--filter", choices=TEXTURE_FILTERS, dest="texture_filter", help="texture filter (default bilinear)")
+    q.add_argument("--filter", choices=TEXTURE_FILTERS, dest="texture_filter", help="texture filter (default: each texture's own, else trilinear)")
     q.add_argument("--anisotropy", type=_positive_int, metavar="N", help="maximum anisotropy for --filter anisotropic")
     q.add_argument("--ssaa", type=_positive_int, default=1, metavar="K", help="K x K supersampling (default 1)")
     q.add_argument("--threads", type=_positive_int, metavar="N", help="worker threads (default: all cores)")

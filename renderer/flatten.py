@@ -13,8 +13,13 @@ import numpy as np
 
 from .normals import face_normals, vertex_normals
 from .scene import DirectionalLight, PointLight, Scene
-from .texture import WRAP_MODES
+from .texture import FILTERS, WRAP_MODES
 
+from kernels.texture_sample import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
+                                    TI_FULL_LEVELS, TI_LEVELS, TI_WRAP_S, TI_WRAP_T)
+
+DEFAULT_FILTER = "trilinear"
+TEXTURE_FILTER_CODES = {name: code for code, name in enumerate(FILTERS)}
 MATERIAL_FIELDS = 10  # ka rgb, kd rgb, ks rgb, shininess
 
 
@@ -42,8 +47,11 @@ class FlatScene:
     vertex_material: np.ndarray  # (n,) int32
     materials: np.ndarray        # (q, 10) float32
     material_texture: np.ndarray  # (q,) int32, -1 = untextured
-    texels: np.ndarray           # (T, 3) float32, all textures packed
-    tex_info: np.ndarray         # (t, 4) int64 offset, width, height, wrap
+    textures: list               # the Texture of each texture index
+    texels: np.ndarray           # (T, 3) float32, every packed level of every texture
+    levels: np.ndarray           # (L, 3) int64 offset, width, height of each packed level
+    tex_info: np.ndarray         # (t, TEX_INFO_FIELDS) int64, see kernels.texture_sample
+    tex_lod: np.ndarray          # (t, 3) float64 lod bias, min lod, max lod
     light_vec: np.ndarray        # (L, 3) float32
     light_rgb: np.ndarray        # (L, 3) float32
     light_kind: np.ndarray       # (L,) int32
@@ -112,23 +120,47 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
     return geometry
 
 
-def _pack_textures(textures: list):
-    """(T, 3) float32 texels and (t, 4) int64 (offset, width, height, wrap), cached by identity."""
-    key = tuple(id(t) for t in textures)
+def _pack_textures(textures: list, filters: list):
+    """Pack every texture's levels: (T, 3) float32 texels, (L, 3) int64 levels (offset, width,
+    height), (t, TEX_INFO_FIELDS) int64 tex_info and (t, 3) float64 tex_lod (kernels.texture_sample).
+
+    A texture drawn with a mipmapped filter brings its pyramid once the pyramid exists (the
+    driver builds it when a frame first minifies the texture); otherwise only the base level
+    is packed. The texel array is cached while the packed images stay the same.
+    """
+    with_pyramid = [f >= FIRST_MIP_FILTER and t.has_pyramid for t, f in zip(textures, filters)]
+    key = tuple((id(t._image), p) for t, p in zip(textures, with_pyramid))
     hit = _pack_textures.cache.get(key)
-    if hit is not None:
-        return hit
-    info = np.zeros((max(len(textures), 1), 4), np.int64)
-    info[:, 1:3] = 1
-    chunks = []
-    offset = 0
-    for i, tex in enumerate(textures):
-        info[i] = (offset, tex.width, tex.height, WRAP_MODES[tex.wrap])
-        chunks.append(tex.texels.reshape(-1, 3))
-        offset += tex.width * tex.height
-    texels = np.concatenate(chunks) if chunks else np.zeros((1, 3), np.float32)
-    _pack_textures.cache = {key: (texels, info)}  # one scene's textures at a time
-    return texels, info
+    if hit is None:
+        chunks = []
+        level_rows = []
+        offset = 0
+        for tex, pyramid in zip(textures, with_pyramid):
+            for level in (tex.pyramid() if pyramid else [tex.texels]):
+                h, w = level.shape[:2]
+                level_rows.append((offset, w, h))
+                chunks.append(level.reshape(-1, 3))
+                offset += w * h
+        texels = np.concatenate(chunks) if chunks else np.zeros((1, 3), np.float32)
+        levels = np.array(level_rows if level_rows else [(0, 1, 1)], np.int64)
+        hit = (texels, levels, [len(tex.pyramid()) if p else 1 for tex, p in zip(textures, with_pyramid)])
+        _pack_textures.cache = {key: hit}  # one scene's textures at a time
+    texels, levels, counts = hit
+    info = np.zeros((max(len(textures), 1), TEX_INFO_FIELDS), np.int64)
+    info[:, TI_LEVELS] = 1
+    info[:, TI_FULL_LEVELS] = 1
+    lod = np.zeros((max(len(textures), 1), 3), np.float64)
+    first = 0
+    for i, (tex, f, n) in enumerate(zip(textures, filters, counts)):
+        info[i, TI_FIRST] = first
+        info[i, TI_LEVELS] = n
+        info[i, TI_FULL_LEVELS] = tex.level_count
+        info[i, TI_WRAP_S] = WRAP_MODES[tex.wrap_s]
+        info[i, TI_WRAP_T] = WRAP_MODES[tex.wrap_t]
+        info[i, TI_FILTER] = f
+        lod[i] = (tex.lod_bias, tex.min_lod, tex.max_lod)
+        first += n
+    return texels, levels, info, lod
 
 
 _pack_textures.cache = {}
@@ -145,9 +177,11 @@ def _expand(geo: FlatGeometry, which: str, mesh_material: np.ndarray) -> np.ndar
     return cache[key]
 
 
-def flatten_scene(scene: Scene, eye: np.ndarray) -> FlatScene:
+def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = None) -> FlatScene:
     """All kernel inputs for one frame seen from `eye` ((3,) float64 world position); lights are
-    given relative to the eye, as the vertex stage makes the positions."""
+    given relative to the eye, as the vertex stage makes the positions. texture_filter is a
+    kernels.texture_sample FILTER_* code for every texture, or None for each texture's own
+    filter (trilinear when it has none)."""
     geo = flatten_geometry(scene)
 
     textures: list = []
@@ -174,7 +208,11 @@ def flatten_scene(scene: Scene, eye: np.ndarray) -> FlatScene:
     if len(materials) == 0:
         materials = np.zeros((1, MATERIAL_FIELDS), np.float32)
         tex_ids = [-1]
-    texels, tex_info = _pack_textures(textures)
+    if texture_filter is None:
+        filters = [TEXTURE_FILTER_CODES[t.filter or DEFAULT_FILTER] for t in textures]
+    else:
+        filters = [texture_filter] * len(textures)
+    texels, levels, tex_info, tex_lod = _pack_textures(textures, filters)
 
     light_vec = np.zeros((len(scene.lights), 3))
     light_rgb = np.zeros((len(scene.lights), 3))
@@ -192,7 +230,7 @@ def flatten_scene(scene: Scene, eye: np.ndarray) -> FlatScene:
         face_material=_expand(geo, "face", mesh_material),
         vertex_material=_expand(geo, "vertex", mesh_material),
         materials=materials, material_texture=np.array(tex_ids, np.int32),
-        texels=texels, tex_info=tex_info,
+        textures=textures, texels=texels, levels=levels, tex_info=tex_info, tex_lod=tex_lod,
         light_vec=light_vec.astype(np.float32), light_rgb=light_rgb.astype(np.float32),
         light_kind=light_kind, ambient=scene.ambient.astype(np.float32),
         background=scene.background.astype(np.float32))

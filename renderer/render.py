@@ -11,16 +11,16 @@ import numba
 import numpy as np
 
 from kernels import binning, clip, resolve, setup, shade, tiles, vertex
-from kernels.texture_sample import FILTER_BILINEAR, FILTER_NEAREST
 
 from .buffers import output, scratch
 from .camera import Camera
-from .flatten import flatten_scene
+from .flatten import TEXTURE_FILTER_CODES, flatten_scene
 from .frame import Frame
 from .scene import Scene
 
 SHADINGS = {"flat": tiles.SHADE_FLAT, "gouraud": tiles.SHADE_GOURAUD, "phong": tiles.SHADE_PHONG}
-TEXTURE_FILTERS = {"nearest": FILTER_NEAREST, "bilinear": FILTER_BILINEAR}
+TEXTURE_FILTERS = TEXTURE_FILTER_CODES  # name -> kernels.texture_sample FILTER_* code
+MAX_ANISOTROPY = 64
 VISIBILITIES = ("zbuffer", "painter")
 CULLS = ("none", "back")
 # The fixed-point bound: the guard band (2^20 pixels beyond the screen centre) plus half a side
@@ -38,8 +38,8 @@ def _check_choice(name, value, choices):
         raise ValueError(f"{name} must be one of {', '.join(choices)}; got {value!r}")
 
 
-def _check_args(scene, camera, width, height, shading, texture_filter, ssaa, visibility, cull,
-                threads, tile_size):
+def _check_args(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa,
+                visibility, cull, threads, tile_size):
     if not isinstance(scene, Scene):
         raise TypeError("scene must be a renderer.Scene")
     if not isinstance(camera, Camera):
@@ -52,7 +52,11 @@ def _check_args(scene, camera, width, height, shading, texture_filter, ssaa, vis
     if max(width, height) * ssaa > MAX_SIDE:
         raise ValueError(f"{width}x{height} with ssaa={ssaa} exceeds {MAX_SIDE} samples on a side")
     _check_choice("shading", shading, tuple(SHADINGS))
-    _check_choice("texture_filter", texture_filter, tuple(TEXTURE_FILTERS))
+    if texture_filter is not None:
+        _check_choice("texture_filter", texture_filter, tuple(TEXTURE_FILTERS))
+    if (isinstance(anisotropy, bool) or not isinstance(anisotropy, (int, float, np.number))
+            or not 1 <= anisotropy <= MAX_ANISOTROPY):
+        raise ValueError(f"anisotropy must be a number in 1..{MAX_ANISOTROPY}, got {anisotropy!r}")
     _check_choice("visibility", visibility, VISIBILITIES)
     _check_choice("cull", cull, CULLS)
     if threads is not None and not (1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS):
@@ -60,34 +64,37 @@ def _check_args(scene, camera, width, height, shading, texture_filter, ssaa, vis
 
 
 def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, shading: str = "phong",
-           texture_filter: str = "bilinear", anisotropy: int = 16, ssaa: int = 1,
+           texture_filter: str | None = None, anisotropy: float = 16, ssaa: int = 1,
            visibility: str = "zbuffer", cull: str = "none", threads: int | None = None,
            tile_size: int = 64) -> Frame:
     """Render `scene` seen by `camera` into a width x height Frame.
 
-    shading: "flat" | "gouraud" | "phong"; texture_filter: "nearest" | "bilinear" (base level);
-    ssaa: k for k x k supersampling (box resolve); visibility: "zbuffer" or "painter" (triangles
-    sorted far to near by centroid depth, drawn without a depth test); cull: "none" | "back"
-    (counter-clockwise in NDC is front); threads: worker threads (default: all); tile_size: the
-    side of a screen tile in pixels. `anisotropy` is accepted for the filters of a later release.
+    shading: "flat" | "gouraud" | "phong". texture_filter: "nearest" | "bilinear" | "bicubic"
+    (base level only) | "trilinear" | "anisotropic" | "ewa" (mipmapped) for every texture, or
+    None for each texture's own filter (its glTF sampler's), trilinear where it has none.
+    anisotropy: the largest footprint ratio "anisotropic" and "ewa" follow (probes along the
+    major axis, EXT_texture_filter_anisotropic). ssaa: k for k x k supersampling (box resolve);
+    visibility: "zbuffer" or "painter" (triangles sorted far to near by centroid depth, drawn
+    without a depth test); cull: "none" | "back" (counter-clockwise in NDC is front); threads:
+    worker threads (default: all); tile_size: the side of a screen tile in pixels.
     """
-    _check_args(scene, camera, width, height, shading, texture_filter, ssaa, visibility, cull,
-                threads, tile_size)
+    _check_args(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa,
+                visibility, cull, threads, tile_size)
+    args = (scene, camera, width, height, shading, texture_filter, float(anisotropy), ssaa,
+            visibility, cull, tile_size)
     if threads is None:
-        return _render(scene, camera, width, height, shading, texture_filter, ssaa, visibility,
-                       cull, tile_size)
+        return _render(*args)
     # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
     previous = numba.get_num_threads()
     numba.set_num_threads(int(threads))
     try:
-        return _render(scene, camera, width, height, shading, texture_filter, ssaa, visibility,
-                       cull, tile_size)
+        return _render(*args)
     finally:
         numba.set_num_threads(previous)
 
 
-def _render(scene, camera, width, height, shading, texture_filter, ssaa, visibility, cull,
-            tile_size) -> Frame:
+def _render(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa, visibility,
+            cull, tile_size) -> Frame:
     """The stages of one frame, in order (arguments checked by `render`)."""
     n_threads = numba.get_num_threads()
     stats = {}
@@ -100,7 +107,8 @@ def _render(scene, camera, width, height, shading, texture_filter, ssaa, visibil
         clock = now
 
     W, H = width * ssaa, height * ssaa
-    flat = flatten_scene(scene, camera.position)
+    filter_code = None if texture_filter is None else TEXTURE_FILTERS[texture_filter]
+    flat = flatten_scene(scene, camera.position, filter_code)
     lap("flatten")
 
     # Vertex stage: world -> camera-relative (float64, then float32) -> clip space.
@@ -192,14 +200,29 @@ def _render(scene, camera, width, height, shading, texture_filter, ssaa, visibil
     normal = take("normal", (H, W, 3), np.float32)
     triangle_id = take("triangle_id", (H, W), np.int32)
     n_workers = min(n_threads, n_tiles)
-    tiles.render_tiles(edges, bbox, planes, sub_src, bins, tile_start, W, H, tile_size, tiles_x,
-                       n_workers, visibility == "zbuffer", mode, flat.faces, rel_pos,
-                       flat.normals, flat.uvs, flat.face_normals, flat.face_material, flat.materials,
-                       flat.material_texture, flat.texels, flat.tex_info,
-                       TEXTURE_FILTERS[texture_filter], flat.light_vec, flat.light_rgb,
-                       flat.light_kind, flat.ambient, flat.background, vertex_light, face_light,
-                       color, depth, normal, triangle_id)
+
+    def raster_shade(flat):
+        wants = np.zeros((n_workers, len(flat.tex_info)), np.int32)
+        tiles.render_tiles(edges, bbox, planes, sub_src, bins, tile_start, W, H, tile_size,
+                           tiles_x, n_workers, visibility == "zbuffer", mode, flat.faces, rel_pos,
+                           flat.normals, flat.uvs, flat.face_normals, flat.face_material,
+                           flat.materials, flat.material_texture, flat.texels, flat.levels,
+                           flat.tex_info, flat.tex_lod, anisotropy, flat.light_vec,
+                           flat.light_rgb, flat.light_kind, flat.ambient, flat.background,
+                           vertex_light, face_light, color, depth, normal, triangle_id, wants)
+        return np.flatnonzero(wants.any(axis=0))
+
+    minified = raster_shade(flat)
     lap("raster_shade")
+    if len(minified):
+        # The first frame that minifies a texture builds its pyramid (once per image) and
+        # renders again with it; a texture that is only ever magnified never builds one.
+        for t in minified:
+            flat.textures[t].pyramid()
+        flat = flatten_scene(scene, camera.position, filter_code)
+        lap("pyramid")
+        raster_shade(flat)
+        lap("raster_shade_mipmapped")
 
     if ssaa > 1:
         out_color = output("color", (height, width, 3), np.float32)

@@ -1,20 +1,45 @@
-"""Textures: decode an image once into linear float texels.
+"""Textures: decode an image once into linear float texels, and build its mip pyramid once, on
+first need.
 
 Texel rows are stored bottom-up (row 0 is v = 0), so that the kernels index a texel as
 (v * H, u * W) with trimesh's UV convention.
 """
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
 
 from .colorspace import srgb_to_linear
+from .texture_pyramid import build_pyramid, level_count
 
 WRAP_MODES = {"repeat": 0, "clamp": 1, "mirror": 2}
+FILTERS = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")
+MIP_FILTERS = ("trilinear", "anisotropic", "ewa")
 MAX_SIDE = 16384
+MAX_DECODED_BYTES = 1 << 30
 
 _cache: dict = {}
+
+
+class _Image:
+    """Decoded texels of one source, shared by every Texture made from it; the pyramid is
+    built on the first request and kept."""
+
+    def __init__(self, texels: np.ndarray, alpha: np.ndarray | None):
+        self.texels = texels  # (H, W, 3) float32, rows bottom-up
+        self.alpha = alpha    # (H, W) float32 or None, rows bottom-up
+        self.pyramid: list | None = None
+
+
+def _check_size(width: int, height: int, channels: int, itemsize: int, what: str):
+    if width == 0 or height == 0:
+        raise ValueError(f"{what}: empty image ({width}x{height})")
+    if max(width, height) > MAX_SIDE:
+        raise ValueError(f"{what}: {width}x{height} exceeds {MAX_SIDE} texels on a side")
+    if width * height * channels * itemsize > MAX_DECODED_BYTES:
+        raise ValueError(f"{what}: {width}x{height} decodes to more than 1 GiB")
 
 
 def _read_image(path: str) -> np.ndarray:
@@ -23,23 +48,34 @@ def _read_image(path: str) -> np.ndarray:
     if not os.path.isfile(path):
         raise FileNotFoundError(f"texture file not found: {path}")
     try:
+        # The header first, so that an absurd size fails before gigabytes are decoded.
+        props = iio.improps(path)
+        shape = tuple(props.shape)
+        if len(shape) >= 2 and not props.is_batch:
+            channels = shape[2] if len(shape) > 2 else 1
+            _check_size(shape[1], shape[0], channels, np.dtype(props.dtype).itemsize, path)
         img = iio.imread(path)
+    except ValueError as exc:
+        if str(exc).startswith(path):
+            raise
+        raise ValueError(f"cannot read image {path}: {exc}") from None
     except Exception as exc:  # imageio raises many types for corrupt data
         raise ValueError(f"cannot read image {path}: {exc}") from None
     return img
 
 
-def _to_float(img: np.ndarray, colorspace: str, what: str) -> np.ndarray:
-    """(H, W[, C]) integer or float image -> (H, W, 3) float32 linear, rows top-down."""
+def _to_float(img: np.ndarray, colorspace: str, what: str):
+    """(H, W[, C]) integer or float image -> ((H, W, 3) float32 linear, (H, W) float32 alpha or
+    None), rows top-down. Alpha is linear coverage, never sRGB-decoded."""
     arr = np.asarray(img)
     if arr.ndim == 2:
         arr = arr[:, :, None]
-    if arr.ndim != 3 or arr.shape[0] == 0 or arr.shape[1] == 0:
+    if arr.ndim != 3 or arr.shape[2] == 0:
         raise ValueError(f"{what}: not a 2-D image (shape {arr.shape})")
-    if max(arr.shape[:2]) > MAX_SIDE:
-        raise ValueError(f"{what}: {arr.shape[1]}x{arr.shape[0]} exceeds {MAX_SIDE} texels on a side")
+    _check_size(arr.shape[1], arr.shape[0], arr.shape[2], arr.dtype.itemsize, what)
     channels = arr.shape[2]
     rgb = np.repeat(arr[:, :, :1], 3, axis=2) if channels in (1, 2) else arr[:, :, :3]
+    alpha = arr[:, :, channels - 1] if channels in (2, 4) else None
     if np.issubdtype(rgb.dtype, np.integer):
         if rgb.dtype.itemsize > 2:
             raise ValueError(f"{what}: {rgb.dtype} images are not supported (8 or 16 bits, or float)")
@@ -47,41 +83,82 @@ def _to_float(img: np.ndarray, colorspace: str, what: str) -> np.ndarray:
         top = np.iinfo(rgb.dtype).max
         codes = np.arange(top + 1, dtype=np.float64) / top
         table = (srgb_to_linear(codes) if colorspace == "srgb" else codes).astype(np.float32)
-        return table[np.clip(rgb, 0, top) if rgb.dtype.kind == "i" else rgb]
+        index = np.clip(rgb, 0, top) if rgb.dtype.kind == "i" else rgb
+        linear_alpha = None
+        if alpha is not None:
+            linear_alpha = (np.clip(alpha, 0, top) / np.float32(top)).astype(np.float32)
+        return table[index], linear_alpha
+    if not np.issubdtype(rgb.dtype, np.floating):
+        raise ValueError(f"{what}: {rgb.dtype} images are not supported (8 or 16 bits, or float)")
+    # Float images (EXR, HDR, float arrays) hold linear values already.
     data = rgb.astype(np.float32)
-    return np.where(np.isfinite(data), data, np.float32(0.0))
+    data = np.where(np.isfinite(data), data, np.float32(0.0))
+    if alpha is not None:
+        alpha = np.nan_to_num(alpha.astype(np.float32), nan=0.0, posinf=1.0, neginf=0.0)
+    return data, alpha
+
+
+def _wrap_pair(wrap):
+    pair = (wrap, wrap) if isinstance(wrap, str) else tuple(wrap)
+    if len(pair) != 2 or any(w not in WRAP_MODES for w in pair):
+        raise ValueError(f"wrap must be one of {sorted(WRAP_MODES)} or a pair of them, got {wrap!r}")
+    return pair
 
 
 class Texture:
-    """An image texture: `Texture(image_or_path, colorspace="srgb"|"linear", wrap="repeat"|"clamp"|"mirror")`.
+    """An image texture.
 
+    `Texture(image_or_path, colorspace="srgb"|"linear", wrap="repeat"|"clamp"|"mirror")`.
     `image_or_path` is a path readable by imageio, a PIL image or an (H, W[, C]) array (integer
-    arrays are scaled by their type's maximum; float arrays are taken as they are). 8- and 16-bit
-    colour images are sRGB-decoded when colorspace is "srgb". `texels` is (H, W, 3) float32 linear
-    with row 0 at v = 0 (the bottom of the image).
+    arrays are scaled by their type's maximum; float arrays are linear values taken as they
+    are). 8- and 16-bit colour images are sRGB-decoded when colorspace is "srgb"; alpha never is.
+    `wrap` is one mode or a (wrap_s, wrap_t) pair. `filter` is this texture's own filter (a glTF
+    sampler's), used when `render` is not given one. `lod_bias`, `min_lod` and `max_lod` are GL's
+    sampler parameters: lambda' = clamp(lambda + bias, min_lod, max_lod).
+
+    `texels` is (H, W, 3) float32 linear with row 0 at v = 0 (the bottom of the image);
+    `alpha` is (H, W) float32 or None. A path is decoded once per process (and again only when
+    the file changes); the mip pyramid is built the first time a frame minifies the texture.
     """
 
-    def __init__(self, image_or_path, colorspace: str = "srgb", wrap: str = "repeat"):
+    def __init__(self, image_or_path, colorspace: str = "srgb", wrap="repeat", filter=None,
+                 lod_bias: float = 0.0, min_lod: float = 0.0, max_lod: float = 1000.0):
         if colorspace not in ("srgb", "linear"):
             raise ValueError(f"colorspace must be 'srgb' or 'linear', got {colorspace!r}")
-        if wrap not in WRAP_MODES:
-            raise ValueError(f"wrap must be one of {sorted(WRAP_MODES)}, got {wrap!r}")
+        self.wrap_s, self.wrap_t = _wrap_pair(wrap)
+        self.wrap = self.wrap_s if self.wrap_s == self.wrap_t else (self.wrap_s, self.wrap_t)
+        if filter is not None and filter not in FILTERS:
+            raise ValueError(f"filter must be one of {', '.join(FILTERS)}, got {filter!r}")
+        self.filter = filter
+        for name, value in (("lod_bias", lod_bias), ("min_lod", min_lod), ("max_lod", max_lod)):
+            if not isinstance(value, (int, float, np.number)) or math.isnan(value):
+                raise ValueError(f"{name} must be a number, got {value!r}")
+        if max_lod < min_lod:
+            raise ValueError(f"max_lod ({max_lod}) is below min_lod ({min_lod})")
+        self.lod_bias, self.min_lod, self.max_lod = float(lod_bias), float(min_lod), float(max_lod)
         self.colorspace = colorspace
-        self.wrap = wrap
         if isinstance(image_or_path, (str, os.PathLike)):
             self.path = os.path.abspath(os.fspath(image_or_path))
             key = (self.path, os.path.getmtime(self.path) if os.path.exists(self.path) else 0, colorspace)
-            texels = _cache.get(key)
-            if texels is None:
-                texels = _to_float(_read_image(self.path), colorspace, self.path)
-                _cache[key] = texels
+            image = _cache.get(key)
+            if image is None:
+                image = _Image(*_flip(*_to_float(_read_image(self.path), colorspace, self.path)))
+                _cache[key] = image
         else:
             self.path = None
             img = image_or_path
             if hasattr(img, "convert") and hasattr(img, "mode"):  # a PIL image
-                img = np.asarray(img.convert("RGBA" if "A" in img.mode else "RGB"))
-            texels = _to_float(img, colorspace, "texture image")
-        self.texels = np.ascontiguousarray(texels[::-1])
+                img = np.asarray(img.convert("RGBA" if "A" in img.mode or "transparency" in img.info else "RGB"))
+            image = _Image(*_flip(*_to_float(img, colorspace, "texture image")))
+        self._image = image
+
+    @property
+    def texels(self) -> np.ndarray:
+        return self._image.texels
+
+    @property
+    def alpha(self) -> np.ndarray | None:
+        return self._image.alpha
 
     @property
     def width(self) -> int:
@@ -91,6 +168,29 @@ class Texture:
     def height(self) -> int:
         return self.texels.shape[0]
 
+    @property
+    def level_count(self) -> int:
+        """Levels of the full pyramid, base and 1 x 1 included."""
+        return level_count(self.width, self.height)
+
+    @property
+    def has_pyramid(self) -> bool:
+        return self._image.pyramid is not None
+
+    def pyramid(self) -> list:
+        """Every level, base first: a list of (h, w, 3) float32 arrays, rows bottom-up. Built on
+        the first call, then shared by every Texture of the same image."""
+        if self._image.pyramid is None:
+            self._image.pyramid = build_pyramid(self.texels)
+        return self._image.pyramid
+
     def __repr__(self):
         src = os.path.basename(self.path) if self.path else "array"
-        return f"Texture({src!r}, {self.width}x{self.height}, {self.colorspace}, {self.wrap})"
+        wrap = self.wrap if isinstance(self.wrap, str) else "/".join(self.wrap)
+        return f"Texture({src!r}, {self.width}x{self.height}, {self.colorspace}, {wrap})"
+
+
+def _flip(texels: np.ndarray, alpha):
+    """Rows top-down (as images are stored) -> bottom-up (row 0 at v = 0)."""
+    return (np.ascontiguousarray(texels[::-1]),
+            None if alpha is None else np.ascontiguousarray(alpha[::-1]))

@@ -261,6 +261,8 @@ def sample_bilinear(texture, uv: np.ndarray) -> np.ndarray:
     tex = np.asarray(texture.texels, dtype=np.float64)
     th, tw = tex.shape[:2]
     mode = getattr(texture, "wrap", "repeat")
+    mode_s = getattr(texture, "wrap_s", mode)
+    mode_t = getattr(texture, "wrap_t", mode)
     x = uv[:, 0] * tw - 0.5
     y = uv[:, 1] * th - 0.5
     x0 = np.floor(x)
@@ -269,8 +271,8 @@ def sample_bilinear(texture, uv: np.ndarray) -> np.ndarray:
     fy = (y - y0)[:, None]
     x0 = x0.astype(np.int64)
     y0 = y0.astype(np.int64)
-    xa, xb = _wrap_index(x0, tw, mode), _wrap_index(x0 + 1, tw, mode)
-    ya, yb = _wrap_index(y0, th, mode), _wrap_index(y0 + 1, th, mode)
+    xa, xb = _wrap_index(x0, tw, mode_s), _wrap_index(x0 + 1, tw, mode_s)
+    ya, yb = _wrap_index(y0, th, mode_t), _wrap_index(y0 + 1, th, mode_t)
     top = tex[ya, xa] * (1 - fx) + tex[ya, xb] * fx
     bot = tex[yb, xa] * (1 - fx) + tex[yb, xb] * fx
     return top * (1 - fy) + bot * fy
