@@ -19,10 +19,12 @@ OBJ / MTL materials (Blinn-Phong, mapped one to one)
     the MTL take `Material`'s defaults (ka 0.1, kd 0.8, ks 0.3, Ns 32), except that Kd defaults to 1
     when map_Kd is given, so the texture shows as it is. Faces without a material (no MTL, no
     ``usemtl``, or a name the MTL does not define) get ``DEFAULT_MATERIAL``'s values, with a
-    warning when a library or a material is missing. A texture that cannot be found or read gives
-    a `SceneLoadWarning` naming the MTL file and the material, and the flat Kd colour is used.
-    Several ``mtllib`` libraries are all read; texture paths are looked up beside the MTL file,
-    then beside the OBJ file. Texture options (``-s``, ``-o``, ``-bm`` ...) are ignored.
+    warning when a library or a material is missing. A texture file that cannot be found gives a
+    `SceneLoadWarning` naming the MTL file and the material, and the flat Kd colour is used; a
+    texture file that exists but cannot be used (corrupt, empty, not an image, over 16384 texels on
+    a side or more than 1 GiB decoded) is a `SceneLoadError` naming the texture file. Several
+    ``mtllib`` libraries are all read; texture paths are looked up beside the MTL file, then beside
+    the OBJ file. Texture options (``-s``, ``-o``, ``-bm`` ...) are ignored.
 
 glTF PBR materials -> Blinn-Phong (a documented approximation, not a PBR renderer)
     base = baseColorFactor RGB (linear floats, default 1); m = metallicFactor (default 1);
@@ -36,11 +38,21 @@ glTF PBR materials -> Blinn-Phong (a documented approximation, not a PBR rendere
         ambient   ka = 0.1 base
 
     kd is not darkened by metalness, so that a textured metal keeps its texture (the renderer
-    has no reflections for a metal's colour to show in). The texture's sampler gives the wrap mode
-    (REPEAT -> "repeat", MIRRORED_REPEAT -> "mirror", CLAMP_TO_EDGE -> "clamp"; when wrapS and
-    wrapT differ, the one that is not clamp). Ignored: alpha (baseColorFactor[3], alphaMode),
-    emissive factor and texture, metallicRoughnessTexture, normal and occlusion textures,
-    texCoord sets other than 0, KHR_texture_transform.
+    has no reflections for a metal's colour to show in). The texture's sampler (read from the JSON:
+    trimesh drops samplers) gives the wrap modes, one per axis, passed on as the pair
+    (wrap_s, wrap_t): REPEAT (10497, the default) -> "repeat", MIRRORED_REPEAT (33648) -> "mirror",
+    CLAMP_TO_EDGE (33071) -> "clamp". Its filters give the texture's own `filter`, used when
+    `render` is not given one: minFilter NEAREST (9728) -> "nearest", LINEAR (9729) ->
+    "bilinear", any *_MIPMAP_* (9984-9987) -> "trilinear"; a non-mipmap minFilter with magFilter
+    NEAREST (9728) -> "nearest"; no minFilter -> None (the renderer's default, trilinear).
+    Invalid sampler values (not integers, unknown codes, a sampler that does not exist) take these
+    defaults with a `SceneLoadWarning`. A missing image file is a warning and the flat base colour
+    is used; an image that exists but cannot be used (corrupt, not an image, too large) is a
+    `SceneLoadError` naming the image file (or the scene file and image index when embedded);
+    an image in a format trimesh does not read (image/ktx2 ...) is skipped with a warning.
+    Ignored: alpha (baseColorFactor[3], alphaMode), emissive factor and texture,
+    metallicRoughnessTexture, normal and occlusion textures, texCoord sets other than 0,
+    KHR_texture_transform.
 
 glTF cameras and lights
     All perspective cameras are read from the file's JSON (trimesh exposes one camera only), each
@@ -61,9 +73,10 @@ Errors
     `SceneFileNotFoundError` (a FileNotFoundError) for a missing scene file or a missing glTF buffer;
     `SceneLoadError` (a ValueError) for an unsupported extension, an empty or malformed file, a
     file without triangles, face indices out of range, NaN or Inf coordinates and invalid material
-    or camera values. Each message is one line and names the file. OBJ files are checked line by
-    line before trimesh sees them, because trimesh silently accepts some of these errors (index 0,
-    vertices with two coordinates, out-of-range texture or normal indices).
+    or camera values, and texture images that exist but cannot be used. Each message is one line
+    and names the file. OBJ files are checked line by line before trimesh sees them, because
+    trimesh silently accepts some of these errors (index 0, vertices with two coordinates,
+    out-of-range texture or normal indices).
 """
 from __future__ import annotations
 
@@ -88,6 +101,10 @@ DEFAULT_MATERIAL = dict(ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specul
                         shininess=32.0)
 
 _GL_WRAP = {10497: "repeat", 33648: "mirror", 33071: "clamp"}
+_GL_MIN_FILTER = {9728: "nearest", 9729: "bilinear", 9984: "trilinear", 9985: "trilinear",
+                  9986: "trilinear", 9987: "trilinear"}
+_GL_MAG_FILTER = {9728: "nearest", 9729: "bilinear"}
+_GL_NEAREST = 9728
 
 
 class SceneLoadError(ValueError):
@@ -112,6 +129,45 @@ def _warn(message: str) -> None:
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     return text if text else type(exc).__name__
+
+
+def _wrap_key(wrap):
+    """"repeat" or ("repeat", "clamp") -> a hashable (wrap_s, wrap_t) pair."""
+    if isinstance(wrap, str):
+        return (wrap, wrap)
+    return tuple(wrap)
+
+
+def _check_pil_size(image) -> None:
+    """Reject an absurd PIL image from its header, before it is decoded (Texture checks arrays
+    only once they are decoded)."""
+    from .texture import MAX_DECODED_BYTES, MAX_SIDE
+
+    size = getattr(image, "size", None)
+    if not (hasattr(image, "convert") and isinstance(size, tuple) and len(size) == 2):
+        return
+    width, height = size
+    if width == 0 or height == 0:
+        raise ValueError(f"empty image ({width}x{height})")
+    if max(width, height) > MAX_SIDE:
+        raise ValueError(f"{width}x{height} exceeds {MAX_SIDE} texels on a side")
+    mode = str(getattr(image, "mode", ""))
+    bands = len(image.getbands()) if hasattr(image, "getbands") else 4
+    itemsize = 4 if mode in ("I", "F") else 2 if "16" in mode else 1
+    if width * height * max(bands, 1) * itemsize > MAX_DECODED_BYTES:
+        raise ValueError(f"{width}x{height} decodes to more than 1 GiB")
+
+
+def _texture_reason(exc: BaseException, file_path: str) -> str:
+    """Texture's error message without the file name (the caller names the file once)."""
+    text = _one_line(exc)
+    for name in (os.path.abspath(file_path), file_path):
+        for prefix in (f"cannot read image {name}: ", f"{name}: "):
+            if text.startswith(prefix):
+                text = text[len(prefix):]
+    if "Could not find a backend" in text:  # imageio's long "pip install ..." advice
+        text = "not a readable image (unknown or unsupported format)"
+    return text or type(exc).__name__
 
 
 # --------------------------------------------------------------------------------------------
@@ -198,21 +254,29 @@ class _Converter:
 
     # textures -------------------------------------------------------------------------------
 
-    def texture_from_path(self, file_path: str, wrap: str = "repeat") -> Texture:
-        key = (os.path.abspath(file_path), wrap)
+    def texture_from_path(self, file_path: str, wrap="repeat", filter: str | None = None) -> Texture:
+        """The texture of an image file, shared by every material that uses it with the same
+        wrap modes and filter. Raises ValueError or OSError for a file that cannot be used."""
+        wrap = _wrap_key(wrap)
+        key = (os.path.abspath(file_path), wrap, filter)
         tex = self._textures.get(key)
         if tex is None:
-            tex = Texture(file_path, colorspace="srgb", wrap=wrap)
+            if os.path.isfile(file_path) and os.path.getsize(file_path) == 0:
+                raise ValueError(f"{file_path}: empty file (0 bytes)")
+            tex = Texture(file_path, colorspace="srgb", wrap=wrap, filter=filter)
             self._textures[key] = tex
         return tex
 
-    def texture_from_image(self, image, wrap: str = "repeat") -> Texture:
-        key = (id(image), wrap)
+    def texture_from_image(self, image, wrap="repeat", filter: str | None = None) -> Texture:
+        """The texture of a decoded (PIL) image, e.g. one embedded in a GLB."""
+        wrap = _wrap_key(wrap)
+        key = (id(image), wrap, filter)
         tex = self._textures.get(key)
         if tex is None:
+            _check_pil_size(image)
             if getattr(image, "mode", "").startswith("I;16"):
                 image = np.asarray(image).astype(np.uint16)
-            tex = Texture(image, colorspace="srgb", wrap=wrap)
+            tex = Texture(image, colorspace="srgb", wrap=wrap, filter=filter)
             self._textures[key] = tex
             self._keep.append(image)  # keeps id(image) unique while this converter lives
         return tex
@@ -727,7 +791,8 @@ def _load_obj(path: str, data: bytes, default_material: Material | None) -> Scen
 
 
 def _obj_texture(converter: _Converter, d: _MtlDef, obj_folder: str) -> Texture | None:
-    """The map_Kd texture of material `d`, or None with a warning naming the MTL and the material."""
+    """The map_Kd texture of material `d`, or None with a warning naming the MTL and the material
+    when the file is not found; SceneLoadError naming the file when it cannot be used."""
     ref = d.map_kd
     tokens = ref.split()
     candidates = [ref]
@@ -742,9 +807,8 @@ def _obj_texture(converter: _Converter, d: _MtlDef, obj_folder: str) -> Texture 
                 try:
                     return converter.texture_from_path(file_path)
                 except (ValueError, OSError) as exc:
-                    _warn(f"{d.mtl_path}: material {d.name!r}: cannot read texture {ref!r} "
-                          f"({_one_line(exc)}); using the flat diffuse colour")
-                    return None
+                    raise SceneLoadError(f"{d.mtl_path}: material {d.name!r}: texture {file_path}: "
+                                         f"{_texture_reason(exc, file_path)}") from None
     _warn(f"{d.mtl_path}: material {d.name!r}: texture {ref!r} not found; using the flat diffuse colour")
     return None
 
@@ -929,6 +993,93 @@ def _gltf_primitive_materials(header: dict) -> dict:
     return names
 
 
+def _is_index(value, items) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and 0 <= value < len(items)
+
+
+def _gl_code(sampler: dict, key: str, table: dict, where: str, warn) -> int | None:
+    """sampler[key] if it is one of `table`'s GL codes; None (with a warning) otherwise."""
+    if key not in sampler:
+        return None
+    value = sampler[key]
+    if isinstance(value, bool) or not isinstance(value, int) or value not in table:
+        warn(f"{where}: {key} {value!r} is not a valid GL code ({', '.join(map(str, table))}); "
+             "using the default")
+        return None
+    return value
+
+
+def _gltf_sampler(sampler: dict, where: str, warn) -> tuple:
+    """((wrap_s, wrap_t), filter) of a glTF sampler, as the module docstring maps them."""
+    ws = _gl_code(sampler, "wrapS", _GL_WRAP, where, warn)
+    wt = _gl_code(sampler, "wrapT", _GL_WRAP, where, warn)
+    wrap = (_GL_WRAP.get(ws, "repeat"), _GL_WRAP.get(wt, "repeat"))
+    mag = _gl_code(sampler, "magFilter", _GL_MAG_FILTER, where, warn)
+    minf = _gl_code(sampler, "minFilter", _GL_MIN_FILTER, where, warn)
+    if minf is None:
+        return wrap, None
+    filt = _GL_MIN_FILTER[minf]
+    if filt != "trilinear" and mag == _GL_NEAREST:
+        filt = "nearest"
+    return wrap, filt
+
+
+def _glb_binary_chunk(data: bytes) -> bytes | None:
+    """The BIN chunk of a GLB file, or None."""
+    try:
+        json_len = struct.unpack_from("<I", data, 12)[0]
+        offset = 20 + json_len + (-json_len % 4)
+        length, kind = struct.unpack_from("<II", data, offset)
+        if kind != 0x004E4942:
+            return None
+        return data[offset + 8:offset + 8 + length]
+    except struct.error:
+        return None
+
+
+def _uri_bytes(uri: str, folder: str) -> bytes:
+    if uri.startswith("data:"):
+        import base64
+
+        return base64.b64decode(uri.split(",", 1)[1])
+    with open(os.path.join(folder, unquote(uri)), "rb") as fh:
+        return fh.read()
+
+
+def _embedded_image_problem(header: dict, data: bytes, is_glb: bool, folder: str, index: int) -> str:
+    """Why an embedded glTF image (bufferView or data URI) that trimesh could not decode cannot
+    be used, in a few words."""
+    try:
+        img = header["images"][index]
+        if isinstance(img.get("uri"), str):
+            blob = _uri_bytes(img["uri"], folder)
+        else:
+            view = header["bufferViews"][img["bufferView"]]
+            buf = header["buffers"][view.get("buffer", 0)]
+            if "uri" in buf:
+                raw = _uri_bytes(buf["uri"], folder)
+            else:
+                raw = _glb_binary_chunk(data) if is_glb else None
+            if raw is None:
+                return "its buffer data cannot be found"
+            start = int(view.get("byteOffset", 0))
+            blob = raw[start:start + int(view["byteLength"])]
+    except Exception as exc:  # malformed references: say so, in one line
+        return f"its data cannot be located ({_one_line(exc)})"
+    if not blob:
+        return "empty image data (0 bytes)"
+    try:
+        import PIL.Image
+
+        with PIL.Image.open(io.BytesIO(blob)) as im:
+            _check_pil_size(im)
+    except PIL.Image.UnidentifiedImageError:
+        return "not a readable image (unknown or unsupported format)"
+    except Exception as exc:
+        return _one_line(exc)
+    return "the image data cannot be decoded"
+
+
 def _load_gltf(path: str, data: bytes, default_material: Material | None, want_lights: bool,
                glb_name: bool) -> Scene:
     import trimesh
@@ -973,21 +1124,40 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
     images = header.get("images", [])
     samplers = header.get("samplers", [])
 
-    def texture_info(mat_json):
-        """(image index, wrap) of a material's baseColorTexture, or (None, 'repeat')."""
-        try:
-            tex_index = mat_json["pbrMetallicRoughness"]["baseColorTexture"]["index"]
-            tex = textures[tex_index]
-            image_index = tex.get("source")
-            wrap = "repeat"
-            if "sampler" in tex:
-                s = samplers[tex["sampler"]]
-                ws = _GL_WRAP.get(s.get("wrapS", 10497), "repeat")
-                wt = _GL_WRAP.get(s.get("wrapT", 10497), "repeat")
-                wrap = ws if ws == wt else (wt if ws == "clamp" else ws)
-            return image_index, wrap
-        except (KeyError, IndexError, TypeError, AttributeError):
-            return None, "repeat"
+    warned: set = set()
+
+    def warn_once(message):
+        if message not in warned:
+            warned.add(message)
+            _warn(message)
+
+    def texture_info(mat_json, name):
+        """(image index, (wrap_s, wrap_t), filter) of a material's baseColorTexture; image index
+        None when it has none."""
+        default = (None, ("repeat", "repeat"), None)
+        pbr = mat_json.get("pbrMetallicRoughness")
+        info = pbr.get("baseColorTexture") if isinstance(pbr, dict) else None
+        if info is None:
+            return default
+        tex_index = info.get("index") if isinstance(info, dict) else None
+        if not _is_index(tex_index, textures) or not isinstance(textures[tex_index], dict):
+            warn_once(f"{path}: material {name!r}: baseColorTexture refers to texture {tex_index!r}, "
+                      "which does not exist; using the flat base colour")
+            return default
+        tex = textures[tex_index]
+        image_index = tex.get("source")
+        if image_index is not None and not _is_index(image_index, images):
+            warn_once(f"{path}: texture {tex_index}: image {image_index!r} does not exist; "
+                      "using the flat base colour")
+            return default
+        if "sampler" not in tex:
+            return image_index, ("repeat", "repeat"), None
+        si = tex["sampler"]
+        if not _is_index(si, samplers) or not isinstance(samplers[si], dict):
+            warn_once(f"{path}: texture {tex_index}: sampler {si!r} does not exist; "
+                      "using the default sampler (repeat, trilinear)")
+            return image_index, ("repeat", "repeat"), None
+        return (image_index,) + _gltf_sampler(samplers[si], f"{path}: sampler {si}", warn_once)
 
     def gltf_material(tmat, gname):
         from trimesh.visual.material import PBRMaterial
@@ -1014,30 +1184,42 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
             base = pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))
             metallic = pbr.get("metallicFactor", 1.0)
             roughness = pbr.get("roughnessFactor", 1.0)
-            image_index, wrap = texture_info(mat_json)
             name = str(mat_json.get("name") or f"material {index}")
+            image_index, wrap, filt = texture_info(mat_json, name)
         else:
             factor = tmat.baseColorFactor
             base = np.asarray(factor[:3], dtype=np.float64) / 255.0 if factor is not None else (1.0, 1.0, 1.0)
             metallic, roughness = tmat.metallicFactor, tmat.roughnessFactor
-            image_index, wrap = None, "repeat"
+            image_index, wrap, filt = None, ("repeat", "repeat"), None
         tex = None
+        img_json = images[image_index] if isinstance(image_index, int) else None
+        uri = img_json.get("uri") if isinstance(img_json, dict) else None
         if image_index in missing_images:
-            _warn(f"{path}: material {name!r}: texture {images[image_index].get('uri')!r} not found; "
-                  "using the flat base colour")
-        elif tmat.baseColorTexture is not None:
+            _warn(f"{path}: material {name!r}: texture {uri!r} not found; using the flat base colour")
+        elif external(uri):
+            # our own reading of the file, whether trimesh could decode it or not
+            file_path = os.path.join(folder, unquote(uri))
             try:
-                uri = images[image_index].get("uri") if isinstance(image_index, int) else None
-                if external(uri):
-                    tex = converter.texture_from_path(os.path.join(folder, unquote(uri)), wrap)
-                else:
-                    tex = converter.texture_from_image(tmat.baseColorTexture, wrap)
-            except (ValueError, OSError, IndexError, AttributeError) as exc:
-                _warn(f"{path}: material {name!r}: cannot read its base colour texture "
-                      f"({_one_line(exc)}); using the flat base colour")
+                tex = converter.texture_from_path(file_path, wrap, filt)
+            except (ValueError, OSError) as exc:
+                raise SceneLoadError(f"{path}: material {name!r}: texture {file_path}: "
+                                     f"{_texture_reason(exc, file_path)}") from None
+        elif tmat.baseColorTexture is not None:
+            where = f"embedded image {image_index}" if image_index is not None else "base colour texture"
+            try:
+                tex = converter.texture_from_image(tmat.baseColorTexture, wrap, filt)
+            except (ValueError, OSError, AttributeError) as exc:
+                raise SceneLoadError(f"{path}: material {name!r}: {where}: "
+                                     f"{_one_line(exc)}") from None
         elif image_index is not None:
-            _warn(f"{path}: material {name!r}: its base colour texture could not be read; "
-                  "using the flat base colour")
+            mime = img_json.get("mimeType") if isinstance(img_json, dict) else None
+            if mime not in (None, "image/png", "image/jpeg"):
+                _warn(f"{path}: material {name!r}: image {image_index} is {mime!r}, which is not "
+                      "supported; using the flat base colour")
+            else:
+                reason = _embedded_image_problem(header, data, is_glb, folder, image_index)
+                raise SceneLoadError(f"{path}: material {name!r}: embedded image {image_index} "
+                                     f"cannot be used: {reason}")
         try:
             base = np.asarray(base, dtype=np.float64).reshape(-1)
             if base.size < 3:

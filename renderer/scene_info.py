@@ -24,7 +24,11 @@ def _rgb(v) -> str:
 
 def _texture_label(tex) -> str:
     src = os.path.basename(tex.path) if getattr(tex, "path", None) else "embedded image"
-    return f"{src} {tex.width}x{tex.height} {tex.colorspace} wrap={tex.wrap}"
+    wrap = tex.wrap if isinstance(tex.wrap, str) else "/".join(tex.wrap)  # one mode, or s/t
+    label = f"{src} {tex.width}x{tex.height} {tex.colorspace} wrap={wrap}"
+    if getattr(tex, "filter", None) is not None:  # the texture's own (a glTF sampler's)
+        label += f" filter={tex.filter}"
+    return label
 
 
 def describe(scene, path=None) -> str:

@@ -193,10 +193,15 @@ def test_box_textured(path):
 
 
 def test_box_sampler_wrap_modes():
-    # the .gltf's sampler is wrapS MIRRORED_REPEAT, wrapT CLAMP_TO_EDGE -> "mirror";
-    # the .glb's is REPEAT on both axes
-    assert load_scene(BOX_GLTF).meshes[0][0].material.diffuse_texture.wrap == "mirror"
-    assert load_scene(BOX_GLB).meshes[0][0].material.diffuse_texture.wrap == "repeat"
+    # the .gltf's sampler is wrapS MIRRORED_REPEAT (33648), wrapT CLAMP_TO_EDGE (33071), kept
+    # per axis; the .glb's is REPEAT on both axes. Both: magFilter LINEAR, minFilter
+    # NEAREST_MIPMAP_LINEAR (9986) -> "trilinear"
+    tex = load_scene(BOX_GLTF).meshes[0][0].material.diffuse_texture
+    assert (tex.wrap_s, tex.wrap_t) == ("mirror", "clamp") and tex.wrap == ("mirror", "clamp")
+    assert tex.filter == "trilinear"
+    tex = load_scene(BOX_GLB).meshes[0][0].material.diffuse_texture
+    assert tex.wrap == "repeat" and (tex.wrap_s, tex.wrap_t) == ("repeat", "repeat")
+    assert tex.filter == "trilinear"
 
 
 def test_box_texture_texels_match_the_png():
@@ -629,3 +634,252 @@ def test_describe_cameras_and_bounds(tmp_path):
     assert any(l.startswith("  [1] side: eye (15, 0, 0), looking along (-1, 0, 0)") and "zfar inf" in l
                for l in lines), lines
     assert "bounds: min (0, 0, -2) max (1, 1, -2)" in lines
+
+
+# ------------------------------------------------------------------------------------------------
+# glTF samplers (wrap per axis, filters), bad texture files
+
+
+UV_TRIANGLE = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+
+
+def _png_bytes(image):
+    import io
+
+    import imageio.v3 as iio
+
+    buf = io.BytesIO()
+    iio.imwrite(buf, np.asarray(image, dtype=np.uint8), extension=".png")
+    return buf.getvalue()
+
+
+def write_textured_gltf(path, sampler=None, image=None, embed=False, glb=False, texture=None,
+                        base=(0.5, 0.25, 0.5, 1.0)):
+    """A one-triangle glTF/GLB with UVs and a baseColorTexture: the image is `image` (PNG bytes;
+    default a 2x2 white PNG), stored in a file "tex.png" beside the scene (uri) or, with `embed`,
+    in a bufferView. `sampler` is the texture's sampler (None: no sampler), `texture` overrides
+    the texture object. Returns the path."""
+    path = str(path)
+    image = _png_bytes(np.full((2, 2, 3), 255)) if image is None else image
+    pos = np.asarray(TRIANGLE, dtype=np.float32)
+    uv = np.asarray(UV_TRIANGLE, dtype=np.float32)
+    idx = np.array([0, 1, 2], dtype=np.uint32)
+    parts = [pos.tobytes(), uv.tobytes(), idx.tobytes()]
+    if embed:
+        parts.append(image)
+    views, blob = [], b""
+    for part in parts:
+        blob += b"\0" * (-len(blob) % 4)
+        views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(part)})
+        blob += part
+    accessors = [
+        {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+         "min": pos.min(0).tolist(), "max": pos.max(0).tolist()},
+        {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"},
+        {"bufferView": 2, "componentType": 5125, "count": 3, "type": "SCALAR"},
+    ]
+    tex = {"source": 0} if texture is None else texture
+    if sampler is not None and texture is None:
+        tex["sampler"] = 0
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+           "meshes": [{"name": "tri", "primitives": [
+               {"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "material": 0}]}],
+           "materials": [{"name": "img", "pbrMetallicRoughness": {
+               "baseColorTexture": {"index": 0}, "baseColorFactor": list(base), "metallicFactor": 0}}],
+           "textures": [tex], "accessors": accessors, "bufferViews": views,
+           "images": [{"bufferView": 3, "mimeType": "image/png"} if embed else {"uri": "tex.png"}]}
+    if sampler is not None:
+        doc["samplers"] = [sampler]
+    if not embed:
+        with open(os.path.join(os.path.dirname(path), "tex.png"), "wb") as fh:
+            fh.write(image)
+    if glb:
+        doc["buffers"] = [{"byteLength": len(blob)}]
+        js = json.dumps(doc).encode()
+        js += b" " * (-len(js) % 4)
+        blob += b"\0" * (-len(blob) % 4)
+        total = 12 + 8 + len(js) + 8 + len(blob)
+        with open(path, "wb") as fh:
+            fh.write(struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(js), b"JSON") + js
+                     + struct.pack("<I4s", len(blob), b"BIN\0") + blob)
+    else:
+        bin_name = os.path.splitext(os.path.basename(path))[0] + ".bin"
+        doc["buffers"] = [{"byteLength": len(blob), "uri": bin_name}]
+        with open(os.path.join(os.path.dirname(path), bin_name), "wb") as fh:
+            fh.write(blob)
+        with open(path, "w") as fh:
+            json.dump(doc, fh)
+    return path
+
+
+def _loaded_texture(path):
+    return load_scene(path).meshes[0][0].material.diffuse_texture
+
+
+@pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
+@pytest.mark.parametrize("sampler, wrap, filt", [
+    (None, ("repeat", "repeat"), None),
+    ({}, ("repeat", "repeat"), None),
+    ({"wrapS": 33071, "wrapT": 10497}, ("clamp", "repeat"), None),
+    ({"wrapS": 10497, "wrapT": 33648}, ("repeat", "mirror"), None),
+    ({"wrapS": 33648, "wrapT": 33648}, ("mirror", "mirror"), None),
+    ({"wrapT": 33071}, ("repeat", "clamp"), None),
+    ({"minFilter": 9728}, ("repeat", "repeat"), "nearest"),
+    ({"minFilter": 9729}, ("repeat", "repeat"), "bilinear"),
+    ({"minFilter": 9729, "magFilter": 9729}, ("repeat", "repeat"), "bilinear"),
+    ({"minFilter": 9729, "magFilter": 9728}, ("repeat", "repeat"), "nearest"),
+    ({"minFilter": 9728, "magFilter": 9729}, ("repeat", "repeat"), "nearest"),
+    ({"minFilter": 9984}, ("repeat", "repeat"), "trilinear"),
+    ({"minFilter": 9985}, ("repeat", "repeat"), "trilinear"),
+    ({"minFilter": 9986}, ("repeat", "repeat"), "trilinear"),
+    ({"minFilter": 9987, "magFilter": 9728}, ("repeat", "repeat"), "trilinear"),
+    ({"magFilter": 9728}, ("repeat", "repeat"), None),
+    ({"magFilter": 9729, "minFilter": 9987, "wrapS": 33071, "wrapT": 33648}, ("clamp", "mirror"), "trilinear"),
+])
+def test_gltf_sampler_mapping(tmp_path, sampler, wrap, filt, glb):
+    path = write_textured_gltf(tmp_path / ("s.glb" if glb else "s.gltf"), sampler=sampler, embed=glb, glb=glb)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # valid samplers: no warning
+        tex = _loaded_texture(path)
+    assert (tex.wrap_s, tex.wrap_t) == wrap
+    assert tex.wrap == (wrap[0] if wrap[0] == wrap[1] else wrap)
+    assert tex.filter == filt
+
+
+@pytest.mark.parametrize("sampler, wrap, filt, fragment", [
+    ({"wrapS": "33071"}, ("repeat", "repeat"), None, "wrapS '33071'"),
+    ({"wrapS": 12345, "wrapT": 33071}, ("repeat", "clamp"), None, "wrapS 12345"),
+    ({"wrapT": None, "wrapS": 33648}, ("mirror", "repeat"), None, "wrapT None"),
+    ({"wrapS": 33071.0}, ("repeat", "repeat"), None, "wrapS 33071.0"),
+    ({"minFilter": 9729.5}, ("repeat", "repeat"), None, "minFilter 9729.5"),
+    ({"minFilter": True}, ("repeat", "repeat"), None, "minFilter True"),
+    ({"minFilter": 1234, "magFilter": 9728}, ("repeat", "repeat"), None, "minFilter 1234"),
+    ({"minFilter": 9729, "magFilter": "nearest"}, ("repeat", "repeat"), "bilinear", "magFilter 'nearest'"),
+    ({"minFilter": [9728]}, ("repeat", "repeat"), None, "minFilter [9728]"),
+])
+def test_gltf_invalid_sampler_values_warn_and_take_the_defaults(tmp_path, sampler, wrap, filt, fragment):
+    path = write_textured_gltf(tmp_path / "bad.gltf", sampler=sampler)
+    with pytest.warns(SceneLoadWarning) as record:
+        tex = _loaded_texture(path)
+    messages = [str(w.message) for w in record]
+    assert any(fragment in m and "sampler 0" in m and path in m for m in messages), messages
+    assert (tex.wrap_s, tex.wrap_t) == wrap and tex.filter == filt
+
+
+@pytest.mark.parametrize("texture, samplers, fragment", [
+    ({"source": 0, "sampler": 3}, [{"wrapS": 33071}], "sampler 3"),
+    ({"source": 0, "sampler": "0"}, [{"wrapS": 33071}], "sampler '0'"),
+    ({"source": 0, "sampler": 0}, [42], "sampler 0"),
+    ({"source": 0, "sampler": -1}, [{"wrapS": 33071}], "sampler -1"),
+])
+def test_gltf_sampler_that_does_not_exist_warns(tmp_path, texture, samplers, fragment):
+    path = write_textured_gltf(tmp_path / "ns.gltf", texture=texture)
+    with open(path) as fh:
+        doc = json.load(fh)
+    doc["samplers"] = samplers
+    with open(path, "w") as fh:
+        json.dump(doc, fh)
+    with pytest.warns(SceneLoadWarning, match=fragment):
+        tex = _loaded_texture(path)
+    assert tex is not None and tex.wrap == "repeat" and tex.filter is None
+
+
+def test_gltf_texture_that_does_not_exist_warns(tmp_path):
+    path = write_textured_gltf(tmp_path / "nt.gltf")
+    with open(path) as fh:
+        doc = json.load(fh)
+    doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] = 7
+    with open(path, "w") as fh:
+        json.dump(doc, fh)
+    with pytest.warns(SceneLoadWarning, match="texture 7"):
+        mat = load_scene(path).meshes[0][0].material
+    assert mat.diffuse_texture is None and mat.diffuse.tolist() == [0.5, 0.25, 0.5]
+
+
+def test_describe_prints_wrap_pairs_and_own_filters(tmp_path):
+    path = write_textured_gltf(tmp_path / "d.gltf", sampler={"wrapS": 33071, "wrapT": 10497, "minFilter": 9728})
+    assert "  tex.png 2x2 srgb wrap=clamp/repeat filter=nearest" in describe(load_scene(path)).splitlines()
+    path = write_textured_gltf(tmp_path / "e.gltf", sampler={"wrapS": 33648, "wrapT": 33648})
+    assert "  tex.png 2x2 srgb wrap=mirror" in describe(load_scene(path)).splitlines()
+    lines = describe(load_scene(BOX_GLTF)).splitlines()
+    assert "  CesiumLogoFlat.png 211x211 srgb wrap=mirror/clamp filter=trilinear" in lines
+
+
+def test_converter_shares_textures_per_wrap_pair_and_filter(tmp_path):
+    import imageio.v3 as iio
+
+    from renderer.loading import _Converter
+
+    iio.imwrite(tmp_path / "t.png", np.full((2, 3, 3), 128, np.uint8))
+    conv = _Converter("x", None)
+    a = conv.texture_from_path(str(tmp_path / "t.png"), "clamp")
+    assert conv.texture_from_path(str(tmp_path / "t.png"), ("clamp", "clamp")) is a
+    b = conv.texture_from_path(str(tmp_path / "t.png"), ("clamp", "repeat"), "nearest")
+    c = conv.texture_from_path(str(tmp_path / "t.png"), ("clamp", "repeat"))
+    assert b is not a and c is not b and b.filter == "nearest" and c.filter is None
+    assert a.texels is b.texels is c.texels  # one decoded image
+
+
+def _render_flat_triangle(scene):
+    scene.add(rd.DirectionalLight(direction=(0, 0, -1), intensity=(1, 1, 1)))
+    camera = rd.Camera.look_at(eye=(0.3, 0.3, 3), target=(0.3, 0.3, 0), yfov=math.radians(30), znear=0.1, zfar=10)
+    return rd.render(scene, camera, width=16, height=16)
+
+
+@pytest.mark.parametrize("kind", ["gltf", "glb"])
+def test_missing_gltf_image_warns_and_the_render_goes_on(tmp_path, kind):
+    path = write_textured_gltf(tmp_path / f"gone.{kind}", glb=kind == "glb")
+    os.remove(tmp_path / "tex.png")
+    with pytest.warns(SceneLoadWarning) as record:
+        scene = load_scene(path)
+    messages = [str(w.message) for w in record]
+    assert any(path in m and "'img'" in m and "'tex.png' not found" in m for m in messages), messages
+    mat = scene.meshes[0][0].material
+    assert mat.diffuse_texture is None and mat.diffuse.tolist() == [0.5, 0.25, 0.5]
+    frame = _render_flat_triangle(scene)
+    r, g, b = frame.color[8, 8]  # n.l = 1: the flat base colour plus a grey highlight
+    assert abs((r - g) - 0.25) < 1e-3 and abs(r - b) < 1e-5
+
+
+def test_missing_obj_texture_the_render_goes_on(tmp_path):
+    write_text(tmp_path / "m.mtl", "newmtl painted\nKd 0.5 0.25 0.5\nKs 0 0 0\nmap_Kd nowhere.png\n")
+    path = write_text(tmp_path / "m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\n"
+                      "vt 1 0\nvt 0 1\nusemtl painted\nf 1/1 2/2 3/3\n")
+    with pytest.warns(SceneLoadWarning, match="texture 'nowhere.png' not found"):
+        scene = load_scene(path)
+    frame = _render_flat_triangle(scene)
+    np.testing.assert_allclose(frame.color[8, 8], [0.5, 0.25, 0.5], atol=1e-4)
+
+
+BAD_IMAGES = {
+    "corrupt": _png_bytes(np.zeros((4, 4, 3)))[:41] + b"garbage!" * 16,
+    "zero-byte": b"",
+    "text": b"this is not an image\n",
+    "too wide": _png_bytes(np.zeros((1, 16385))),
+}
+
+
+@pytest.mark.parametrize("what", BAD_IMAGES)
+def test_unusable_gltf_image_file_is_an_error_naming_it(tmp_path, what):
+    path = write_textured_gltf(tmp_path / "b.gltf", image=BAD_IMAGES[what])
+    with pytest.raises(SceneLoadError) as info:
+        load_scene(path)
+    message = str(info.value)
+    assert str(tmp_path / "tex.png") in message and "'img'" in message, message
+    assert "\n" not in message
+    if what == "too wide":
+        assert "16384" in message
+    if what == "zero-byte":
+        assert "empty" in message
+
+
+@pytest.mark.parametrize("what", ["corrupt", "text", "too wide"])
+def test_unusable_embedded_glb_image_is_an_error_naming_it(tmp_path, what):
+    path = write_textured_gltf(tmp_path / "b.glb", image=BAD_IMAGES[what], embed=True, glb=True)
+    with pytest.raises(SceneLoadError) as info:
+        load_scene(path)
+    message = str(info.value)
+    assert message.startswith(path) and "'img'" in message and "image 0" in message, message
+    assert "\n" not in message
+    if what == "too wide":
+        assert "16384" in message
