@@ -57,3 +57,41 @@ SCENES = {
     "sphere20k": lambda: sphere_scene(5),
     "sphere330k": lambda: sphere_scene(7),
 }
+
+
+def checkerboard(size: int = 64, squares: int = 8) -> np.ndarray:
+    """(size, size, 3) float32 linear checkerboard of squares x squares cells, 0.05 and 0.95."""
+    cell = (np.arange(size) * squares) // size
+    board = ((cell[:, None] + cell[None, :]) % 2).astype(np.float32)
+    return np.repeat((0.05 + 0.9 * board)[:, :, None], 3, axis=2)
+
+
+GRAZING_TILT_DEGREES = 80.0   # the central ray's angle from the plane's normal
+GRAZING_PLANE_HALF = 200.0    # the plane spans [-half, half]^2 in x and z
+GRAZING_UV_PERIOD = 1.0       # world units per texture repeat
+
+
+def grazing_plane_scene(angle_degrees: float = GRAZING_TILT_DEGREES, texture=None):
+    """A checkerboard ground plane (y = 0) seen from height 1 with the view axis
+    `angle_degrees` from the plane's normal, lit head-on by a unit directional light with
+    kd = 1 and nothing else, so that a pixel's colour is exactly its filtered texture value.
+    uv = (x, -z) / GRAZING_UV_PERIOD (repeat). Returns (scene, camera)."""
+    half = GRAZING_PLANE_HALF
+    vertices = np.array([[-half, 0, half], [half, 0, half], [half, 0, -half], [-half, 0, -half]])
+    uvs = np.stack([vertices[:, 0], -vertices[:, 2]], axis=1) / GRAZING_UV_PERIOD
+    tex = texture if texture is not None else rd.Texture(checkerboard(), colorspace="linear")
+    material = rd.Material(ambient=(0, 0, 0), diffuse=(1, 1, 1), specular=(0, 0, 0),
+                           shininess=1, diffuse_texture=tex)
+    scene = rd.Scene(ambient=(0, 0, 0), background=(0, 0, 0))
+    scene.add(rd.Mesh(vertices, np.array([[0, 1, 2], [0, 2, 3]]),
+                      normals=np.tile([0.0, 1.0, 0.0], (4, 1)), uvs=uvs, material=material))
+    scene.add(rd.DirectionalLight(direction=(0, -1, 0), intensity=(1, 1, 1)))
+    down = math.radians(90.0 - angle_degrees)
+    eye = np.array([0.0, 1.0, 0.0])
+    target = eye + np.array([0.0, -math.sin(down), -math.cos(down)])
+    camera = rd.Camera.look_at(eye, target, (0, 1, 0), yfov=math.radians(45), znear=0.05,
+                               zfar=1000)
+    return scene, camera
+
+
+SCENES["grazing"] = lambda: grazing_plane_scene()
