@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import struct
 
 import numpy as np
 
@@ -33,35 +34,81 @@ class _Image:
         self.pyramid: list | None = None
 
 
-def _check_size(width: int, height: int, channels: int, itemsize: int, what: str):
+def _check_size(width: int, height: int, channels: int, what: str):
+    """The limits on a texture: no empty image, at most MAX_SIDE texels on a side, and at most
+    1 GiB of decoded float32 texels (RGB, plus alpha when the image has it)."""
     if width == 0 or height == 0:
         raise ValueError(f"{what}: empty image ({width}x{height})")
     if max(width, height) > MAX_SIDE:
         raise ValueError(f"{what}: {width}x{height} exceeds {MAX_SIDE} texels on a side")
-    if width * height * channels * itemsize > MAX_DECODED_BYTES:
-        raise ValueError(f"{what}: {width}x{height} decodes to more than 1 GiB")
+    floats = 4 if channels in (2, 4) else 3
+    if width * height * floats * 4 > MAX_DECODED_BYTES:
+        raise ValueError(f"{what}: {width}x{height} exceeds 1 GiB of decoded float texels")
+
+
+def _png_header(path: str):
+    """(width, height, bit depth, colour type) from a PNG's IHDR, or None if not a PNG."""
+    with open(path, "rb") as f:
+        head = f.read(33)
+    if len(head) < 33 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return None
+    width, height = struct.unpack(">II", head[16:24])
+    return width, height, head[24], head[25]
+
+
+def _read_png16(path: str) -> np.ndarray:
+    """A 16-bit colour PNG as (H, W, C) uint16: Pillow, imageio's PNG reader, keeps only the
+    high byte of 16-bit RGB, so these go through pypng."""
+    import png
+
+    width, height, rows, info = png.Reader(filename=path).asDirect()
+    planes = info["planes"]
+    data = np.vstack([np.asarray(row, np.uint16) for row in rows])
+    return data.reshape(height, width, planes)
 
 
 def _read_image(path: str) -> np.ndarray:
     import imageio.v3 as iio
+    from PIL import Image
 
     if not os.path.isfile(path):
         raise FileNotFoundError(f"texture file not found: {path}")
+    if os.path.getsize(path) == 0:
+        raise ValueError(f"cannot read image {path}: empty file (0 bytes)")
     try:
         # The header first, so that an absurd size fails before gigabytes are decoded.
-        props = iio.improps(path)
-        shape = tuple(props.shape)
-        if len(shape) >= 2 and not props.is_batch:
-            channels = shape[2] if len(shape) > 2 else 1
-            _check_size(shape[1], shape[0], channels, np.dtype(props.dtype).itemsize, path)
-        img = iio.imread(path)
+        header = _png_header(path)
+        if header is not None:
+            width, height, depth, colour = header
+            _check_size(width, height, 4 if colour in (4, 6) else 3, path)
+            if depth == 16 and colour in (2, 6):
+                return _read_png16(path)
+        # Pillow's own decompression-bomb limit (179 Mpixels) would pre-empt the limits above
+        # with a message about an attack; those limits are checked here instead.
+        bomb_limit = Image.MAX_IMAGE_PIXELS
+        Image.MAX_IMAGE_PIXELS = None
+        try:
+            props = iio.improps(path)
+            shape = tuple(props.shape)
+            if len(shape) >= 2 and not props.is_batch:
+                _check_size(shape[1], shape[0], shape[2] if len(shape) > 2 else 1, path)
+            return iio.imread(path)
+        finally:
+            Image.MAX_IMAGE_PIXELS = bomb_limit
     except ValueError as exc:
-        if str(exc).startswith(path):
+        if str(exc).startswith(path) or str(exc).startswith(f"cannot read image {path}"):
             raise
-        raise ValueError(f"cannot read image {path}: {exc}") from None
-    except Exception as exc:  # imageio raises many types for corrupt data
-        raise ValueError(f"cannot read image {path}: {exc}") from None
-    return img
+        raise ValueError(f"cannot read image {path}: {_reason(exc)}") from None
+    except Exception as exc:  # imageio and Pillow raise many types for corrupt data
+        raise ValueError(f"cannot read image {path}: {_reason(exc)}") from None
+
+
+def _reason(exc: Exception) -> str:
+    """One line for a decoder's error (imageio's 'no backend' text is several lines of advice)."""
+    text = str(exc)
+    if "Could not find a backend" in text:
+        return "not a readable image (unknown or unsupported format)"
+    return text.strip().splitlines()[0] if text.strip() else type(exc).__name__
 
 
 def _to_float(img: np.ndarray, colorspace: str, what: str):
@@ -72,7 +119,7 @@ def _to_float(img: np.ndarray, colorspace: str, what: str):
         arr = arr[:, :, None]
     if arr.ndim != 3 or arr.shape[2] == 0:
         raise ValueError(f"{what}: not a 2-D image (shape {arr.shape})")
-    _check_size(arr.shape[1], arr.shape[0], arr.shape[2], arr.dtype.itemsize, what)
+    _check_size(arr.shape[1], arr.shape[0], arr.shape[2], what)
     channels = arr.shape[2]
     rgb = np.repeat(arr[:, :, :1], 3, axis=2) if channels in (1, 2) else arr[:, :, :3]
     alpha = arr[:, :, channels - 1] if channels in (2, 4) else None
@@ -131,15 +178,17 @@ class Texture:
             raise ValueError(f"filter must be one of {', '.join(FILTERS)}, got {filter!r}")
         self.filter = filter
         for name, value in (("lod_bias", lod_bias), ("min_lod", min_lod), ("max_lod", max_lod)):
-            if not isinstance(value, (int, float, np.number)) or math.isnan(value):
-                raise ValueError(f"{name} must be a number, got {value!r}")
+            if (isinstance(value, bool) or not isinstance(value, (int, float, np.number))
+                    or math.isnan(value) or (name != "max_lod" and math.isinf(value))):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
         if max_lod < min_lod:
             raise ValueError(f"max_lod ({max_lod}) is below min_lod ({min_lod})")
         self.lod_bias, self.min_lod, self.max_lod = float(lod_bias), float(min_lod), float(max_lod)
         self.colorspace = colorspace
         if isinstance(image_or_path, (str, os.PathLike)):
             self.path = os.path.abspath(os.fspath(image_or_path))
-            key = (self.path, os.path.getmtime(self.path) if os.path.exists(self.path) else 0, colorspace)
+            stat = os.stat(self.path) if os.path.exists(self.path) else None
+            key = (self.path, (stat.st_mtime_ns, stat.st_size) if stat else None, colorspace)
             image = _cache.get(key)
             if image is None:
                 image = _Image(*_flip(*_to_float(_read_image(self.path), colorspace, self.path)))
@@ -148,7 +197,12 @@ class Texture:
             self.path = None
             img = image_or_path
             if hasattr(img, "convert") and hasattr(img, "mode"):  # a PIL image
-                img = np.asarray(img.convert("RGBA" if "A" in img.mode or "transparency" in img.info else "RGB"))
+                has_alpha = "A" in img.mode or "transparency" in img.info
+                _check_size(img.size[0], img.size[1], 4 if has_alpha else 3, "texture image")
+                if img.mode in ("I;16", "I;16B", "I;16L"):
+                    img = np.asarray(img).astype(np.uint16)
+                else:
+                    img = np.asarray(img.convert("RGBA" if has_alpha else "RGB"))
             image = _Image(*_flip(*_to_float(img, colorspace, "texture image")))
         self._image = image
 

@@ -138,8 +138,6 @@ def test_16bit_arrays_and_rgba16_alpha():
     np.testing.assert_allclose(tex.alpha, (img[:, :, 3] / 65535.0)[::-1], rtol=0, atol=1e-7)
 
 
-@pytest.mark.xfail(strict=True, reason="Pillow (imageio's only PNG reader here) reads 16-bit RGB PNGs "
-                                       "as 8-bit RGB: the low byte is lost")
 def test_rgb_png_16bit_keeps_16_bits(tmp_path):
     img = (np.arange(3 * 5 * 3, dtype=np.uint16).reshape(3, 5, 3) * 1000 + 7)
     (tmp_path / "rgb16.png").write_bytes(png_from_array(img))
