@@ -67,16 +67,38 @@ def wrap_index(i, n, mode):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _wrap_coord(x, n, mode):
-    """A texel-space coordinate reduced into one period before it is floored: keeps int() of
-    huge or non-finite values out of the index arithmetic. Repeat and mirror are periodic in
-    n and 2n; clamp only needs x held a little beyond [0, n]."""
-    if not (abs(x) < 1e15):
+def _reduce(t, mode):
+    """A texture coordinate (u or v) brought into one period of its wrap mode before it is
+    scaled to texels: [0, 1) for repeat, [0, 2) for mirror, [-1, 2] for clamp (beyond which
+    clamping gives the same texels). Then every tap index lies within a texture's width of
+    [0, n), which `_wrap_near` maps without an integer division; the frequent 64-bit divisions
+    of `wrap_index` were the largest cost of a bilinear lookup. Non-finite or absurd
+    coordinates become 0, so that no float-to-int conversion is undefined."""
+    if not (abs(t) < 1e15):
         return 0.0
+    if mode == WRAP_REPEAT:
+        return t - math.floor(t)
+    if mode == WRAP_MIRROR:
+        return t - 2.0 * math.floor(0.5 * t)
+    return min(max(t, -1.0), 2.0)
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _wrap_near(i, n, mode):
+    """wrap_index for the tap indices of a reduced coordinate (within a few n of [0, n))."""
+    if mode == WRAP_REPEAT:
+        while i < 0:
+            i += n
+        while i >= n:
+            i -= n
+        return i
     if mode == WRAP_CLAMP:
-        return min(max(x, -2.0), n + 2.0)
-    period = n if mode == WRAP_REPEAT else 2 * n
-    return x - period * math.floor(x / period)
+        return min(max(i, 0), n - 1)
+    while i < 0:
+        i += 2 * n
+    while i >= 2 * n:
+        i -= 2 * n
+    return i if i < n else 2 * n - 1 - i
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -85,8 +107,8 @@ def nearest_level(texels, levels, lv, ws, wt, u, v):
     offset = levels[lv, 0]
     w = levels[lv, 1]
     h = levels[lv, 2]
-    i = wrap_index(int(math.floor(_wrap_coord(u * w, w, ws))), w, ws)
-    j = wrap_index(int(math.floor(_wrap_coord(v * h, h, wt))), h, wt)
+    i = _wrap_near(int(math.floor(_reduce(u, ws) * w)), w, ws)
+    j = _wrap_near(int(math.floor(_reduce(v, wt) * h)), h, wt)
     p = offset + j * w + i
     return np.float64(texels[p, 0]), np.float64(texels[p, 1]), np.float64(texels[p, 2])
 
@@ -97,18 +119,18 @@ def bilinear_level(texels, levels, lv, ws, wt, u, v):
     offset = levels[lv, 0]
     w = levels[lv, 1]
     h = levels[lv, 2]
-    x = _wrap_coord(u * w, w, ws) - 0.5
-    y = _wrap_coord(v * h, h, wt) - 0.5
+    x = _reduce(u, ws) * w - 0.5
+    y = _reduce(v, wt) * h - 0.5
     fx = math.floor(x)
     fy = math.floor(y)
     ax = x - fx
     ay = y - fy
     ix = int(fx)
     iy = int(fy)
-    i0 = wrap_index(ix, w, ws)
-    i1 = wrap_index(ix + 1, w, ws)
-    r0 = offset + wrap_index(iy, h, wt) * w
-    r1 = offset + wrap_index(iy + 1, h, wt) * w
+    i0 = _wrap_near(ix, w, ws)
+    i1 = _wrap_near(ix + 1, w, ws)
+    r0 = offset + _wrap_near(iy, h, wt) * w
+    r1 = offset + _wrap_near(iy + 1, h, wt) * w
     w00 = (1.0 - ax) * (1.0 - ay)
     w10 = ax * (1.0 - ay)
     w01 = (1.0 - ax) * ay
@@ -139,8 +161,8 @@ def bicubic_level(texels, levels, lv, ws, wt, u, v):
     offset = levels[lv, 0]
     w = levels[lv, 1]
     h = levels[lv, 2]
-    x = _wrap_coord(u * w, w, ws) - 0.5
-    y = _wrap_coord(v * h, h, wt) - 0.5
+    x = _reduce(u, ws) * w - 0.5
+    y = _reduce(v, wt) * h - 0.5
     fx = math.floor(x)
     fy = math.floor(y)
     wx0, wx1, wx2, wx3 = _catmull_rom(x - fx)
@@ -152,10 +174,10 @@ def bicubic_level(texels, levels, lv, ws, wt, u, v):
     b = 0.0
     for dj in range(4):
         wy = wy0 if dj == 0 else (wy1 if dj == 1 else (wy2 if dj == 2 else wy3))
-        row = offset + wrap_index(iy + dj, h, wt) * w
+        row = offset + _wrap_near(iy + dj, h, wt) * w
         for di in range(4):
             wx = wx0 if di == 0 else (wx1 if di == 1 else (wx2 if di == 2 else wx3))
-            p = row + wrap_index(ix + di, w, ws)
+            p = row + _wrap_near(ix + di, w, ws)
             k = wx * wy
             r += k * texels[p, 0]
             g += k * texels[p, 1]
@@ -206,7 +228,8 @@ def ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy, max_aniso
     elliptical footprint in texture space. ux = du/dx * width etc. are the derivatives in
     base-level texels. The ellipse's eccentricity is capped at max_aniso by widening its minor
     axis, and the level is chosen so that the minor axis spans one to two texels, blending two
-    levels as trilinear does, which bounds the work per pixel. Returns (r, g, b, lambda) with
+    levels linearly in lambda (the Gaussian is sized for each level, so the blend only keeps the
+    result continuous across level changes), which bounds the work per pixel. Returns (r, g, b, lambda) with
     the level of detail it wanted before clamping to the packed levels."""
     W0 = np.float64(levels[first, 1])
     H0 = np.float64(levels[first, 2])
@@ -219,8 +242,9 @@ def ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy, max_aniso
     major = half_trace + disc
     minor = half_trace - disc
     if not (major < HUGE_FOOTPRINT):
-        r, g, b = bilinear_level(texels, levels, first + n_levels - 1, ws, wt, u, v)
-        return r, g, b, math.inf
+        lam = clamp_lod(tex_lod, tex, 0.5 * math.log2(major / EWA_PIXEL_VARIANCE) if major < math.inf else math.inf)
+        r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, min(lam, n_levels - 1.0))
+        return r, g, b, lam
     floor_minor = major / (max_aniso * max_aniso)
     if minor < floor_minor:
         # Widen along the minor eigenvector e2: add (floor - minor) e2 e2^T.
@@ -240,9 +264,19 @@ def ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy, max_aniso
         minor = floor_minor
     # The level where the minor axis (standard deviation times sqrt 12, i.e. in pixels' worth
     # of texels) is one texel.
-    wanted = clamp_lod(tex_lod, tex, 0.5 * math.log2(minor / EWA_PIXEL_VARIANCE) if minor > 0.0 else -math.inf)
+    natural = 0.5 * math.log2(minor / EWA_PIXEL_VARIANCE) if minor > 0.0 else -math.inf
+    wanted = clamp_lod(tex_lod, tex, natural)
     top = n_levels - 1
     lam = min(max(wanted, 0.0), np.float64(top))
+    if lam < natural:
+        # A level finer than the footprint's (lod clamping, a negative bias, or the pass that
+        # has only the base level): shrink the footprint to one texel across on that level, as
+        # trilinear then samples 2 x 2 texels. The work per pixel stays bounded; the result
+        # aliases as a clamped lod does on a GPU.
+        k = 4.0 ** (lam - natural)
+        a *= k
+        b *= k
+        c *= k
     d = int(math.floor(lam))
     f = lam - d
     r = 0.0
@@ -262,8 +296,10 @@ def ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy, max_aniso
         lb = b * sx * sy
         lc = c * sy * sy + EWA_TEXEL_VARIANCE
         det = la * lc - lb * lb
-        x = _wrap_coord(u * w, w, ws)
-        y = _wrap_coord(v * h, h, wt)
+        # Clamp keeps the true centre (its taps are clamped, not the position); the periodic
+        # modes move it into one period.
+        x = (u if abs(u) < 1e15 else 0.0) * w if ws == WRAP_CLAMP else _reduce(u, ws) * w
+        y = (v if abs(v) < 1e15 else 0.0) * h if wt == WRAP_CLAMP else _reduce(v, wt) * h
         ru = math.sqrt(EWA_CUTOFF * la)
         rv = math.sqrt(EWA_CUTOFF * lc)
         i_lo = int(math.ceil(x - ru - 0.5))
@@ -333,9 +369,10 @@ def sample_texture(texels, levels, tex_info, tex_lod, tex, u, v, dudx, dvdx, dud
         r, g, b, lam = ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy,
                            max_aniso, tex_lod, tex)
         return r, g, b, n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
-    if not (pmax < HUGE_FOOTPRINT):
-        wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1
-        r, g, b = bilinear_level(texels, levels, first + n_levels - 1, ws, wt, u, v)
+    if not (pmax < HUGE_FOOTPRINT):  # huge, inf or NaN derivatives: no probes, one lookup
+        lam = clamp_lod(tex_lod, tex, math.log2(pmax) if pmax < math.inf else math.inf)
+        wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
+        r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, min(lam, n_levels - 1.0))
         return r, g, b, wants
     if mode == FILTER_TRILINEAR:
         lam = clamp_lod(tex_lod, tex, math.log2(pmax) if pmax > 0.0 else -math.inf)
