@@ -1,5 +1,7 @@
 """The README's pictures: Spot in each shading frequency, the z-buffer against the painter's
-algorithm, and the AOV buffers. Writes PNGs to bench/results/gallery/.
+algorithm, the AOV buffers, and the texture filters (magnification on a zoomed texture,
+minification on the grazing checkerboard beside its supersampled truth). Writes PNGs to
+bench/results/gallery/.
 
     python bench/gallery.py
 """
@@ -13,10 +15,12 @@ import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "tests"))
 
 import renderer as rd  # noqa: E402
 from renderer.image_output import write_depth_png, write_normal_png  # noqa: E402
-from scenes import spot_scene  # noqa: E402
+from renderer.colorspace import linear_to_srgb  # noqa: E402
+from scenes import GRAZING_PLANE_HALF, SPOT, grazing_plane_scene, spot_scene  # noqa: E402
 
 OUT = HERE / "results" / "gallery"
 SIZE = 360
@@ -46,10 +50,43 @@ def painter_vs_zbuffer():
         rd.render(scene, camera, SIZE, SIZE, visibility=visibility, ssaa=2).save(OUT / f"visibility_{visibility}.png")
 
 
+def magnification():
+    """A 32 x 32 texel patch of Spot's texture (an eye) on a 360-pixel quad, 11 pixels a texel."""
+    texture = rd.Texture(SPOT.parent / "spot_texture.png")
+    u0, v0, n = 0.222, 0.272, 32 / texture.width
+    scene = rd.Scene()
+    material = rd.Material(ambient=(0, 0, 0), diffuse=(1, 1, 1), specular=(0, 0, 0),
+                           diffuse_texture=texture)
+    scene.add(rd.Mesh([[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1]], [[0, 1, 2], [0, 2, 3]],
+                      normals=[[0, 0, 1]] * 4,
+                      uvs=[[u0, v0], [u0 + n, v0], [u0 + n, v0 + n], [u0, v0 + n]], material=material))
+    scene.add(rd.DirectionalLight((0, 0, -1), (1, 1, 1)))
+    camera = rd.Camera(yfov=math.radians(90), znear=0.5, zfar=2)
+    for name in ("nearest", "bilinear", "bicubic"):
+        rd.render(scene, camera, SIZE, SIZE, texture_filter=name).save(OUT / f"magnify_{name}.png")
+
+
+def minification():
+    """The grazing checkerboard (80 degrees) with each filter, and the 16 x 16 supersampled truth."""
+    from texture_truth import plane_truth
+    import imageio.v3 as iio
+
+    scene, camera = grazing_plane_scene()
+    for name in ("bilinear", "trilinear", "anisotropic", "ewa"):
+        rd.render(scene, camera, SIZE, SIZE, texture_filter=name).save(OUT / f"grazing_{name}.png")
+    half = GRAZING_PLANE_HALF
+    truth, _ = plane_truth(camera, SIZE, SIZE, (0, 0, 0), (0, 1, 0), (0, 0, 0), (1, 0, 0),
+                           (0, 0, -1), scene.meshes[0][0].material.diffuse_texture,
+                           bounds=((-half, half), (-half, half)), k=16)
+    iio.imwrite(OUT / "grazing_truth.png", np.round(linear_to_srgb(truth) * 255).astype(np.uint8))
+
+
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
     spot_frames()
     painter_vs_zbuffer()
+    magnification()
+    minification()
     print(f"wrote {sorted(p.name for p in OUT.glob('*.png'))}")
 
 

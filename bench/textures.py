@@ -70,14 +70,20 @@ def spot_truth(scene, camera, width, height):
     return _cached(f"spot-{width}x{height}-ssaa{SPOT_TRUTH_SSAA}", make)
 
 
-def time_ours(scene, camera, width, height, threads, frames, **kwargs):
-    frame = rd.render(scene, camera, width, height, threads=threads, **kwargs)  # warm-up, pyramid
-    times = np.empty(frames)
-    for i in range(frames):
-        start = time.perf_counter()
-        frame = rd.render(scene, camera, width, height, threads=threads, **kwargs)
-        times[i] = (time.perf_counter() - start) * 1e3
-    return times, frame
+BLOCK = 3  # frames per turn when two renderers alternate
+
+
+def alternate(runners: dict, frames: int) -> dict:
+    """Milliseconds per frame of each runner (name -> callable drawing one frame), taken in
+    turns of BLOCK frames, so that a slow phase of this shared machine hits both sides alike."""
+    times = {name: [] for name in runners}
+    for _ in range(max(1, frames // BLOCK)):
+        for name, run in runners.items():
+            for _ in range(BLOCK):
+                start = time.perf_counter()
+                run()
+                times[name].append((time.perf_counter() - start) * 1e3)
+    return {name: np.array(t) for name, t in times.items()}
 
 
 def main(argv=None) -> int:
@@ -102,23 +108,25 @@ def main(argv=None) -> int:
         print(f"{scene_name}: truth ready in {time.perf_counter() - t0:.1f} s, "
               f"{mask.mean():.1%} of pixels fully covered")
         for name in OUR_FILTERS:
-            times, frame = time_ours(scene, camera, width, height, args.threads, args.frames,
-                                     texture_filter=name, anisotropy=ANISOTROPY)
-            err = rmse(frame.color, truth, mask & (frame.triangle_id >= 0))
-            rows.append((scene_name, "ours", name, times, err))
-            print(f"  ours     {name:12s} {np.median(times):7.1f} ms  rmse {err:.5f}")
-        if peer is None:
-            continue
-        for name in PEER_FILTERS:
-            if name == "anisotropic" and not peer.anisotropy_supported:
-                print("  llvmpipe anisotropic: EXT_texture_filter_anisotropic not supported, skipped")
-                continue
-            peer.set_scene(scene, camera, texture_filter=name, anisotropy=ANISOTROPY)
-            image = peer.render_rgba()
-            err = rmse(image[..., :3], truth, mask & (image[..., 3] > 0))
-            times = peer.time_frames(args.frames)
-            rows.append((scene_name, "llvmpipe", name, times, err))
-            print(f"  llvmpipe {name:12s} {np.median(times):7.1f} ms  rmse {err:.5f}")
+            kwargs = dict(texture_filter=name, anisotropy=ANISOTROPY, threads=args.threads)
+            frame = rd.render(scene, camera, width, height, **kwargs)  # warm-up, builds pyramids
+            ours_err = rmse(frame.color, truth, mask & (frame.triangle_id >= 0))
+            runners = {"ours": lambda: rd.render(scene, camera, width, height, **kwargs)}
+            peer_err = None
+            if peer is not None and name in PEER_FILTERS:
+                if name == "anisotropic" and not peer.anisotropy_supported:
+                    print("  llvmpipe anisotropic: EXT_texture_filter_anisotropic not supported, skipped")
+                else:
+                    peer.set_scene(scene, camera, texture_filter=name, anisotropy=ANISOTROPY)
+                    image = peer.render_rgba()  # also the warm-up
+                    peer_err = rmse(image[..., :3], truth, mask & (image[..., 3] > 0))
+                    runners["llvmpipe"] = peer.render_rgba
+            times = alternate(runners, args.frames)
+            rows.append((scene_name, "ours", name, times["ours"], ours_err))
+            print(f"  ours     {name:12s} {np.median(times['ours']):7.1f} ms  rmse {ours_err:.5f}")
+            if "llvmpipe" in times:
+                rows.append((scene_name, "llvmpipe", name, times["llvmpipe"], peer_err))
+                print(f"  llvmpipe {name:12s} {np.median(times['llvmpipe']):7.1f} ms  rmse {peer_err:.5f}")
 
     write_table(args, width, height, rows, peer, reason)
     return 0
@@ -129,7 +137,9 @@ def write_table(args, width, height, rows, peer, reason):
         "# Texture filtering: time per frame and error",
         "",
         f"{width}x{height}, Phong shading, {args.threads} threads (LP_NUM_THREADS={args.threads} for "
-        f"llvmpipe), {args.frames} frames after a warm-up; ms per frame min / median. RMSE in linear "
+        f"llvmpipe), {args.frames} frames after a warm-up, taken in turns of {BLOCK} frames with "
+        "llvmpipe's so that the shared machine's slow phases hit both alike; ms per frame min / "
+        "median. RMSE in linear "
         "colour against the box-filtered truth (bench/textures.py docstring) over the pixels the truth "
         "covers fully. Anisotropic and EWA at anisotropy "
         f"{ANISOTROPY}. llvmpipe frames include glFinish and reading the float colour buffer back.",
