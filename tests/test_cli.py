@@ -102,6 +102,29 @@ def test_render_options_in_any_order_and_aovs(tmp_path, capsys):
     np.testing.assert_array_equal(depth_png, np.round(depth / depth.max() * 65535).astype(np.uint16))
 
 
+@pytest.mark.parametrize("texture_filter, anisotropy", [("nearest", None), ("bicubic", None),
+                                                        ("trilinear", None), ("anisotropic", 4),
+                                                        ("ewa", None)])
+def test_filter_options_match_the_library(tmp_path, capsys, texture_filter, anisotropy):
+    out = tmp_path / "spot.png"
+    argv = ["render", SPOT, "-o", out, "--size", SIZE, "--filter", texture_filter, "--linear"]
+    if anisotropy is not None:
+        argv += ["--anisotropy", anisotropy]
+    code, _, err = run(argv, capsys)
+    assert code == 0, err
+    # The same frame through the library, with the CLI's own default camera and headlight.
+    args = cli.build_parser().parse_args([str(a) for a in argv])
+    scene = rd.Scene.load(SPOT)
+    camera = cli._camera(args, scene, 64, 48)
+    cli._apply_lighting(args, scene, camera)
+    kwargs = {"texture_filter": texture_filter}
+    if anisotropy is not None:
+        kwargs["anisotropy"] = anisotropy
+    frame = rd.render(scene, camera, 64, 48, **kwargs)
+    expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
+    np.testing.assert_array_equal(iio.imread(out), expected)
+
+
 def test_linear_output(tmp_path, capsys):
     a, b = tmp_path / "srgb.png", tmp_path / "lin.png"
     base = ["render", BOX_GLB, "--size", SIZE, "--view", "30,20"]
@@ -282,6 +305,9 @@ BAD_ARGS = {
     "bad_ambient": (["render", SPOT, "-o", "{out}", "--ambient", "1,1"], "--ambient"),
     "bad_aov": (["render", SPOT, "-o", "{out}", "--aov", "depth,albedo"], "--aov"),
     "bad_ssaa": (["render", SPOT, "-o", "{out}", "--ssaa", "0"], "--ssaa"),
+    "bad_filter": (["render", SPOT, "-o", "{out}", "--filter", "cubic"], "--filter"),
+    "bad_anisotropy": (["render", SPOT, "-o", "{out}", "--anisotropy", "0"], "--anisotropy"),
+    "anisotropy_too_large": (["render", SPOT, "-o", "{out}", "--anisotropy", "1000"], "anisotropy"),
     "bad_threads": (["render", SPOT, "-o", "{out}", "--threads", "two"], "--threads"),
     "too_many_threads": (["render", SPOT, "-o", "{out}", "--threads", "100000"], "threads"),
     "camera_out_of_range": (["render", "{d}/cams.gltf", "-o", "{out}", "--camera", "2"], "out of range"),
