@@ -4,7 +4,8 @@ CLI's whole-process time with a warm cache. Writes bench/results/core.md.
 
     python bench/core_figures.py [--rounds N] [--reference-scale S]
 
-The reference ray caster is slow, so its error is measured on the same scene and camera at
+Frames use the default texture filter (trilinear); the error against the reference uses bilinear,
+as the reference does. The reference ray caster is slow, so its error is measured on the same scene and camera at
 1/S of the size (default S = 2, i.e. 960x540); the kernels render that size too for the comparison.
 """
 from __future__ import annotations
@@ -103,7 +104,9 @@ def reference_error(scene, camera, scale):
     from reference_renderer import reference_render
 
     w, h = WIDTH // scale, HEIGHT // scale
-    frame = rd.render(scene, camera, w, h)
+    # The reference filters textures bilinearly at the base level; texture filtering has its
+    # own truth and figures (bench/textures.py).
+    frame = rd.render(scene, camera, w, h, texture_filter="bilinear")
     ref = reference_render(scene, camera, w, h, shading="phong")
     diff = np.abs(frame.color.astype(np.float64) - ref["color"]).max(axis=2)
     both = (frame.triangle_id >= 0) | (ref["triangle_id"] >= 0)
