@@ -189,7 +189,7 @@ def test_float_exr(tmp_path):
     data = np.random.default_rng(8).uniform(0, 3, size=(3, 5, 3)).astype(np.float32)
     try:
         iio.imwrite(tmp_path / "f.exr", data)
-    except (OSError, ImportError, ValueError, TypeError) as exc:
+    except Exception as exc:  # each plugin fails its own way (cv2.error without the EXR codec)
         pytest.skip(f"no imageio plugin here writes OpenEXR (needs freeimage or opencv): "
                     f"{' '.join(str(exc).split())[:80]}")
     tex = rd.Texture(tmp_path / "f.exr")
