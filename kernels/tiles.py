@@ -21,6 +21,7 @@ import numpy as np
 from .setup import HALF, SUBPIXEL
 from .shade import (F_DB, F_DG, F_DR, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ,
                     F_SB, F_SG, F_SHIN, F_SR, N_FIELDS, light_sums_span)
+from .surface_detail import MAP_BUMP, MAP_NORMAL, perturb_normal
 from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, sample_texture
 from .work_queue import next_unit
 
@@ -127,7 +128,7 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
 def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, tile_size, tiles_x,
                  n_workers, depth_test, shading, faces, rel_pos, normals, uvs, face_normals,
                  face_material, materials, material_texture, texels, levels, tex_info, tex_lod,
-                 max_aniso, light_vec, light_rgb, light_kind, ambient, background, vertex_light,
+                 max_aniso, tangents, map_tex, map_scale, light_vec, light_rgb, light_kind, ambient, background, vertex_light,
                  face_light, color, depth, normal_out, triangle_id, wants_pyramid):
     """Rasterise, shade and write every tile.
 
@@ -136,7 +137,10 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     Scene arrays: faces (m, 3) int32; rel_pos, normals (n, 3) float32; uvs (n, 2) float32;
     face_normals (m, 3) float32; face_material (m,) int32; materials (q, 10) float32;
     material_texture (q,) int32 (-1: none); texels, levels, tex_info, tex_lod as in
-    kernels.texture_sample, max_aniso float64 (anisotropic and EWA filters);
+    kernels.texture_sample, max_aniso float64 (anisotropic and EWA filters); tangents (n, 4)
+    float32 (xyz, handedness; zeros where no map needs them), map_tex (q, 2) int32 normal and
+    bump map texture of each material (-1: none), map_scale (q, 2) float32 their scales
+    (kernels.surface_detail);
     lights as in kernels.shade; ambient, background (3,) float32; vertex_light (n, 6) and
     face_light (m, 6) float32 light sums for Gouraud and flat (unused otherwise).
     Outputs: color (H, W, 3) float32, depth (H, W) float32, normal_out (H, W, 3) float32,
@@ -185,7 +189,7 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                                     (y - y0) * stride - ox, planes, sub_src, shading, faces,
                                     rel_pos, normals, uvs, face_normals, face_material, materials,
                                     material_texture, (texels, levels, tex_info, tex_lod,
-                                    max_aniso), background, vertex_light, face_light, color, depth,
+                                    max_aniso, tangents, map_tex, map_scale), background, vertex_light, face_light, color, depth,
                                     normal_out, triangle_id, F, xs, mats, wants_pyramid[worker])
                     if shading == SHADE_PHONG:
                         light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
@@ -207,7 +211,7 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
     next unit. Returns how many were gathered. `texturing` is the tuple (texels, levels,
     tex_info, tex_lod, max_aniso): Numba inlines a function of at most about thirty arguments,
     and inlining this one into the tile loop is worth about 15 % of a frame."""
-    texels, levels, tex_info, tex_lod, max_aniso = texturing
+    texels, levels, tex_info, tex_lod, max_aniso, tangents, map_tex, map_scale = texturing
     py = y + 0.5
     n = 0
     x = x_begin
@@ -243,10 +247,15 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
         kr0 = np.float64(materials[mat, 3]); kg0 = np.float64(materials[mat, 4]); kb0 = np.float64(materials[mat, 5])
         shin = materials[mat, 9]
         tex = material_texture[mat]
-        mipmapped = False
+        normal_tex = map_tex[mat, MAP_NORMAL]
+        bump_tex = map_tex[mat, MAP_BUMP]
+        # Normal and bump maps change the per-pixel normal, so they apply in Phong shading only.
+        detail = shading == SHADE_PHONG and (normal_tex >= 0 or bump_tex >= 0)
+        mipmapped = detail
         u0 = 0.0; u1 = 0.0; u2 = 0.0; v0 = 0.0; v1 = 0.0; v2 = 0.0
-        if tex >= 0:
-            mipmapped = tex_info[tex, TI_FILTER] >= FIRST_MIP_FILTER
+        if tex >= 0 or detail:
+            if tex >= 0 and tex_info[tex, TI_FILTER] >= FIRST_MIP_FILTER:
+                mipmapped = True
             u0 = np.float64(uvs[i0, 0]); u1 = np.float64(uvs[i1, 0]); u2 = np.float64(uvs[i2, 0])
             v0 = np.float64(uvs[i0, 1]); v1 = np.float64(uvs[i1, 1]); v2 = np.float64(uvs[i2, 1])
         fnx = np.float64(face_normals[t, 0]); fny = np.float64(face_normals[t, 1]); fnz = np.float64(face_normals[t, 2])
@@ -267,10 +276,11 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
             b2 = (pa2 * px + pc2) * w
             b0 = 1.0 - b1 - b2
             kr = kr0; kg = kg0; kb = kb0
-            if tex >= 0:
+            u = 0.0; v = 0.0
+            dudx = 0.0; dvdx = 0.0; dudy = 0.0; dvdy = 0.0
+            if tex >= 0 or detail:
                 u = b0 * u0 + b1 * u1 + b2 * u2
                 v = b0 * v0 + b1 * v1 + b2 * v2
-                dudx = 0.0; dvdx = 0.0; dudy = 0.0; dvdy = 0.0
                 if mipmapped:
                     # Exact screen-space derivatives: b_i = P_i / Q with P_i, Q linear in x, y,
                     # so d b_i / dx = (P_i,x - b_i Q_x) w (and b_0 = 1 - b_1 - b_2).
@@ -280,6 +290,7 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
                     dvdx = (v1 - v0) * d1x + (v2 - v0) * d2x
                     dudy = (u1 - u0) * d1y + (u2 - u0) * d2y
                     dvdy = (v1 - v0) * d1y + (v2 - v0) * d2y
+            if tex >= 0:
                 tr, tg, tb, wants = sample_texture(texels, levels, tex_info, tex_lod, tex, u, v,
                                                    dudx, dvdx, dudy, dvdy, max_aniso)
                 if wants:
@@ -299,6 +310,15 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
                     nx *= inv; ny *= inv; nz *= inv
                 else:  # opposite or zero vertex normals: fall back to the face's own
                     nx = fnx; ny = fny; nz = fnz
+                if detail:
+                    tx = b0 * tangents[i0, 0] + b1 * tangents[i1, 0] + b2 * tangents[i2, 0]
+                    ty = b0 * tangents[i0, 1] + b1 * tangents[i1, 1] + b2 * tangents[i2, 1]
+                    tz = b0 * tangents[i0, 2] + b1 * tangents[i1, 2] + b2 * tangents[i2, 2]
+                    hand = b0 * tangents[i0, 3] + b1 * tangents[i1, 3] + b2 * tangents[i2, 3]
+                    nx, ny, nz = perturb_normal(nx, ny, nz, tx, ty, tz, hand, u, v, dudx, dvdx,
+                                                dudy, dvdy, normal_tex, map_scale[mat, MAP_NORMAL],
+                                                bump_tex, map_scale[mat, MAP_BUMP], texels, levels,
+                                                tex_info, tex_lod, max_aniso, wants_pyramid)
                 if shading == SHADE_GOURAUD:
                     for c in range(6):
                         F[F_DR + c, n] = b0 * vertex_light[i0, c] + b1 * vertex_light[i1, c] + b2 * vertex_light[i2, c]

@@ -52,6 +52,9 @@ class FlatScene:
     levels: np.ndarray           # (L, 3) int64 offset, width, height of each packed level
     tex_info: np.ndarray         # (t, TEX_INFO_FIELDS) int64, see kernels.texture_sample
     tex_lod: np.ndarray          # (t, 3) float64 lod bias, min lod, max lod
+    map_tex: np.ndarray          # (q, 2) int32 normal and bump map texture per material, -1 = none
+    map_scale: np.ndarray        # (q, 2) float32 normal scale, bump scale
+    tangents: np.ndarray         # (n, 4) float32 world tangent xyz, handedness; zeros where unused
     light_vec: np.ndarray        # (L, 3) float32
     light_rgb: np.ndarray        # (L, 3) float32
     light_kind: np.ndarray       # (L,) int32
@@ -166,6 +169,52 @@ def _pack_textures(textures: list, filters: list):
 _pack_textures.cache = {}
 
 
+def _mesh_tangents(mesh, pose: np.ndarray) -> np.ndarray:
+    """(n, 4) float64 world-space tangents of a mesh placed by pose, cached per pose: the file's
+    (glTF TANGENT) carried by the model matrix, or generated from the UVs
+    (renderer.tangents.vertex_tangents). A mirroring pose flips the handedness."""
+    key = pose.tobytes()
+    cache = mesh.__dict__.setdefault("_tangent_cache", {})
+    if key not in cache:
+        positions, faces, normals, _ = _mesh_world(mesh, pose)
+        if mesh.tangents is not None:
+            t = np.empty((len(mesh.tangents), 4))
+            t[:, :3] = mesh.tangents[:, :3] @ pose[:3, :3].T
+            t[:, 3] = np.where(mesh.tangents[:, 3] < 0, -1.0, 1.0)
+            if np.linalg.det(pose[:3, :3]) < 0:
+                t[:, 3] = -t[:, 3]
+        else:
+            from .tangents import vertex_tangents
+
+            t = np.asarray(vertex_tangents(positions, faces, normals, mesh.uvs), np.float64)
+        cache.clear()
+        cache[key] = t
+    return cache[key]
+
+
+def _scene_tangents(scene: Scene, geo: FlatGeometry, needs: np.ndarray) -> np.ndarray:
+    """(n, 4) float32 tangents for the meshes that need them (zeros elsewhere), cached on the
+    geometry while the set of meshes needing them is unchanged."""
+    if not needs.any():
+        return _NO_TANGENTS
+    key = needs.tobytes()
+    cached = geo.__dict__.get("_tangents")
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    out = np.zeros((len(geo.positions), 4), np.float32)
+    offset = 0
+    for (mesh, pose), need in zip(scene.meshes, needs):
+        n = len(mesh.vertices)
+        if need:
+            out[offset:offset + n] = _mesh_tangents(mesh, pose)
+        offset += n
+    geo.__dict__["_tangents"] = (key, out)
+    return out
+
+
+_NO_TANGENTS = np.zeros((1, 4), np.float32)
+
+
 def _expand(geo: FlatGeometry, which: str, mesh_material: np.ndarray) -> np.ndarray:
     """Per-face or per-vertex material ids (int32) from per-mesh ones, cached on the geometry
     while the assignment is unchanged."""
@@ -187,27 +236,41 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
     textures: list = []
     rows = []
     tex_ids = []
+    map_rows = []
+    map_scales = []
     mesh_material = np.zeros(len(scene.meshes), np.int32)
+    needs_tangents = np.zeros(len(scene.meshes), bool)
     seen: dict = {}
+
+    def texture_index(tex):
+        if tex is None:
+            return -1
+        for k, t in enumerate(textures):
+            if t is tex:
+                return k
+        textures.append(tex)
+        return len(textures) - 1
+
     for i, (mesh, _) in enumerate(scene.meshes):
         mat = mesh.material
-        use_tex = mat.diffuse_texture is not None and mesh.uvs is not None
-        key = (id(mat), use_tex)
+        has_uvs = mesh.uvs is not None
+        key = (id(mat), has_uvs)
         if key not in seen:
             seen[key] = len(rows)
             rows.append(np.concatenate([mat.ambient, mat.diffuse, mat.specular, [mat.shininess]]))
-            if use_tex:
-                tex = mat.diffuse_texture
-                if all(t is not tex for t in textures):
-                    textures.append(tex)
-                tex_ids.append(next(k for k, t in enumerate(textures) if t is tex))
-            else:
-                tex_ids.append(-1)
+            tex_ids.append(texture_index(mat.diffuse_texture) if has_uvs else -1)
+            # Maps need UVs (and tangents, made from the UVs when the mesh has none).
+            map_rows.append((texture_index(mat.normal_texture) if has_uvs else -1,
+                             texture_index(mat.bump_texture) if has_uvs else -1))
+            map_scales.append((mat.normal_scale, mat.bump_scale))
         mesh_material[i] = seen[key]
+        needs_tangents[i] = max(map_rows[seen[key]]) >= 0
     materials = np.array(rows, np.float32).reshape(-1, MATERIAL_FIELDS)
     if len(materials) == 0:
         materials = np.zeros((1, MATERIAL_FIELDS), np.float32)
         tex_ids = [-1]
+        map_rows = [(-1, -1)]
+        map_scales = [(1.0, 1.0)]
     if texture_filter is None:
         filters = [TEXTURE_FILTER_CODES[t.filter or DEFAULT_FILTER] for t in textures]
     else:
@@ -231,6 +294,9 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         vertex_material=_expand(geo, "vertex", mesh_material),
         materials=materials, material_texture=np.array(tex_ids, np.int32),
         textures=textures, texels=texels, levels=levels, tex_info=tex_info, tex_lod=tex_lod,
+        map_tex=np.array(map_rows, np.int32).reshape(-1, 2),
+        map_scale=np.array(map_scales, np.float32).reshape(-1, 2),
+        tangents=_scene_tangents(scene, geo, needs_tangents),
         light_vec=light_vec.astype(np.float32), light_rgb=light_rgb.astype(np.float32),
         light_kind=light_kind, ambient=scene.ambient.astype(np.float32),
         background=scene.background.astype(np.float32))

@@ -207,7 +207,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                            tiles_x, n_workers, visibility == "zbuffer", mode, flat.faces, rel_pos,
                            flat.normals, flat.uvs, flat.face_normals, flat.face_material,
                            flat.materials, flat.material_texture, flat.texels, flat.levels,
-                           flat.tex_info, flat.tex_lod, anisotropy, flat.light_vec,
+                           flat.tex_info, flat.tex_lod, anisotropy, flat.tangents, flat.map_tex,
+                           flat.map_scale, flat.light_vec,
                            flat.light_rgb, flat.light_kind, flat.ambient, flat.background,
                            vertex_light, face_light, color, depth, normal, triangle_id, wants)
         return np.flatnonzero(wants.any(axis=0))

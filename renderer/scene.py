@@ -39,11 +39,21 @@ def _pose(pose, name: str = "pose") -> np.ndarray:
 class Material:
     """Blinn-Phong coefficients (DESIGN.md §2): ka, kd, ks as linear RGB, shininess p.
 
-    `diffuse_texture` (a `Texture`) multiplies kd where the mesh has UVs.
+    `diffuse_texture` (a `Texture`) multiplies kd where the mesh has UVs. Surface detail, applied
+    in Phong shading where the mesh has UVs: `normal_texture` (a tangent-space normal map, read
+    as linear data, n = 2 c - 1 with x and y scaled by `normal_scale`, as glTF's normalTexture),
+    `bump_texture` (a height map, its first channel, turned into a normal as the lecture notes
+    do with c1 = c2 = `bump_scale`), `displacement_texture` with `displacement_scale` (real
+    geometry moved along the normal) and `reflectivity` (the weight of the mirror reflection of
+    the scene's environment).
     """
 
     def __init__(self, ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
-                 shininess=32.0, diffuse_texture: Texture | None = None, name: str = ""):
+                 shininess=32.0, diffuse_texture: Texture | None = None, name: str = "",
+                 bump_texture: Texture | None = None, bump_scale: float = 1.0,
+                 normal_texture: Texture | None = None, normal_scale: float = 1.0,
+                 displacement_texture: Texture | None = None, displacement_scale: float = 0.1,
+                 reflectivity: float = 0.0):
         self.ambient = _rgb(ambient, "ambient")
         self.diffuse = _rgb(diffuse, "diffuse")
         self.specular = _rgb(specular, "specular")
@@ -51,28 +61,54 @@ class Material:
         if not np.isfinite(shininess) or shininess < 0:
             raise ValueError(f"shininess must be a finite number >= 0, got {shininess!r}")
         self.shininess = shininess
-        if diffuse_texture is not None and not isinstance(diffuse_texture, Texture):
-            raise TypeError("diffuse_texture must be a renderer.Texture")
+        for field, tex in (("diffuse_texture", diffuse_texture), ("bump_texture", bump_texture),
+                           ("normal_texture", normal_texture),
+                           ("displacement_texture", displacement_texture)):
+            if tex is not None and not isinstance(tex, Texture):
+                raise TypeError(f"{field} must be a renderer.Texture")
         self.diffuse_texture = diffuse_texture
+        self.bump_texture = bump_texture
+        self.normal_texture = normal_texture
+        self.displacement_texture = displacement_texture
+        self.bump_scale = _finite(bump_scale, "bump_scale")
+        self.normal_scale = _finite(normal_scale, "normal_scale")
+        self.displacement_scale = _finite(displacement_scale, "displacement_scale")
+        self.reflectivity = _finite(reflectivity, "reflectivity")
+        if not 0.0 <= self.reflectivity <= 1.0:
+            raise ValueError(f"reflectivity must lie in [0, 1], got {reflectivity!r}")
         self.name = name
 
     def __repr__(self):
-        tex = f", diffuse_texture={self.diffuse_texture!r}" if self.diffuse_texture else ""
+        extras = ""
+        for field in ("diffuse_texture", "bump_texture", "normal_texture", "displacement_texture"):
+            tex = getattr(self, field)
+            if tex is not None:
+                extras += f", {field}={tex!r}"
+        if self.reflectivity:
+            extras += f", reflectivity={self.reflectivity:g}"
         return (f"Material({self.name!r}, ka={self.ambient.tolist()}, kd={self.diffuse.tolist()}, "
-                f"ks={self.specular.tolist()}, p={self.shininess:g}{tex})")
+                f"ks={self.specular.tolist()}, p={self.shininess:g}{extras})")
+
+
+def _finite(value, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not np.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
 
 
 class Mesh:
     """A triangle mesh in model space.
 
     vertices (n, 3) float, faces (m, 3) int indexing vertices, optional normals (n, 3) and
-    uvs (n, 2) (trimesh's convention: (0, 0) is the bottom-left of the texture).
+    uvs (n, 2) (trimesh's convention: (0, 0) is the bottom-left of the texture), and optional
+    tangents (n, 4): unit tangent xyz and handedness w = +-1, bitangent = cross(normal, tangent) w
+    (glTF's TANGENT); generated from the UVs when a normal or bump map needs them.
     Missing normals are computed at render time from the world-space faces with `normal_weighting`
     ("uniform" as the lecture notes, "area" or "angle").
     """
 
     def __init__(self, vertices, faces, normals=None, uvs=None, material: Material | None = None,
-                 name: str = "", normal_weighting: str = "uniform"):
+                 name: str = "", normal_weighting: str = "uniform", tangents=None):
         v = np.array(vertices, dtype=np.float64)
         if v.ndim != 2 or v.shape[1] != 3:
             raise ValueError(f"vertices must have shape (n, 3), got {v.shape}")
@@ -117,8 +153,16 @@ class Mesh:
             raise ValueError("normal_weighting must be 'uniform', 'area' or 'angle'")
         self.normal_weighting = normal_weighting
         self.name = name
+        self.tangents = None
+        if tangents is not None:
+            t = np.array(tangents, dtype=np.float64)
+            if t.shape != (len(v), 4):
+                raise ValueError(f"tangents must have shape ({len(v)}, 4), got {t.shape}")
+            if not np.all(np.isfinite(t)):
+                raise ValueError("tangents contain NaN or Inf")
+            self.tangents = t
         # The renderer caches world-space geometry per mesh, so the arrays are frozen.
-        for arr in (self.vertices, self.faces, self.normals, self.uvs):
+        for arr in (self.vertices, self.faces, self.normals, self.uvs, self.tangents):
             if arr is not None:
                 arr.setflags(write=False)
 

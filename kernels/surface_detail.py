@@ -1,0 +1,103 @@
+"""Surface detail in the shading stage: bump mapping and tangent-space normal mapping.
+
+Both perturb the interpolated shading normal N in the tangent frame (T, B, N): T the vertex
+tangent interpolated and made orthogonal to N, B = cross(N, T) * w with w = +-1 the tangent's
+handedness (glTF's convention). The maps are textures in the packed layout of
+kernels/texture_sample.py, sampled with their own filter; normal and height maps hold linear
+data.
+
+- Normal map: c in [0, 1]^3 -> t = 2 c - 1, t.x and t.y scaled by the material's normal scale
+  (glTF normalTexture.scale), n = normalize(T t.x + B t.y + N t.z).
+- Bump map (the lecture notes): with the height h (first channel) and differences taken one
+  texel apart, dp/du = c1 (h(u + 1) - h(u)), dp/dv = c2 (h(v + 1) - h(v)), c1 = c2 = the bump
+  scale; the local normal is normalize(-dp/du, -dp/dv, 1), brought to world space through
+  T, B, N.
+"""
+import math
+
+import numba as nb
+
+from .texture_sample import TI_FIRST, sample_texture
+
+MAP_NORMAL = 0  # columns of the per-material map table
+MAP_BUMP = 1
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def tangent_frame(nx, ny, nz, tx, ty, tz, handedness):
+    """(T, B) for the unit normal N and an interpolated tangent: T made orthogonal to N by
+    Gram-Schmidt and normalised, B = cross(N, T) * sign(handedness). A tangent parallel to N
+    (or zero) is replaced by any unit vector perpendicular to N."""
+    d = tx * nx + ty * ny + tz * nz
+    tx -= d * nx
+    ty -= d * ny
+    tz -= d * nz
+    t2 = tx * tx + ty * ty + tz * tz
+    if not (t2 > 1e-24):
+        # Perpendicular to N: cross N with the axis it is least aligned with.
+        if abs(nx) < 0.9:
+            tx, ty, tz = 0.0, nz, -ny
+        else:
+            tx, ty, tz = -nz, 0.0, nx
+        t2 = tx * tx + ty * ty + tz * tz
+    inv = 1.0 / math.sqrt(t2)
+    tx *= inv
+    ty *= inv
+    tz *= inv
+    s = 1.0 if handedness >= 0.0 else -1.0
+    bx = (ny * tz - nz * ty) * s
+    by = (nz * tx - nx * tz) * s
+    bz = (nx * ty - ny * tx) * s
+    return tx, ty, tz, bx, by, bz
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _to_world(lx, ly, lz, tx, ty, tz, bx, by, bz, nx, ny, nz):
+    """normalize(T lx + B ly + N lz); N itself when that is degenerate."""
+    wx = tx * lx + bx * ly + nx * lz
+    wy = ty * lx + by * ly + ny * lz
+    wz = tz * lx + bz * ly + nz * lz
+    n2 = wx * wx + wy * wy + wz * wz
+    if not (n2 > 1e-24):
+        return nx, ny, nz
+    inv = 1.0 / math.sqrt(n2)
+    return wx * inv, wy * inv, wz * inv
+
+
+@nb.njit(cache=True, error_model="numpy")
+def perturb_normal(nx, ny, nz, tx, ty, tz, handedness, u, v, dudx, dvdx, dudy, dvdy,
+                   normal_tex, normal_scale, bump_tex, bump_scale, texels, levels, tex_info,
+                   tex_lod, max_aniso, wants_pyramid):
+    """The shading normal after the material's normal map (normal_tex >= 0) and bump map
+    (bump_tex >= 0), in that order, as (nx, ny, nz) float64. N is the unit interpolated normal,
+    (tx, ty, tz, handedness) the interpolated vertex tangent, u, v and their screen-space
+    derivatives the perspective-correct texture coordinates. wants_pyramid (t,) int32 is set
+    where a map asked for its mip pyramid (kernels.texture_sample.sample_texture)."""
+    tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
+    if normal_tex >= 0:
+        r, g, b, wants = sample_texture(texels, levels, tex_info, tex_lod, normal_tex, u, v,
+                                        dudx, dvdx, dudy, dvdy, max_aniso)
+        if wants:
+            wants_pyramid[normal_tex] = 1
+        lx = (2.0 * r - 1.0) * normal_scale
+        ly = (2.0 * g - 1.0) * normal_scale
+        lz = 2.0 * b - 1.0
+        nx, ny, nz = _to_world(lx, ly, lz, tx, ty, tz, bx, by, bz, nx, ny, nz)
+        if bump_tex >= 0:  # the bump map then perturbs the mapped normal in its own frame
+            tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
+    if bump_tex >= 0:
+        first = tex_info[bump_tex, TI_FIRST]
+        du = 1.0 / levels[first, 1]  # one texel of the base level
+        dv = 1.0 / levels[first, 2]
+        h, _, _, wants = sample_texture(texels, levels, tex_info, tex_lod, bump_tex, u, v,
+                                        dudx, dvdx, dudy, dvdy, max_aniso)
+        hu, _, _, _ = sample_texture(texels, levels, tex_info, tex_lod, bump_tex, u + du, v,
+                                     dudx, dvdx, dudy, dvdy, max_aniso)
+        hv, _, _, _ = sample_texture(texels, levels, tex_info, tex_lod, bump_tex, u, v + dv,
+                                     dudx, dvdx, dudy, dvdy, max_aniso)
+        if wants:
+            wants_pyramid[bump_tex] = 1
+        dpdu = bump_scale * (hu - h)
+        dpdv = bump_scale * (hv - h)
+        nx, ny, nz = _to_world(-dpdu, -dpdv, 1.0, tx, ty, tz, bx, by, bz, nx, ny, nz)
+    return nx, ny, nz
