@@ -54,6 +54,21 @@ glTF PBR materials -> Blinn-Phong (a documented approximation, not a PBR rendere
     metallicRoughnessTexture, normal and occlusion textures, texCoord sets other than 0,
     KHR_texture_transform.
 
+glTF tangents
+    trimesh drops the TANGENT attribute, so it is read from the file's own accessors (float VEC4,
+    or normalized signed byte / short as KHR_mesh_quantization allows; any byteStride; buffers
+    from external files, data URIs or the GLB BIN chunk) and set on the loaded mesh as
+    ``mesh.tangents``, (n, 4) float32 in the vertex order of ``mesh.vertices``: xyz as stored,
+    w snapped to +1 / -1 (w < 0 -> -1), bitangent = cross(normal, xyz) * w. UVs are flipped by
+    trimesh but tangents need no change: glTF's bitangent already points up the image, along
+    trimesh's v. Meshes without TANGENT have ``mesh.tangents = None`` (the renderer generates
+    them, `renderer.tangents`). The tangents are attached only when the mesh's vertices are
+    exactly the primitive's POSITION values in file order (trimesh, with process=False and
+    maintain_order=True, keeps them); otherwise, and for a primitive without NORMAL (glTF says
+    its tangents must then be ignored), a TANGENT accessor that cannot be read (sparse, no
+    bufferView, out of its buffer, wrong type or count, NaN or Inf), they are dropped with a
+    `SceneLoadWarning`.
+
 glTF cameras and lights
     All perspective cameras are read from the file's JSON (trimesh exposes one camera only), each
     placed by the world transform of every node that uses it, composed down the node hierarchy
@@ -1080,6 +1095,161 @@ def _embedded_image_problem(header: dict, data: bytes, is_glb: bool, folder: str
     return "the image data cannot be decoded"
 
 
+# glTF accessors (trimesh does not pass TANGENT on) ------------------------------------------
+
+# componentType -> (numpy dtype, divisor of a normalized integer: the glTF 2.0 rules
+# max(c / (2^(b-1) - 1), -1) for signed and c / (2^b - 1) for unsigned types)
+_GLTF_COMPONENTS = {5120: ("<i1", 127.0), 5121: ("<u1", 255.0), 5122: ("<i2", 32767.0),
+                    5123: ("<u2", 65535.0), 5125: ("<u4", None), 5126: ("<f4", None)}
+_GLTF_TYPE_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
+# the primitive modes trimesh turns into geometry (POINTS, LINES, TRIANGLES, TRIANGLE_STRIP); it
+# names the others too but skips them
+_TRIMESH_MODES = (0, 1, 4, 5)
+
+
+class _GltfBuffers:
+    """The bytes of a glTF file's buffers, read once each: external files, data URIs, GLB BIN."""
+
+    def __init__(self, header: dict, data: bytes, is_glb: bool, folder: str):
+        self.header, self.data, self.is_glb, self.folder = header, data, is_glb, folder
+        self._cache: dict = {}
+
+    def buffer(self, index) -> bytes:
+        buffers = self.header.get("buffers", [])
+        if not _is_index(index, buffers) or not isinstance(buffers[index], dict):
+            raise ValueError(f"buffer {index!r} does not exist")
+        if index not in self._cache:
+            uri = buffers[index].get("uri")
+            if isinstance(uri, str):
+                raw = _uri_bytes(uri, self.folder)
+            elif self.is_glb and index == 0:  # the GLB BIN chunk is buffer 0 without a uri
+                raw = _glb_binary_chunk(self.data)
+                if raw is None:
+                    raise ValueError("the GLB file has no BIN chunk")
+            else:
+                raise ValueError(f"buffer {index} has no data")
+            self._cache[index] = raw
+        return self._cache[index]
+
+    def accessor(self, index, width: int, normalize: bool, kinds=tuple(_GLTF_COMPONENTS)) -> np.ndarray:
+        """Accessor `index` as a (count, width) float64 array, checked against its bufferView and
+        buffer. With `normalize`, integer components must be ``normalized`` and are mapped to
+        [-1, 1] / [0, 1]; without it they are taken as they are (as trimesh takes them).
+        `kinds` are the componentTypes allowed. Raises ValueError, in a few words, for what
+        cannot be read."""
+        accessors = self.header.get("accessors", [])
+        if not _is_index(index, accessors) or not isinstance(accessors[index], dict):
+            raise ValueError(f"accessor {index!r} does not exist")
+        acc = accessors[index]
+        if "sparse" in acc:
+            raise ValueError(f"accessor {index} is sparse (not supported)")
+        if _GLTF_TYPE_WIDTH.get(acc.get("type")) != width:
+            raise ValueError(f"accessor {index} is {acc.get('type')!r}, not a {width}-component type")
+        kind = acc.get("componentType")
+        if isinstance(kind, bool) or kind not in _GLTF_COMPONENTS or kind not in kinds:
+            raise ValueError(f"accessor {index} has componentType {kind!r} "
+                             f"(allowed: {', '.join(map(str, kinds))})")
+        dtype, divisor = _GLTF_COMPONENTS[kind]
+        if normalize and divisor is not None and acc.get("normalized") is not True:
+            raise ValueError(f"accessor {index} holds integers that are not normalized")
+        count = acc.get("count")
+        views = self.header.get("bufferViews", [])
+        view_index = acc.get("bufferView")
+        if not _is_index(view_index, views) or not isinstance(views[view_index], dict):
+            raise ValueError(f"accessor {index} has no bufferView (data from an extension?)")
+        view = views[view_index]
+        numbers = (count, acc.get("byteOffset", 0), view.get("byteOffset", 0), view.get("byteLength"))
+        if not all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in numbers):
+            raise ValueError(f"accessor {index} or bufferView {view_index} has an invalid count, "
+                             "byteOffset or byteLength")
+        item = np.dtype(dtype).itemsize
+        element = item * width
+        stride = view.get("byteStride", element)  # absent: tightly packed
+        if isinstance(stride, bool) or not isinstance(stride, int) or stride < element:
+            raise ValueError(f"bufferView {view_index} has byteStride {stride!r} "
+                             f"(an element is {element} bytes)")
+        raw = self.buffer(view.get("buffer"))
+        view_start, view_length = view.get("byteOffset", 0), view["byteLength"]
+        if view_start + view_length > len(raw):
+            raise ValueError(f"bufferView {view_index} runs past the end of its buffer")
+        start = view_start + acc.get("byteOffset", 0)
+        if count and start + stride * (count - 1) + element > view_start + view_length:
+            raise ValueError(f"accessor {index} runs past the end of bufferView {view_index}")
+        if count == 0:
+            return np.zeros((0, width))
+        # a strided view over the bytes (numpy copes with unaligned data), copied to float64
+        values = np.ndarray((count, width), dtype=dtype, buffer=raw, offset=start,
+                            strides=(stride, item)).astype(np.float64)
+        if divisor is not None and normalize:
+            values = np.maximum(values / divisor, -1.0)
+        return values
+
+
+def _gltf_primitives_by_name(header: dict) -> dict:
+    """trimesh geometry name -> the glTF primitive (dict) it was made from, reproducing trimesh's
+    naming of primitives (one geometry per primitive, names made unique in file order)."""
+    from trimesh.util import unique_name
+
+    names: dict = {}
+    counts: dict = {}
+    for m in header.get("meshes", []):
+        if not isinstance(m, dict) or not isinstance(m.get("primitives"), list):
+            continue
+        for p in m["primitives"]:
+            if not isinstance(p, dict):
+                continue
+            name = unique_name(m.get("name", "GLTF"), names, counts=counts)
+            if p.get("mode", 4) in _TRIMESH_MODES:
+                names[name] = p
+    return names
+
+
+def _gltf_tangents(path: str, mesh: Mesh, primitive: dict, buffers: _GltfBuffers) -> np.ndarray | None:
+    """The primitive's TANGENT as (n, 4) float32 aligned with mesh.vertices, or None (with a
+    SceneLoadWarning saying why) when it cannot be used; None without a warning when it has none."""
+    attributes = primitive.get("attributes")
+    if not isinstance(attributes, dict) or "TANGENT" not in attributes:
+        return None
+    where = f"{path}: mesh {mesh.name!r}: TANGENT ignored"
+    if "NORMAL" not in attributes or mesh.normals is None:
+        _warn(f"{where}: the primitive has no NORMAL (glTF: tangents are then ignored)")
+        return None
+    try:
+        # the tangents are per file vertex: usable only if trimesh kept the file's vertices in order
+        positions = buffers.accessor(attributes.get("POSITION"), 3, normalize=False)
+        if positions.shape != mesh.vertices.shape or not np.array_equal(positions, mesh.vertices):
+            _warn(f"{where}: the loaded vertices are not the file's POSITION values in file order")
+            return None
+        # float, or normalized signed byte / short (KHR_mesh_quantization)
+        tangents = buffers.accessor(attributes["TANGENT"], 4, normalize=True, kinds=(5126, 5120, 5122))
+    except (ValueError, TypeError, OSError) as exc:  # OSError: a buffer file that cannot be read
+        _warn(f"{where}: {_one_line(exc)}")
+        return None
+    if len(tangents) != len(mesh.vertices):
+        _warn(f"{where}: {len(tangents)} tangents for {len(mesh.vertices)} vertices")
+        return None
+    if not np.all(np.isfinite(tangents)):
+        _warn(f"{where}: NaN or Inf values")
+        return None
+    tangents = tangents.astype(np.float32)
+    # glTF's w is +1 or -1; a file's near-misses (0.999 ...) keep their sign
+    tangents[:, 3] = np.where(tangents[:, 3] < 0, -1.0, 1.0)
+    tangents.setflags(write=False)  # frozen, like the mesh's other arrays
+    return tangents
+
+
+def _attach_gltf_tangents(path: str, header: dict, buffers: _GltfBuffers, scene: Scene) -> None:
+    """Set ``mesh.tangents`` on every mesh of `scene` from its glTF primitive's TANGENT, or None."""
+    primitives = _gltf_primitives_by_name(header)
+    seen = set()
+    for mesh, _ in scene.meshes:
+        if id(mesh) in seen:  # one Mesh per geometry, placed by several nodes
+            continue
+        seen.add(id(mesh))
+        primitive = primitives.get(mesh.name)
+        mesh.tangents = _gltf_tangents(path, mesh, primitive, buffers) if primitive is not None else None
+
+
 def _load_gltf(path: str, data: bytes, default_material: Material | None, want_lights: bool,
                glb_name: bool) -> Scene:
     import trimesh
@@ -1230,6 +1400,7 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
 
     converter = _Converter(path, default_material, gltf_material)
     scene = converter.build(tscene, tscene.graph.nodes_geometry)
+    _attach_gltf_tangents(path, header, _GltfBuffers(header, data, is_glb, folder), scene)
     cameras, lights = _gltf_cameras_and_lights(path, header, want_lights)
     scene.cameras.extend(cameras)
     scene.lights.extend(lights)

@@ -883,3 +883,338 @@ def test_unusable_embedded_glb_image_is_an_error_naming_it(tmp_path, what):
     assert "\n" not in message
     if what == "too wide":
         assert "16384" in message
+
+
+# ------------------------------------------------------------------------------------------------
+# glTF TANGENT (read from the accessors: trimesh drops it)
+
+
+def write_tangent_gltf(path, positions, normals, tangents, indices, uvs=None, *, container="gltf",
+                       interleaved=False, tangent_type=5126, tangent_accessor=None, name="quad",
+                       extra_primitives=()):
+    """A one-mesh glTF with POSITION, NORMAL (unless None), TEXCOORD_0 (optional) and TANGENT
+    (unless None). container: "gltf" (.bin beside it), "data-uri" (buffer embedded in the JSON)
+    or "glb". `interleaved` stores all vertex attributes in one bufferView with a byteStride
+    (with 4 bytes of padding per vertex); otherwise one tightly packed bufferView each.
+    tangent_type: 5126 float, 5122 / 5120 normalized short / byte. `tangent_accessor` updates the
+    TANGENT accessor's JSON. `extra_primitives`: (positions, normals, tangents, indices) tuples
+    for more primitives of the same mesh, tightly packed. Returns the path."""
+    import base64
+
+    path = str(path)
+    blob = bytearray()
+    views, accessors = [], []
+
+    def add_view(data, stride=None):
+        blob.extend(b"\0" * (-len(blob) % 4))
+        views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(data)})
+        if stride:
+            views[-1]["byteStride"] = stride
+        blob.extend(data)
+        return len(views) - 1
+
+    def add_accessor(view, count, kind, type_, offset=0, **more):
+        accessors.append({"bufferView": view, "componentType": kind, "count": count, "type": type_,
+                          **({"byteOffset": offset} if offset else {}), **more})
+        return len(accessors) - 1
+
+    def tangent_bytes(t):
+        t = np.asarray(t, dtype=np.float64)
+        if tangent_type == 5126:
+            return t.astype("<f4").tobytes(), {}
+        scale, dt = {5122: (32767, "<i2"), 5120: (127, "<i1")}[tangent_type]
+        return np.round(t * scale).astype(dt).tobytes(), {"normalized": True}
+
+    def primitive(pos, nrm, tan, idx, uv, interleave):
+        pos = np.asarray(pos, dtype="<f4")
+        attrs = {}
+        extras = {"min": pos.min(0).tolist(), "max": pos.max(0).tolist()}
+        if interleave:
+            columns = [("POSITION", pos.tobytes(), 12, 5126, "VEC3", extras)]
+            if nrm is not None:
+                columns.append(("NORMAL", np.asarray(nrm, "<f4").tobytes(), 12, 5126, "VEC3", {}))
+            if uv is not None:
+                columns.append(("TEXCOORD_0", np.asarray(uv, "<f4").tobytes(), 8, 5126, "VEC2", {}))
+            if tan is not None:
+                data, more = tangent_bytes(tan)
+                columns.append(("TANGENT", data, len(data) // len(pos), tangent_type, "VEC4", more))
+            stride = sum(c[2] for c in columns) + 4  # padding: the stride is not the element size
+            stride += -stride % 4
+            rows = bytearray()
+            for i in range(len(pos)):
+                for _, data, size, *_ in columns:
+                    rows.extend(data[i * size:(i + 1) * size])
+                rows.extend(b"\0" * (stride - sum(c[2] for c in columns)))
+            view = add_view(bytes(rows), stride=stride)
+            offset = 0
+            for key, _, size, kind, type_, more in columns:
+                attrs[key] = add_accessor(view, len(pos), kind, type_, offset, **more)
+                offset += size
+        else:
+            attrs["POSITION"] = add_accessor(add_view(pos.tobytes()), len(pos), 5126, "VEC3", **extras)
+            if nrm is not None:
+                attrs["NORMAL"] = add_accessor(add_view(np.asarray(nrm, "<f4").tobytes()), len(pos),
+                                               5126, "VEC3")
+            if uv is not None:
+                attrs["TEXCOORD_0"] = add_accessor(add_view(np.asarray(uv, "<f4").tobytes()), len(pos),
+                                                   5126, "VEC2")
+            if tan is not None:
+                data, more = tangent_bytes(tan)
+                attrs["TANGENT"] = add_accessor(add_view(data), len(tan), tangent_type, "VEC4", **more)
+        idx = np.asarray(idx, dtype="<u4").reshape(-1)
+        index = add_accessor(add_view(idx.tobytes()), len(idx), 5125, "SCALAR")
+        return {"attributes": attrs, "indices": index, "mode": 4}
+
+    prims = [primitive(positions, normals, tangents, indices, uvs, interleaved)]
+    if tangent_accessor and "TANGENT" in prims[0]["attributes"]:
+        accessors[prims[0]["attributes"]["TANGENT"]].update(tangent_accessor)
+    for pos, nrm, tan, idx in extra_primitives:
+        prims.append(primitive(pos, nrm, tan, idx, None, False))
+    prims[0]["material"] = 0  # trimesh reads TEXCOORD_0 only for a primitive with a material
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+           "meshes": [{"name": name, "primitives": prims}], "accessors": accessors, "bufferViews": views,
+           "materials": [{"name": "plain", "pbrMetallicRoughness": {"metallicFactor": 0.0}}]}
+    blob = bytes(blob) + b"\0" * (-len(blob) % 4)
+    if container == "glb":
+        doc["buffers"] = [{"byteLength": len(blob)}]
+        js = json.dumps(doc).encode()
+        js += b" " * (-len(js) % 4)
+        with open(path, "wb") as fh:
+            fh.write(struct.pack("<4sII", b"glTF", 2, 12 + 8 + len(js) + 8 + len(blob))
+                     + struct.pack("<I4s", len(js), b"JSON") + js + struct.pack("<I4s", len(blob), b"BIN\0")
+                     + blob)
+    elif container == "data-uri":
+        doc["buffers"] = [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
+                           + base64.b64encode(blob).decode()}]
+        with open(path, "w") as fh:
+            json.dump(doc, fh)
+    else:
+        bin_name = os.path.splitext(os.path.basename(path))[0] + ".bin"
+        doc["buffers"] = [{"byteLength": len(blob), "uri": bin_name}]
+        with open(os.path.join(os.path.dirname(path), bin_name), "wb") as fh:
+            fh.write(blob)
+        with open(path, "w") as fh:
+            json.dump(doc, fh)
+    return path
+
+
+def _tangent_quad():
+    """Six vertices with distinct per-vertex tangents: a quad split in two triangles, vertex 4 a
+    duplicate of vertex 0's position (with other tangents: a weld would lose them), vertex 5 used
+    by no face; the indices do not visit the vertices in order."""
+    pos = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 0], [2, 2, 2]], np.float64)
+    nrm = np.tile([0.0, 0.0, 1.0], (6, 1))
+    angles = np.radians([0, 30, 60, 90, 135, 200])
+    tan = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(6), [1, -1, 1, -1, -1, 1]])
+    idx = [2, 3, 4, 1, 2, 0]
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 0], [0.5, 0.5]], np.float64)
+    return pos, nrm, tan, idx, uv
+
+
+@pytest.mark.parametrize("interleaved", [False, True], ids=["packed", "interleaved"])
+@pytest.mark.parametrize("container", ["gltf", "data-uri", "glb"])
+def test_gltf_tangents_are_loaded_exactly_in_vertex_order(tmp_path, container, interleaved):
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    ext = ".glb" if container == "glb" else ".gltf"
+    path = write_tangent_gltf(tmp_path / f"t{ext}", pos, nrm, tan, idx, uv, container=container,
+                              interleaved=interleaved)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SceneLoadWarning)
+        mesh = load_scene(path).meshes[0][0]
+    # trimesh (process=False, maintain_order=True) kept the file's vertices and their order ...
+    np.testing.assert_array_equal(mesh.vertices, pos)
+    np.testing.assert_array_equal(mesh.faces.reshape(-1), idx)
+    np.testing.assert_array_equal(mesh.uvs, np.column_stack([uv[:, 0], 1 - uv[:, 1]]))  # V flipped
+    # ... so the file's tangents line up with them, exactly
+    assert mesh.tangents.dtype == np.float32 and mesh.tangents.shape == (6, 4)
+    np.testing.assert_array_equal(mesh.tangents, tan.astype(np.float32))
+    assert not mesh.tangents.flags.writeable
+
+
+def test_gltf_tangents_per_primitive(tmp_path):
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    tri = np.array([[0, 0, 1], [1, 0, 1], [0, 1, 1]], np.float64)
+    tri_tan = [[0, 1, 0, -1], [0, 0.6, 0.8, 1], [0.8, 0.6, 0, -1]]
+    path = write_tangent_gltf(tmp_path / "two.gltf", pos, nrm, tan, idx, uv,
+                              extra_primitives=[(tri, np.tile([0, 0, 1.0], (3, 1)), tri_tan, [0, 1, 2]),
+                                                (tri, np.tile([0, 0, 1.0], (3, 1)), None, [0, 1, 2])])
+    scene = load_scene(path)
+    meshes = [m for m, _ in scene.meshes]
+    assert len(meshes) == 3
+    by_count = {len(m.vertices): m for m in meshes}
+    np.testing.assert_array_equal(by_count[6].tangents, tan.astype(np.float32))
+    with_tangents = [m for m in meshes if len(m.vertices) == 3 and m.tangents is not None]
+    assert len(with_tangents) == 1
+    np.testing.assert_array_equal(with_tangents[0].tangents, np.asarray(tri_tan, np.float32))
+
+
+@pytest.mark.parametrize("kind, scale", [(5122, 32767), (5120, 127)], ids=["short", "byte"])
+def test_gltf_quantized_tangents_are_normalized(tmp_path, kind, scale):
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    path = write_tangent_gltf(tmp_path / "q.glb", pos, nrm, tan, idx, uv, container="glb",
+                              interleaved=True, tangent_type=kind)
+    mesh = load_scene(path).meshes[0][0]
+    expected = np.maximum(np.round(tan * scale) / scale, -1.0)
+    np.testing.assert_allclose(mesh.tangents, expected, atol=1e-7)
+    np.testing.assert_array_equal(mesh.tangents[:, 3], tan[:, 3])
+
+
+def test_gltf_tangent_w_is_snapped_to_its_sign(tmp_path):
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    tan[:, 3] = [0.999, -0.5, 1, -1, 0, 2]
+    mesh = load_scene(write_tangent_gltf(tmp_path / "w.gltf", pos, nrm, tan, idx, uv)).meshes[0][0]
+    np.testing.assert_array_equal(mesh.tangents[:, 3], [1, -1, 1, -1, 1, 1])
+    np.testing.assert_array_equal(mesh.tangents[:, :3], tan[:, :3].astype(np.float32))
+
+
+def test_gltf_without_tangents_has_none(tmp_path):
+    pos, nrm, _, idx, uv = _tangent_quad()
+    mesh = load_scene(write_tangent_gltf(tmp_path / "n.gltf", pos, nrm, None, idx, uv)).meshes[0][0]
+    assert mesh.tangents is None
+
+
+def test_gltf_tangents_without_normals_are_ignored_with_a_warning(tmp_path):
+    pos, _, tan, idx, uv = _tangent_quad()
+    path = write_tangent_gltf(tmp_path / "nn.gltf", pos, None, tan, idx, uv)
+    with pytest.warns(SceneLoadWarning, match="TANGENT ignored.*no NORMAL"):
+        mesh = load_scene(path).meshes[0][0]
+    assert mesh.tangents is None
+
+
+@pytest.mark.parametrize("accessor, fragment", [
+    ({"count": 5}, "5 tangents for 6 vertices"),
+    ({"type": "VEC3", "count": 8}, "not a 4-component type"),
+    ({"componentType": 5125}, "componentType 5125"),
+    ({"normalized": False}, "not normalized"),
+    ({"sparse": {"count": 1}}, "sparse"),
+])
+def test_gltf_unusable_tangent_accessor_warns_and_loads_the_mesh(tmp_path, accessor, fragment):
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    kind = 5122 if "normalized" in accessor else 5126
+    path = write_tangent_gltf(tmp_path / "bad.gltf", pos, nrm, tan, idx, uv, tangent_type=kind,
+                              tangent_accessor=accessor)
+    with pytest.warns(SceneLoadWarning) as record:
+        scene = load_scene(path)
+    messages = [str(w.message) for w in record if issubclass(w.category, SceneLoadWarning)]
+    assert any(fragment in m and "TANGENT ignored" in m and path in m for m in messages), messages
+    assert all("\n" not in m for m in messages)
+    mesh = scene.meshes[0][0]
+    assert mesh.tangents is None
+    np.testing.assert_array_equal(mesh.vertices, pos)
+
+
+def test_gltf_non_finite_tangents_are_ignored_with_a_warning(tmp_path):
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    tan[2, 0] = np.nan
+    with pytest.warns(SceneLoadWarning, match="NaN or Inf"):
+        mesh = load_scene(write_tangent_gltf(tmp_path / "nan.gltf", pos, nrm, tan, idx, uv)).meshes[0][0]
+    assert mesh.tangents is None
+
+
+def test_gltf_tangents_are_dropped_when_the_vertices_do_not_match_the_file(tmp_path):
+    """The guard behind the alignment: a mesh whose vertices are not the file's POSITION values in
+    order (as if trimesh had merged or reordered them) gets no tangents, with a warning."""
+    from renderer import loading
+
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    path = write_tangent_gltf(tmp_path / "order.gltf", pos, nrm, tan, idx, uv)
+    with open(path) as fh:
+        header = json.load(fh)
+    with open(path, "rb") as fh:
+        data = fh.read()
+    buffers = loading._GltfBuffers(header, data, False, str(tmp_path))
+    primitive = header["meshes"][0]["primitives"][0]
+    same = rd.Mesh(pos, np.reshape(idx, (-1, 3)), normals=nrm, name="quad")
+    np.testing.assert_array_equal(loading._gltf_tangents(path, same, primitive, buffers),
+                                  tan.astype(np.float32))
+    perm = np.array([1, 0, 2, 3, 4, 5])
+    inv = np.argsort(perm)
+    reordered = rd.Mesh(pos[perm], inv[np.reshape(idx, (-1, 3))], normals=nrm[perm], name="quad")
+    with pytest.warns(SceneLoadWarning, match="not the file's POSITION values in file order"):
+        assert loading._gltf_tangents(path, reordered, primitive, buffers) is None
+    welded = rd.Mesh(pos[:4], np.where(np.reshape(idx, (-1, 3)) == 4, 0, np.reshape(idx, (-1, 3))),
+                     normals=nrm[:4], name="quad")
+    with pytest.warns(SceneLoadWarning, match="not the file's POSITION values"):
+        assert loading._gltf_tangents(path, welded, primitive, buffers) is None
+
+
+def test_gltf_missing_tangent_buffer_file_warns(tmp_path):
+    """A TANGENT accessor in a second buffer whose file is missing after trimesh loaded: warned."""
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    path = write_tangent_gltf(tmp_path / "buf.gltf", pos, nrm, tan, idx, uv)
+    with open(path) as fh:
+        doc = json.load(fh)
+    doc["buffers"].append({"byteLength": 96, "uri": "gone.bin"})
+    views = doc["bufferViews"]
+    views.append({"buffer": 1, "byteOffset": 0, "byteLength": 96})
+    doc["accessors"][doc["meshes"][0]["primitives"][0]["attributes"]["TANGENT"]]["bufferView"] = len(views) - 1
+    from renderer import loading
+
+    with open(path, "w") as fh:
+        json.dump(doc, fh)
+    buffers = loading._GltfBuffers(doc, b"", False, str(tmp_path))
+    mesh = rd.Mesh(pos, np.reshape(idx, (-1, 3)), normals=nrm, name="quad")
+    with pytest.warns(SceneLoadWarning, match="TANGENT ignored.*gone.bin"):
+        assert loading._gltf_tangents(path, mesh, doc["meshes"][0]["primitives"][0], buffers) is None
+
+
+def test_gltf_tangents_of_a_mesh_used_by_two_nodes(tmp_path):
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    path = write_tangent_gltf(tmp_path / "inst.glb", pos, nrm, tan, idx, uv, container="glb")
+    with open(path, "rb") as fh:
+        data = fh.read()
+    # rewrite the JSON chunk with two nodes using mesh 0
+    js_len = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + js_len])
+    doc["nodes"] = [{"mesh": 0}, {"mesh": 0, "translation": [3, 0, 0]}]
+    doc["scenes"] = [{"nodes": [0, 1]}]
+    js = json.dumps(doc).encode()
+    js += b" " * (-len(js) % 4)
+    rest = data[20 + js_len:]
+    with open(path, "wb") as fh:
+        fh.write(struct.pack("<4sII", b"glTF", 2, 20 + len(js) + len(rest)) + struct.pack("<I4s", len(js), b"JSON")
+                 + js + rest)
+    scene = load_scene(path)
+    assert len(scene.meshes) == 2 and scene.meshes[0][0] is scene.meshes[1][0]
+    np.testing.assert_array_equal(scene.meshes[0][0].tangents, tan.astype(np.float32))
+
+
+@pytest.mark.parametrize("accessor, fragment", [
+    ({"count": 7}, "runs past the end of bufferView"),
+    ({"byteOffset": 8}, "runs past the end of bufferView"),
+    ({"bufferView": 99}, "no bufferView"),
+])
+def test_gltf_accessor_reader_checks_bounds(tmp_path, accessor, fragment):
+    """trimesh itself rejects such files (a SceneLoadError); our reader says what is wrong too."""
+    from renderer import loading
+
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    path = write_tangent_gltf(tmp_path / "b.gltf", pos, nrm, tan, idx, uv, tangent_accessor=accessor)
+    with open(path) as fh:
+        doc = json.load(fh)
+    index = doc["meshes"][0]["primitives"][0]["attributes"]["TANGENT"]
+    buffers = loading._GltfBuffers(doc, b"", False, str(tmp_path))
+    with pytest.raises(ValueError, match=fragment):
+        buffers.accessor(index, 4, normalize=True)
+    if "bufferView" not in accessor:
+        with pytest.raises(SceneLoadError):
+            load_scene(path)
+
+
+def test_gltf_accessor_reader_strides_and_offsets(tmp_path):
+    """An interleaved view with padding: every attribute read back through its byteOffset and
+    byteStride, whatever the alignment."""
+    from renderer import loading
+
+    pos, nrm, tan, idx, uv = _tangent_quad()
+    path = write_tangent_gltf(tmp_path / "s.gltf", pos, nrm, tan, idx, uv, interleaved=True)
+    with open(path) as fh:
+        doc = json.load(fh)
+    attrs = doc["meshes"][0]["primitives"][0]["attributes"]
+    assert doc["bufferViews"][doc["accessors"][attrs["TANGENT"]]["bufferView"]]["byteStride"] > 48
+    buffers = loading._GltfBuffers(doc, b"", False, str(tmp_path))
+    np.testing.assert_array_equal(buffers.accessor(attrs["POSITION"], 3, normalize=False), pos)
+    np.testing.assert_array_equal(buffers.accessor(attrs["NORMAL"], 3, normalize=False), nrm)
+    np.testing.assert_array_equal(buffers.accessor(attrs["TEXCOORD_0"], 2, normalize=False), uv)
+    np.testing.assert_array_equal(buffers.accessor(attrs["TANGENT"], 4, normalize=True),
+                                  tan.astype(np.float32))
