@@ -24,7 +24,9 @@ OBJ / MTL materials (Blinn-Phong, mapped one to one)
     texture file that exists but cannot be used (corrupt, empty, not an image, over 16384 texels on
     a side or more than 1 GiB decoded) is a `SceneLoadError` naming the texture file. Several
     ``mtllib`` libraries are all read; texture paths are looked up beside the MTL file, then beside
-    the OBJ file. Texture options (``-s``, ``-o``, ``-bm`` ...) are ignored.
+    the OBJ file. ``map_Bump`` / ``bump`` -> bump_texture (its ``-bm`` -> bump_scale), ``norm`` /
+    ``map_Kn`` -> normal_texture, ``disp`` -> displacement_texture, all read as linear data;
+    other texture options (``-s``, ``-o`` ...) are ignored.
 
 glTF PBR materials -> Blinn-Phong (a documented approximation, not a PBR renderer)
     base = baseColorFactor RGB (linear floats, default 1); m = metallicFactor (default 1);
@@ -50,8 +52,9 @@ glTF PBR materials -> Blinn-Phong (a documented approximation, not a PBR rendere
     is used; an image that exists but cannot be used (corrupt, not an image, too large) is a
     `SceneLoadError` naming the image file (or the scene file and image index when embedded);
     an image in a format trimesh does not read (image/ktx2 ...) is skipped with a warning.
+    normalTexture -> normal_texture (linear data, with its sampler) and its scale -> normal_scale.
     Ignored: alpha (baseColorFactor[3], alphaMode), emissive factor and texture,
-    metallicRoughnessTexture, normal and occlusion textures, texCoord sets other than 0,
+    metallicRoughnessTexture, occlusion texture, texCoord sets other than 0,
     KHR_texture_transform.
 
 glTF tangents
@@ -269,29 +272,32 @@ class _Converter:
 
     # textures -------------------------------------------------------------------------------
 
-    def texture_from_path(self, file_path: str, wrap="repeat", filter: str | None = None) -> Texture:
+    def texture_from_path(self, file_path: str, wrap="repeat", filter: str | None = None,
+                          colorspace: str = "srgb") -> Texture:
         """The texture of an image file, shared by every material that uses it with the same
-        wrap modes and filter. Raises ValueError or OSError for a file that cannot be used."""
+        wrap modes, filter and colour space. Raises ValueError or OSError for a file that cannot
+        be used."""
         wrap = _wrap_key(wrap)
-        key = (os.path.abspath(file_path), wrap, filter)
+        key = (os.path.abspath(file_path), wrap, filter, colorspace)
         tex = self._textures.get(key)
         if tex is None:
             if os.path.isfile(file_path) and os.path.getsize(file_path) == 0:
                 raise ValueError(f"{file_path}: empty file (0 bytes)")
-            tex = Texture(file_path, colorspace="srgb", wrap=wrap, filter=filter)
+            tex = Texture(file_path, colorspace=colorspace, wrap=wrap, filter=filter)
             self._textures[key] = tex
         return tex
 
-    def texture_from_image(self, image, wrap="repeat", filter: str | None = None) -> Texture:
+    def texture_from_image(self, image, wrap="repeat", filter: str | None = None,
+                           colorspace: str = "srgb") -> Texture:
         """The texture of a decoded (PIL) image, e.g. one embedded in a GLB."""
         wrap = _wrap_key(wrap)
-        key = (id(image), wrap, filter)
+        key = (id(image), wrap, filter, colorspace)
         tex = self._textures.get(key)
         if tex is None:
             _check_pil_size(image)
             if getattr(image, "mode", "").startswith("I;16"):
                 image = np.asarray(image).astype(np.uint16)
-            tex = Texture(image, colorspace="srgb", wrap=wrap, filter=filter)
+            tex = Texture(image, colorspace=colorspace, wrap=wrap, filter=filter)
             self._textures[key] = tex
             self._keep.append(image)  # keeps id(image) unique while this converter lives
         return tex
@@ -654,9 +660,13 @@ class _MtlDef:
         self.lineno = lineno
         self.values: dict = {}  # Material keyword -> value, only the keys the file gives
         self.map_kd: str | None = None
+        self.maps: dict = {}  # "bump" | "normal" | "displacement" -> the reference as written
 
 
 _MTL_COLOURS = {"ka": "ambient", "kd": "diffuse", "ks": "specular"}
+# Data maps (linear): trimesh leaves these in material.kwargs, so they are read here.
+_MTL_MAPS = {"map_bump": "bump", "bump": "bump", "norm": "normal", "map_kn": "normal",
+             "disp": "displacement"}
 
 
 def _scan_mtl(mtl_path: str, text: str) -> dict:
@@ -676,6 +686,16 @@ def _scan_mtl(mtl_path: str, text: str) -> dict:
             continue
         elif key == "map_kd":
             current.map_kd = line.split(None, 1)[1].strip()
+        elif key in _MTL_MAPS:
+            ref = line.split(None, 1)[1].strip()
+            current.maps[_MTL_MAPS[key]] = ref
+            tokens = ref.split()
+            if _MTL_MAPS[key] == "bump" and "-bm" in tokens[:-1]:
+                try:
+                    current.values["bump_scale"] = float(tokens[tokens.index("-bm") + 1])
+                except (ValueError, IndexError):
+                    raise SceneLoadError(f"{mtl_path}: line {lineno}: material {current.name!r}: "
+                                         f"-bm needs a number, got {ref!r}") from None
         elif key in _MTL_COLOURS:
             if parts[1].lower() in ("spectral", "xyz"):
                 _warn(f"{mtl_path}: line {lineno}: material {current.name!r}: {parts[0]} "
@@ -788,9 +808,11 @@ def _load_obj(path: str, data: bytes, default_material: Material | None) -> Scen
             return converter.default_material()
         name = d.name
         values = dict(d.values)
-        tex = _obj_texture(converter, d, folder) if d.map_kd else None
+        tex = _obj_texture(converter, d, d.map_kd, folder) if d.map_kd else None
         if d.map_kd:
             values.setdefault("diffuse", (1.0, 1.0, 1.0))
+        for kind, ref in d.maps.items():
+            values[f"{kind}_texture"] = _obj_texture(converter, d, ref, folder, kind, "linear")
         try:
             return Material(**{**DEFAULT_MATERIAL, **values}, diffuse_texture=tex, name=name)
         except ValueError as exc:
@@ -805,10 +827,11 @@ def _load_obj(path: str, data: bytes, default_material: Material | None) -> Scen
     return scene
 
 
-def _obj_texture(converter: _Converter, d: _MtlDef, obj_folder: str) -> Texture | None:
-    """The map_Kd texture of material `d`, or None with a warning naming the MTL and the material
-    when the file is not found; SceneLoadError naming the file when it cannot be used."""
-    ref = d.map_kd
+def _obj_texture(converter: _Converter, d: _MtlDef, ref: str, obj_folder: str,
+                 kind: str = "diffuse", colorspace: str = "srgb") -> Texture | None:
+    """The texture `ref` (as written after map_Kd, bump, norm or disp) of material `d`, or None
+    with a warning naming the MTL and the material when the file is not found; SceneLoadError
+    naming the file when it cannot be used. Data maps (bump, normal, displacement) are linear."""
     tokens = ref.split()
     candidates = [ref]
     if tokens and tokens[-1] != ref:
@@ -820,11 +843,14 @@ def _obj_texture(converter: _Converter, d: _MtlDef, obj_folder: str) -> Texture 
             file_path = os.path.join(folder, cand)
             if os.path.isfile(file_path):
                 try:
-                    return converter.texture_from_path(file_path)
+                    return converter.texture_from_path(file_path, colorspace=colorspace)
                 except (ValueError, OSError) as exc:
                     raise SceneLoadError(f"{d.mtl_path}: material {d.name!r}: texture {file_path}: "
                                          f"{_texture_reason(exc, file_path)}") from None
-    _warn(f"{d.mtl_path}: material {d.name!r}: texture {ref!r} not found; using the flat diffuse colour")
+    if kind == "diffuse":
+        _warn(f"{d.mtl_path}: material {d.name!r}: texture {ref!r} not found; using the flat diffuse colour")
+    else:
+        _warn(f"{d.mtl_path}: material {d.name!r}: {kind} map {ref!r} not found; rendering without it")
     return None
 
 
@@ -1301,12 +1327,15 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
             warned.add(message)
             _warn(message)
 
-    def texture_info(mat_json, name):
-        """(image index, (wrap_s, wrap_t), filter) of a material's baseColorTexture; image index
-        None when it has none."""
+    def texture_info(mat_json, name, slot="baseColorTexture"):
+        """(image index, (wrap_s, wrap_t), filter) of a material's baseColorTexture (or its
+        normalTexture); image index None when it has none."""
         default = (None, ("repeat", "repeat"), None)
-        pbr = mat_json.get("pbrMetallicRoughness")
-        info = pbr.get("baseColorTexture") if isinstance(pbr, dict) else None
+        if slot == "baseColorTexture":
+            pbr = mat_json.get("pbrMetallicRoughness")
+            info = pbr.get("baseColorTexture") if isinstance(pbr, dict) else None
+        else:
+            info = mat_json.get(slot)
         if info is None:
             return default
         tex_index = info.get("index") if isinstance(info, dict) else None
@@ -1394,9 +1423,42 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
             base = np.asarray(base, dtype=np.float64).reshape(-1)
             if base.size < 3:
                 raise ValueError("baseColorFactor must hold 4 numbers")
-            return pbr_to_blinn_phong(base[:3], metallic, roughness, tex, name)
+            material = pbr_to_blinn_phong(base[:3], metallic, roughness, tex, name)
         except (ValueError, TypeError) as exc:
             raise SceneLoadError(f"{path}: material {name!r}: {_one_line(exc)}") from None
+        if mat_json is not None and isinstance(mat_json.get("normalTexture"), dict):
+            normal_map(material, mat_json["normalTexture"], tmat)
+        return material
+
+    def normal_map(material, info, tmat):
+        """glTF normalTexture (linear data) with its scale onto `material`."""
+        name = material.name
+        scale = info.get("scale", 1.0)
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not np.isfinite(scale):
+            warn_once(f"{path}: material {name!r}: normalTexture scale {scale!r} is not a number; using 1")
+            scale = 1.0
+        image_index, wrap, filt = texture_info({"normalTexture": info}, name, "normalTexture")
+        if image_index is None:
+            return
+        img_json = images[image_index] if isinstance(images[image_index], dict) else {}
+        uri = img_json.get("uri")
+        if image_index in missing_images:
+            _warn(f"{path}: material {name!r}: normal map {uri!r} not found; rendering without it")
+            return
+        try:
+            if external(uri):
+                file_path = os.path.join(folder, unquote(uri))
+                tex = converter.texture_from_path(file_path, wrap, filt, colorspace="linear")
+            elif getattr(tmat, "normalTexture", None) is not None:
+                tex = converter.texture_from_image(tmat.normalTexture, wrap, filt, colorspace="linear")
+            else:
+                _warn(f"{path}: material {name!r}: normal map image {image_index} could not be "
+                      "decoded; rendering without it")
+                return
+        except (ValueError, OSError, AttributeError) as exc:
+            raise SceneLoadError(f"{path}: material {name!r}: normal map: {_one_line(exc)}") from None
+        material.normal_texture = tex
+        material.normal_scale = float(scale)
 
     converter = _Converter(path, default_material, gltf_material)
     scene = converter.build(tscene, tscene.graph.nodes_geometry)

@@ -1218,3 +1218,46 @@ def test_gltf_accessor_reader_strides_and_offsets(tmp_path):
     np.testing.assert_array_equal(buffers.accessor(attrs["TEXCOORD_0"], 2, normalize=False), uv)
     np.testing.assert_array_equal(buffers.accessor(attrs["TANGENT"], 4, normalize=True),
                                   tan.astype(np.float32))
+
+
+# ------------------------------------------------------------------------------------------------
+# surface detail maps
+
+
+def test_obj_bump_and_normal_maps_are_linear_with_the_bump_scale(tmp_path):
+    import imageio.v3 as iio
+
+    codes = np.full((4, 4, 3), 128, np.uint8)
+    for name in ("h.png", "n.png", "d.png", "kd.png"):
+        iio.imwrite(tmp_path / name, codes)
+    write_text(tmp_path / "m.mtl", "newmtl detailed\nmap_Kd kd.png\nmap_Bump -bm 0.25 h.png\n"
+                                   "norm n.png\ndisp d.png\n")
+    write_text(tmp_path / "m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\n"
+                                   "vt 0 1\nusemtl detailed\nf 1/1 2/2 3/3\n")
+    mat = load_scene(str(tmp_path / "m.obj")).meshes[0][0].material
+    assert mat.bump_scale == 0.25
+    for tex in (mat.bump_texture, mat.normal_texture, mat.displacement_texture):
+        assert tex is not None and tex.colorspace == "linear"
+        np.testing.assert_allclose(tex.texels, 128 / 255, atol=1e-7)
+    assert mat.diffuse_texture.colorspace == "srgb"
+
+
+def test_obj_missing_bump_map_warns_and_renders_without_it(tmp_path):
+    write_text(tmp_path / "m.mtl", "newmtl b\nbump gone.png\n")
+    write_text(tmp_path / "m.obj", "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl b\nf 1 2 3\n")
+    with pytest.warns(SceneLoadWarning, match=r"bump map 'gone\.png' not found"):
+        mat = load_scene(str(tmp_path / "m.obj")).meshes[0][0].material
+    assert mat.bump_texture is None
+
+
+def test_gltf_normal_texture_and_scale(tmp_path):
+    import imageio.v3 as iio
+
+    iio.imwrite(tmp_path / "n.png", np.full((2, 2, 3), (128, 128, 255), np.uint8))
+    extra = {"textures": [{"source": 0}], "images": [{"uri": "n.png"}]}
+    mats = [{"name": "bumpy", "pbrMetallicRoughness": {"metallicFactor": 0},
+             "normalTexture": {"index": 0, "scale": 0.5}}]
+    path = write_gltf(tmp_path / "n.gltf", materials=mats, extra=extra)
+    mat = load_scene(path).meshes[0][0].material
+    assert mat.normal_scale == 0.5 and mat.normal_texture.colorspace == "linear"
+    np.testing.assert_allclose(mat.normal_texture.texels[0, 0], [128 / 255, 128 / 255, 1.0], atol=1e-7)
