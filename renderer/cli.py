@@ -185,7 +185,7 @@ def _aovs(text):
 VALUE_OPTIONS = ("-o", "--output", "--size", "--shading", "--eye", "--target", "--up", "--yfov",
                  "--znear", "--zfar", "--view", "--camera", "--light", "--ambient", "--background",
                  "--visibility", "--cull", "--filter", "--anisotropy", "--aov", "--threads",
-                 "--ssaa", "--tile-size")
+                 "--ssaa", "--tile-size", "--bump-map", "--bump-scale", "--normal-map", "--normal-scale")
 
 
 def _glue_negative_values(argv: list) -> list:
@@ -233,6 +233,11 @@ def build_parser() -> argparse.ArgumentParser:
                             "with intensity R,G,B; repeatable; replaces the file's lights")
     light.add_argument("--ambient", type=_color, metavar="R,G,B", help="ambient intensity Ia (default: the scene's, else 1)")
     light.add_argument("--background", type=_color, metavar="R,G,B", help="background colour, linear (default 0,0,0)")
+    d = r.add_argument_group("surface detail (applied to every mesh's material; maps need UVs)")
+    d.add_argument("--bump-map", metavar="FILE", help="height map (linear, first channel) for bump mapping")
+    d.add_argument("--bump-scale", type=_float, metavar="S", help="bump mapping's c1 = c2 (default: the file's, else 1)")
+    d.add_argument("--normal-map", metavar="FILE", help="tangent-space normal map (linear, OpenGL convention: +Y up)")
+    d.add_argument("--normal-scale", type=_float, metavar="S", help="scale of the normal map's x and y (default: the file's, else 1)")
     q = r.add_argument_group("quality and output")
     q.add_argument("--visibility", choices=VISIBILITIES, default="zbuffer", help="z-buffer or painter's algorithm")
     q.add_argument("--cull", choices=CULLS, default="none", help="back-face culling (default none)")
@@ -411,6 +416,28 @@ def _print_stats(stats: dict, extra: dict) -> None:
             print(f"{PROG}: stats: {key:<14} {value:>10}", file=sys.stderr)
 
 
+def _apply_maps(args, scene) -> None:
+    """--bump-map / --normal-map attach maps to every material (data maps: linear); the scales
+    override the file's. Materials are shared between meshes, so each is changed once."""
+    from .texture import Texture
+
+    maps = {}
+    for option, field in (("bump_map", "bump_texture"), ("normal_map", "normal_texture")):
+        path = getattr(args, option)
+        if path is not None:
+            if not os.path.isfile(path):
+                raise ValueError(f"--{option.replace('_', '-')}: file not found: {path}")
+            maps[field] = Texture(path, colorspace="linear")
+    materials = {id(mesh.material): mesh.material for mesh, _ in scene.meshes}
+    for material in materials.values():
+        for field, tex in maps.items():
+            setattr(material, field, tex)
+        if args.bump_scale is not None:
+            material.bump_scale = args.bump_scale
+        if args.normal_scale is not None:
+            material.normal_scale = args.normal_scale
+
+
 def _cmd_render(args) -> int:
     import numpy as np
 
@@ -422,6 +449,7 @@ def _cmd_render(args) -> int:
     t_load = time.perf_counter() - t0
     camera = _camera(args, scene, width, height)
     _apply_lighting(args, scene, camera)
+    _apply_maps(args, scene)
 
     from .render import render
 

@@ -125,6 +125,33 @@ def test_filter_options_match_the_library(tmp_path, capsys, texture_filter, anis
     np.testing.assert_array_equal(iio.imread(out), expected)
 
 
+@pytest.mark.parametrize("option, field", [("--bump-map", "bump_texture"),
+                                           ("--normal-map", "normal_texture")])
+def test_map_options_match_the_library(tmp_path, capsys, option, field):
+    rng = np.random.default_rng(4)
+    iio.imwrite(tmp_path / "map.png", rng.integers(0, 256, (16, 16, 3), dtype=np.uint8))
+    out = tmp_path / "spot.png"
+    scale = "--bump-scale" if field == "bump_texture" else "--normal-scale"
+    argv = ["render", SPOT, "-o", out, "--size", SIZE, "--linear", option, tmp_path / "map.png",
+            scale, "-0.5"]
+    code, _, err = run(argv, capsys)
+    assert code == 0, err
+    args = cli.build_parser().parse_args(cli._glue_negative_values([str(a) for a in argv]))
+    scene = rd.Scene.load(SPOT)
+    camera = cli._camera(args, scene, 64, 48)
+    cli._apply_lighting(args, scene, camera)
+    for mesh, _ in scene.meshes:
+        setattr(mesh.material, field, rd.Texture(tmp_path / "map.png", colorspace="linear"))
+        setattr(mesh.material, field.replace("texture", "scale"), -0.5)
+    frame = rd.render(scene, camera, 64, 48)
+    expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
+    np.testing.assert_array_equal(iio.imread(out), expected)
+    plain_scene = rd.Scene.load(SPOT)
+    cli._apply_lighting(args, plain_scene, camera)
+    plain = rd.render(plain_scene, camera, 64, 48)
+    assert np.abs(plain.color - frame.color).max() > 0.01  # the map made a difference
+
+
 def test_linear_output(tmp_path, capsys):
     a, b = tmp_path / "srgb.png", tmp_path / "lin.png"
     base = ["render", BOX_GLB, "--size", SIZE, "--view", "30,20"]
@@ -306,6 +333,8 @@ BAD_ARGS = {
     "bad_aov": (["render", SPOT, "-o", "{out}", "--aov", "depth,albedo"], "--aov"),
     "bad_ssaa": (["render", SPOT, "-o", "{out}", "--ssaa", "0"], "--ssaa"),
     "bad_filter": (["render", SPOT, "-o", "{out}", "--filter", "cubic"], "--filter"),
+    "missing_bump_map": (["render", SPOT, "-o", "{out}", "--bump-map", "{d}/nothing.png"], "--bump-map"),
+    "bad_bump_scale": (["render", SPOT, "-o", "{out}", "--bump-scale", "lots"], "--bump-scale"),
     "bad_anisotropy": (["render", SPOT, "-o", "{out}", "--anisotropy", "0"], "--anisotropy"),
     "anisotropy_too_large": (["render", SPOT, "-o", "{out}", "--anisotropy", "1000"], "anisotropy"),
     "bad_threads": (["render", SPOT, "-o", "{out}", "--threads", "two"], "--threads"),
