@@ -95,7 +95,8 @@ F_PX, F_PY, F_PZ, F_NX, F_NY, F_NZ, F_SHIN = 0, 1, 2, 3, 4, 5, 6
 F_KR, F_KG, F_KB = 7, 8, 9
 F_DR, F_DG, F_DB, F_SR, F_SG, F_SB = 10, 11, 12, 13, 14, 15
 F_VX, F_VY, F_VZ, F_COS, F_ATT, F_POW, F_TMP = 16, 17, 18, 19, 20, 21, 22
-N_FIELDS = 23
+F_ER, F_EG, F_EB = 23, 24, 25  # the environment's reflection, already weighted
+N_FIELDS = 26
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")

@@ -19,8 +19,9 @@ import numba as nb
 import numpy as np
 
 from .setup import HALF, SUBPIXEL
-from .shade import (F_DB, F_DG, F_DR, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ,
-                    F_SB, F_SG, F_SHIN, F_SR, N_FIELDS, light_sums_span)
+from .environment_sample import ENV_FILTER_TRILINEAR, sample_environment
+from .shade import (F_DB, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ,
+                    F_PX, F_PY, F_PZ, F_SB, F_SG, F_SHIN, F_SR, N_FIELDS, light_sums_span)
 from .surface_detail import MAP_BUMP, MAP_NORMAL, perturb_normal
 from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, sample_texture
 from .work_queue import next_unit
@@ -128,7 +129,8 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
 def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, tile_size, tiles_x,
                  n_workers, depth_test, shading, faces, rel_pos, normals, uvs, face_normals,
                  face_material, materials, material_texture, texels, levels, tex_info, tex_lod,
-                 max_aniso, tangents, map_tex, map_scale, light_vec, light_rgb, light_kind, ambient, background, vertex_light,
+                 max_aniso, tangents, map_tex, map_scale, env_texels, env_levels, env_info,
+                 env_params, env_mode, env_camera, light_vec, light_rgb, light_kind, ambient, background, vertex_light,
                  face_light, color, depth, normal_out, triangle_id, wants_pyramid):
     """Rasterise, shade and write every tile.
 
@@ -140,7 +142,10 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     kernels.texture_sample, max_aniso float64 (anisotropic and EWA filters); tangents (n, 4)
     float32 (xyz, handedness; zeros where no map needs them), map_tex (q, 2) int32 normal and
     bump map texture of each material (-1: none), map_scale (q, 2) float32 their scales
-    (kernels.surface_detail);
+    (kernels.surface_detail); the environment packed as kernels/environment_sample.py says,
+    env_mode 0 (none), 1 (background) or 2 (background and reflections), env_camera (3, 3)
+    float64 rows: the camera's right and up axes scaled by the half extents of the image plane
+    at distance 1, and its forward axis (world space), giving each pixel's view direction;
     lights as in kernels.shade; ambient, background (3,) float32; vertex_light (n, 6) and
     face_light (m, 6) float32 light sums for Gouraud and flat (unused otherwise).
     Outputs: color (H, W, 3) float32, depth (H, W) float32, normal_out (H, W, 3) float32,
@@ -189,10 +194,20 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                                     (y - y0) * stride - ox, planes, sub_src, shading, faces,
                                     rel_pos, normals, uvs, face_normals, face_material, materials,
                                     material_texture, (texels, levels, tex_info, tex_lod,
-                                    max_aniso, tangents, map_tex, map_scale), background, vertex_light, face_light, color, depth,
+                                    max_aniso, tangents, map_tex, map_scale, env_texels,
+                                    env_levels, env_info, env_params, env_mode, env_camera, width,
+                                    height), background, vertex_light, face_light, color, depth,
                                     normal_out, triangle_id, F, xs, mats, wants_pyramid[worker])
                     if shading == SHADE_PHONG:
                         light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
+                    if env_mode == 2:
+                        for i in range(n):  # the environment's reflection on top
+                            x = xs[i]
+                            mat = mats[i]
+                            color[y, x, 0] = materials[mat, 0] * ambient[0] + F[F_KR, i] * F[F_DR, i] + materials[mat, 6] * F[F_SR, i] + F[F_ER, i]
+                            color[y, x, 1] = materials[mat, 1] * ambient[1] + F[F_KG, i] * F[F_DG, i] + materials[mat, 7] * F[F_SG, i] + F[F_EG, i]
+                            color[y, x, 2] = materials[mat, 2] * ambient[2] + F[F_KB, i] * F[F_DB, i] + materials[mat, 8] * F[F_SB, i] + F[F_EB, i]
+                        continue
                     for i in range(n):
                         x = xs[i]
                         mat = mats[i]
@@ -211,7 +226,8 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
     next unit. Returns how many were gathered. `texturing` is the tuple (texels, levels,
     tex_info, tex_lod, max_aniso): Numba inlines a function of at most about thirty arguments,
     and inlining this one into the tile loop is worth about 15 % of a frame."""
-    texels, levels, tex_info, tex_lod, max_aniso, tangents, map_tex, map_scale = texturing
+    (texels, levels, tex_info, tex_lod, max_aniso, tangents, map_tex, map_scale, env_texels,
+     env_levels, env_info, env_params, env_mode, env_camera, width, height) = texturing
     py = y + 0.5
     n = 0
     x = x_begin
@@ -222,10 +238,15 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
             run_end = x + 1
             while run_end < x_end and sid[sid_base + run_end] < 0:
                 run_end += 1
+            if env_mode > 0:
+                _environment_row(y, x, run_end, width, height, env_texels, env_levels, env_info,
+                                 env_params, env_camera, color)
+            else:
+                for r in range(x, run_end):
+                    color[y, r, 0] = background[0]
+                    color[y, r, 1] = background[1]
+                    color[y, r, 2] = background[2]
             for r in range(x, run_end):
-                color[y, r, 0] = background[0]
-                color[y, r, 1] = background[1]
-                color[y, r, 2] = background[2]
                 normal_out[y, r, 0] = 0.0
                 normal_out[y, r, 1] = 0.0
                 normal_out[y, r, 2] = 0.0
@@ -251,7 +272,8 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
         bump_tex = map_tex[mat, MAP_BUMP]
         # Normal and bump maps change the per-pixel normal, so they apply in Phong shading only.
         detail = shading == SHADE_PHONG and (normal_tex >= 0 or bump_tex >= 0)
-        mipmapped = detail
+        reflectivity = map_scale[mat, 2] if env_mode == 2 else 0.0
+        mipmapped = detail or reflectivity > 0.0
         u0 = 0.0; u1 = 0.0; u2 = 0.0; v0 = 0.0; v1 = 0.0; v2 = 0.0
         if tex >= 0 or detail:
             if tex >= 0 and tex_info[tex, TI_FILTER] >= FIRST_MIP_FILTER:
@@ -278,14 +300,16 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
             kr = kr0; kg = kg0; kb = kb0
             u = 0.0; v = 0.0
             dudx = 0.0; dvdx = 0.0; dudy = 0.0; dvdy = 0.0
+            d1x = 0.0; d2x = 0.0; d1y = 0.0; d2y = 0.0
+            if mipmapped:
+                # Exact screen-space derivatives: b_i = P_i / Q with P_i, Q linear in x, y,
+                # so d b_i / dx = (P_i,x - b_i Q_x) w (and b_0 = 1 - b_1 - b_2).
+                d1x = (pa1 - b1 * pa0) * w; d2x = (pa2 - b2 * pa0) * w
+                d1y = (pb1 - b1 * pb0) * w; d2y = (pb2 - b2 * pb0) * w
             if tex >= 0 or detail:
                 u = b0 * u0 + b1 * u1 + b2 * u2
                 v = b0 * v0 + b1 * v1 + b2 * v2
                 if mipmapped:
-                    # Exact screen-space derivatives: b_i = P_i / Q with P_i, Q linear in x, y,
-                    # so d b_i / dx = (P_i,x - b_i Q_x) w (and b_0 = 1 - b_1 - b_2).
-                    d1x = (pa1 - b1 * pa0) * w; d2x = (pa2 - b2 * pa0) * w
-                    d1y = (pb1 - b1 * pb0) * w; d2y = (pb2 - b2 * pb0) * w
                     dudx = (u1 - u0) * d1x + (u2 - u0) * d2x
                     dvdx = (v1 - v0) * d1x + (v2 - v0) * d2x
                     dudy = (u1 - u0) * d1y + (u2 - u0) * d2y
@@ -328,6 +352,18 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
                     F[F_PZ, n] = b0 * p0z + b1 * p1z + b2 * p2z
                     F[F_NX, n] = nx; F[F_NY, n] = ny; F[F_NZ, n] = nz
                     F[F_SHIN, n] = shin
+            if env_mode == 2:
+                er = 0.0; eg = 0.0; eb = 0.0
+                if reflectivity > 0.0:
+                    # Flat shading's normal is constant over the face; the others interpolate.
+                    smooth = 0.0 if shading == SHADE_FLAT else 1.0
+                    er, eg, eb = _reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y,
+                                             p0x, p0y, p0z, p1x, p1y, p1z, p2x, p2y, p2z,
+                                             n0x, n0y, n0z, n1x, n1y, n1z, n2x, n2y, n2z,
+                                             env_texels, env_levels, env_info, env_params)
+                F[F_ER, n] = er * reflectivity
+                F[F_EG, n] = eg * reflectivity
+                F[F_EB, n] = eb * reflectivity
             F[F_KR, n] = kr; F[F_KG, n] = kg; F[F_KB, n] = kb
             xs[n] = xr
             mats[n] = mat
@@ -339,3 +375,89 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
             n += 1
         x = run_end
     return n
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _unit_and_derivatives(x, y, z, ax, ay, az, bx, by, bz):
+    """u = d / |d| and its derivatives du = (dd - u (u . dd)) / |d| for two derivatives a, b
+    of d; zeros for a zero d."""
+    length = math.sqrt(x * x + y * y + z * z)
+    if not (length > 0.0):
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    inv = 1.0 / length
+    x *= inv; y *= inv; z *= inv
+    da = x * ax + y * ay + z * az
+    db = x * bx + y * by + z * bz
+    return (x, y, z, (ax - x * da) * inv, (ay - y * da) * inv, (az - z * da) * inv,
+            (bx - x * db) * inv, (by - y * db) * inv, (bz - z * db) * inv)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _environment_row(y, x_begin, x_end, width, height, env_texels, env_levels, env_info,
+                     env_params, env_camera, color):
+    """The environment seen through pixels [x_begin, x_end) of row y (the skybox), mip-filtered
+    with the exact derivatives of the view direction across the pixel."""
+    ndc_y = 1.0 - 2.0 * (y + 0.5) / height
+    sx = 2.0 / width  # d(ndc x) per pixel
+    sy = -2.0 / height
+    rx = env_camera[0, 0]; ry = env_camera[0, 1]; rz = env_camera[0, 2]
+    ux = env_camera[1, 0]; uy = env_camera[1, 1]; uz = env_camera[1, 2]
+    fx = env_camera[2, 0] + ndc_y * ux; fy = env_camera[2, 1] + ndc_y * uy; fz = env_camera[2, 2] + ndc_y * uz
+    for r in range(x_begin, x_end):
+        ndc_x = 2.0 * (r + 0.5) / width - 1.0
+        dx, dy, dz, ax, ay, az, bx, by, bz = _unit_and_derivatives(
+            fx + ndc_x * rx, fy + ndc_x * ry, fz + ndc_x * rz,
+            rx * sx, ry * sx, rz * sx, ux * sy, uy * sy, uz * sy)
+        er, eg, eb = sample_environment(env_texels, env_levels, env_info, env_params, dx, dy, dz,
+                                        ax, ay, az, bx, by, bz, ENV_FILTER_TRILINEAR)
+        color[y, r, 0] = er
+        color[y, r, 1] = eg
+        color[y, r, 2] = eb
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, p0x, p0y, p0z, p1x, p1y,
+                p1z, p2x, p2y, p2z, n0x, n0y, n0z, n1x, n1y, n1z, n2x, n2y, n2z, env_texels,
+                env_levels, env_info, env_params):
+    """The environment along the mirror reflection r = 2 (n . v) n - v of the view vector v
+    (unit, towards the eye) about the shading normal n, mip-filtered with the screen-space
+    derivatives of r: those of v from the interpolated camera-relative position (the eye is at
+    the origin) and those of n from the interpolated vertex normals (smooth = 1; 0 for a constant
+    normal). A normal or bump map's own variation is not in the derivatives."""
+    # v = -P / |P| and its derivatives.
+    px = b0 * p0x + b1 * p1x + b2 * p2x
+    py = b0 * p0y + b1 * p1y + b2 * p2y
+    pz = b0 * p0z + b1 * p1z + b2 * p2z
+    vx, vy, vz, vax, vay, vaz, vbx, vby, vbz = _unit_and_derivatives(
+        -px, -py, -pz,
+        -((p1x - p0x) * d1x + (p2x - p0x) * d2x), -((p1y - p0y) * d1x + (p2y - p0y) * d2x),
+        -((p1z - p0z) * d1x + (p2z - p0z) * d2x),
+        -((p1x - p0x) * d1y + (p2x - p0x) * d2y), -((p1y - p0y) * d1y + (p2y - p0y) * d2y),
+        -((p1z - p0z) * d1y + (p2z - p0z) * d2y))
+    # Derivatives of the unit normal from the interpolated (unnormalised) one.
+    mx = b0 * n0x + b1 * n1x + b2 * n2x
+    my = b0 * n0y + b1 * n1y + b2 * n2y
+    mz = b0 * n0z + b1 * n1z + b2 * n2z
+    _, _, _, nax, nay, naz, nbx, nby, nbz = _unit_and_derivatives(
+        mx, my, mz,
+        (n1x - n0x) * d1x + (n2x - n0x) * d2x, (n1y - n0y) * d1x + (n2y - n0y) * d2x,
+        (n1z - n0z) * d1x + (n2z - n0z) * d2x,
+        (n1x - n0x) * d1y + (n2x - n0x) * d2y, (n1y - n0y) * d1y + (n2y - n0y) * d2y,
+        (n1z - n0z) * d1y + (n2z - n0z) * d2y)
+    nax *= smooth; nay *= smooth; naz *= smooth
+    nbx *= smooth; nby *= smooth; nbz *= smooth
+    nv = nx * vx + ny * vy + nz * vz
+    rx = 2.0 * nv * nx - vx
+    ry = 2.0 * nv * ny - vy
+    rz = 2.0 * nv * nz - vz
+    # dr = 2 [(dn . v + n . dv) n + (n . v) dn] - dv
+    ka = 2.0 * (nax * vx + nay * vy + naz * vz + nx * vax + ny * vay + nz * vaz)
+    kb = 2.0 * (nbx * vx + nby * vy + nbz * vz + nx * vbx + ny * vby + nz * vbz)
+    rax = ka * nx + 2.0 * nv * nax - vax
+    ray = ka * ny + 2.0 * nv * nay - vay
+    raz = ka * nz + 2.0 * nv * naz - vaz
+    rbx = kb * nx + 2.0 * nv * nbx - vbx
+    rby = kb * ny + 2.0 * nv * nby - vby
+    rbz = kb * nz + 2.0 * nv * nbz - vbz
+    return sample_environment(env_texels, env_levels, env_info, env_params, rx, ry, rz,
+                              rax, ray, raz, rbx, rby, rbz, ENV_FILTER_TRILINEAR)

@@ -3,10 +3,11 @@
 The public names are those of DESIGN.md §3.
 """
 from .camera import Camera
+from .environment import Environment
 from .frame import Frame
 from .render import render
 from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
 from .texture import Texture
 
-__all__ = ["Camera", "DirectionalLight", "Frame", "Material", "Mesh", "PointLight", "Scene",
+__all__ = ["Camera", "DirectionalLight", "Environment", "Frame", "Material", "Mesh", "PointLight", "Scene",
            "Texture", "render"]

@@ -53,8 +53,13 @@ class FlatScene:
     tex_info: np.ndarray         # (t, TEX_INFO_FIELDS) int64, see kernels.texture_sample
     tex_lod: np.ndarray          # (t, 3) float64 lod bias, min lod, max lod
     map_tex: np.ndarray          # (q, 2) int32 normal and bump map texture per material, -1 = none
-    map_scale: np.ndarray        # (q, 2) float32 normal scale, bump scale
+    map_scale: np.ndarray        # (q, 3) float32 normal scale, bump scale, reflectivity
     tangents: np.ndarray         # (n, 4) float32 world tangent xyz, handedness; zeros where unused
+    env_texels: np.ndarray       # the environment, packed as kernels/environment_sample.py says
+    env_levels: np.ndarray
+    env_info: np.ndarray
+    env_params: np.ndarray
+    env_mode: int                # 0 none, 1 background only, 2 background and reflections
     light_vec: np.ndarray        # (L, 3) float32
     light_rgb: np.ndarray        # (L, 3) float32
     light_kind: np.ndarray       # (L,) int32
@@ -213,6 +218,20 @@ def _scene_tangents(scene: Scene, geo: FlatGeometry, needs: np.ndarray) -> np.nd
 
 
 _NO_TANGENTS = np.zeros((1, 4), np.float32)
+_NO_ENVIRONMENT = dict(env_texels=np.zeros((1, 3), np.float32), env_levels=np.array([[0, 1, 1]], np.int64),
+                       env_info=np.array([0, 1], np.int64), env_params=np.array([1.0, 0.0, 0.0]),
+                       env_mode=0)
+
+
+def _environment(scene: Scene, map_scales: list) -> dict:
+    """The packed environment (mip-mapped; built once per Environment) and how it is used."""
+    env = getattr(scene, "environment", None)
+    if env is None:
+        return _NO_ENVIRONMENT
+    packed = env.packed(mipmaps=True)
+    reflective = any(row[2] > 0 for row in map_scales)
+    return dict(env_texels=packed.texels, env_levels=packed.levels, env_info=packed.info,
+                env_params=packed.params, env_mode=2 if reflective else 1)
 
 
 def _expand(geo: FlatGeometry, which: str, mesh_material: np.ndarray) -> np.ndarray:
@@ -262,7 +281,7 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
             # Maps need UVs (and tangents, made from the UVs when the mesh has none).
             map_rows.append((texture_index(mat.normal_texture) if has_uvs else -1,
                              texture_index(mat.bump_texture) if has_uvs else -1))
-            map_scales.append((mat.normal_scale, mat.bump_scale))
+            map_scales.append((mat.normal_scale, mat.bump_scale, mat.reflectivity))
         mesh_material[i] = seen[key]
         needs_tangents[i] = max(map_rows[seen[key]]) >= 0
     materials = np.array(rows, np.float32).reshape(-1, MATERIAL_FIELDS)
@@ -270,7 +289,7 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         materials = np.zeros((1, MATERIAL_FIELDS), np.float32)
         tex_ids = [-1]
         map_rows = [(-1, -1)]
-        map_scales = [(1.0, 1.0)]
+        map_scales = [(1.0, 1.0, 0.0)]
     if texture_filter is None:
         filters = [TEXTURE_FILTER_CODES[t.filter or DEFAULT_FILTER] for t in textures]
     else:
@@ -295,7 +314,8 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         materials=materials, material_texture=np.array(tex_ids, np.int32),
         textures=textures, texels=texels, levels=levels, tex_info=tex_info, tex_lod=tex_lod,
         map_tex=np.array(map_rows, np.int32).reshape(-1, 2),
-        map_scale=np.array(map_scales, np.float32).reshape(-1, 2),
+        map_scale=np.array(map_scales, np.float32).reshape(-1, 3),
+        **_environment(scene, map_scales),
         tangents=_scene_tangents(scene, geo, needs_tangents),
         light_vec=light_vec.astype(np.float32), light_rgb=light_rgb.astype(np.float32),
         light_kind=light_kind, ambient=scene.ambient.astype(np.float32),

@@ -200,6 +200,10 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     normal = take("normal", (H, W, 3), np.float32)
     triangle_id = take("triangle_id", (H, W), np.int32)
     n_workers = min(n_threads, n_tiles)
+    # The view direction of NDC (x, y) is forward + x * right + y * up (world space).
+    half_h = np.tan(camera.yfov / 2.0)
+    env_camera = np.stack([camera.pose[:3, 0] * half_h * (W / H), camera.pose[:3, 1] * half_h,
+                           -camera.pose[:3, 2]]).astype(np.float64)
 
     def raster_shade(flat):
         wants = np.zeros((n_workers, len(flat.tex_info)), np.int32)
@@ -208,7 +212,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                            flat.normals, flat.uvs, flat.face_normals, flat.face_material,
                            flat.materials, flat.material_texture, flat.texels, flat.levels,
                            flat.tex_info, flat.tex_lod, anisotropy, flat.tangents, flat.map_tex,
-                           flat.map_scale, flat.light_vec,
+                           flat.map_scale, flat.env_texels, flat.env_levels, flat.env_info,
+                           flat.env_params, flat.env_mode, env_camera, flat.light_vec,
                            flat.light_rgb, flat.light_kind, flat.ambient, flat.background,
                            vertex_light, face_light, color, depth, normal, triangle_id, wants)
         return np.flatnonzero(wants.any(axis=0))

@@ -210,6 +210,9 @@ class Scene:
         self.meshes: list[tuple[Mesh, np.ndarray]] = []
         self.lights: list[PointLight | DirectionalLight] = []
         self.cameras: list = []
+        # An rd.Environment: the background where nothing is drawn, and what reflective
+        # materials (Material.reflectivity) mirror.
+        self.environment = None
 
     def add(self, obj, pose=None):
         """Add a Mesh, PointLight, DirectionalLight or Camera; `pose` (4, 4) places it in the world."""

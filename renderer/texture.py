@@ -75,6 +75,11 @@ def _read_image(path: str) -> np.ndarray:
         raise FileNotFoundError(f"texture file not found: {path}")
     if os.path.getsize(path) == 0:
         raise ValueError(f"cannot read image {path}: empty file (0 bytes)")
+    from .hdr_image import hdr_kind, read_hdr
+
+    kind = hdr_kind(path)
+    if kind is not None:  # Radiance HDR and OpenEXR: float, linear
+        return read_hdr(path, kind)
     try:
         # The header first, so that an absurd size fails before gigabytes are decoded.
         header = _png_header(path)
