@@ -81,8 +81,43 @@ def minification():
     iio.imwrite(OUT / "grazing_truth.png", np.round(linear_to_srgb(truth) * 255).astype(np.uint8))
 
 
+def surface_detail():
+    """Spot bump mapped with scenes/spot/spot_rivets.png."""
+    scene, _ = spot_scene(textured=True)
+    rivets = rd.Texture(SPOT.parent / "spot_rivets.png", colorspace="linear")
+    for mesh, _ in scene.meshes:
+        mesh.material.bump_texture = rivets
+        mesh.material.bump_scale = 2.0
+    camera = rd.Camera.look_at((0, 0.05, 2.9), (0, 0.05, 0), (0, 1, 0), yfov=math.radians(45),
+                               znear=0.1, zfar=50)
+    rd.render(scene, camera, SIZE, SIZE).save(OUT / "spot_bump.png")
+
+
+def environment():
+    """A mirror sphere and a half-reflective Spot over the HDR sky of scenes/sky/."""
+    import trimesh
+
+    sky = rd.Environment(HERE.parent / "scenes" / "sky" / "sky_latlong.hdr", format="latlong")
+    ico = trimesh.creation.icosphere(subdivisions=5)
+    scene = rd.Scene(ambient=(0.05, 0.05, 0.05))
+    scene.environment = sky
+    scene.add(rd.Mesh(ico.vertices, ico.faces, normals=ico.vertices,
+                      material=rd.Material(ambient=(0, 0, 0), diffuse=(0.02, 0.02, 0.02),
+                                           specular=(0, 0, 0), reflectivity=0.95)))
+    camera = rd.Camera.look_at((0, 0.3, 3.2), (0, 0, 0), (0, 1, 0), yfov=math.radians(50),
+                               znear=0.1, zfar=50)
+    rd.render(scene, camera, SIZE, SIZE).save(OUT / "env_sphere.png")
+    spot, camera = spot_scene(textured=True)
+    spot.environment = sky
+    for mesh, _ in spot.meshes:
+        mesh.material.reflectivity = 0.3
+    rd.render(spot, camera, SIZE, SIZE).save(OUT / "env_spot.png")
+
+
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
+    surface_detail()
+    environment()
     spot_frames()
     painter_vs_zbuffer()
     magnification()

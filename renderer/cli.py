@@ -185,7 +185,8 @@ def _aovs(text):
 VALUE_OPTIONS = ("-o", "--output", "--size", "--shading", "--eye", "--target", "--up", "--yfov",
                  "--znear", "--zfar", "--view", "--camera", "--light", "--ambient", "--background",
                  "--visibility", "--cull", "--filter", "--anisotropy", "--aov", "--threads",
-                 "--ssaa", "--tile-size", "--bump-map", "--bump-scale", "--normal-map", "--normal-scale")
+                 "--ssaa", "--tile-size", "--bump-map", "--bump-scale", "--normal-map", "--normal-scale",
+                 "--env", "--env-format", "--env-rotate", "--env-intensity", "--reflectivity")
 
 
 def _glue_negative_values(argv: list) -> list:
@@ -238,6 +239,14 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--bump-scale", type=_float, metavar="S", help="bump mapping's c1 = c2 (default: the file's, else 1)")
     d.add_argument("--normal-map", metavar="FILE", help="tangent-space normal map (linear, OpenGL convention: +Y up)")
     d.add_argument("--normal-scale", type=_float, metavar="S", help="scale of the normal map's x and y (default: the file's, else 1)")
+    e = r.add_argument_group("environment")
+    e.add_argument("--env", metavar="FILE", help="environment map: the background, and what --reflectivity mirrors "
+                                                 "(.hdr, .exr, .png, .jpg; six comma-separated files for --env-format faces)")
+    e.add_argument("--env-format", choices=("latlong", "spheremap", "cross", "faces"), default="latlong",
+                   help="layout of --env (default latlong)")
+    e.add_argument("--env-rotate", type=_float, default=0.0, metavar="DEG", help="turn the environment about +Y")
+    e.add_argument("--env-intensity", type=_float, default=1.0, metavar="K", help="scale the environment's radiance")
+    e.add_argument("--reflectivity", type=_float, metavar="R", help="mirror reflection weight in [0, 1] for every material")
     q = r.add_argument_group("quality and output")
     q.add_argument("--visibility", choices=VISIBILITIES, default="zbuffer", help="z-buffer or painter's algorithm")
     q.add_argument("--cull", choices=CULLS, default="none", help="back-face culling (default none)")
@@ -418,7 +427,8 @@ def _print_stats(stats: dict, extra: dict) -> None:
 
 def _apply_maps(args, scene) -> None:
     """--bump-map / --normal-map attach maps to every material (data maps: linear); the scales
-    override the file's. Materials are shared between meshes, so each is changed once."""
+    and --reflectivity override the file's; --env sets the scene's environment. Materials are
+    shared between meshes, so each is changed once."""
     from .texture import Texture
 
     maps = {}
@@ -428,8 +438,22 @@ def _apply_maps(args, scene) -> None:
             if not os.path.isfile(path):
                 raise ValueError(f"--{option.replace('_', '-')}: file not found: {path}")
             maps[field] = Texture(path, colorspace="linear")
+    if args.env is not None:
+        from .environment import Environment
+
+        files = args.env.split(",") if args.env_format == "faces" else [args.env]
+        for f in files:
+            if not os.path.isfile(f):
+                raise ValueError(f"--env: file not found: {f}")
+        scene.environment = Environment(files if args.env_format == "faces" else files[0],
+                                        format=args.env_format, rotation=args.env_rotate,
+                                        intensity=args.env_intensity)
+    if args.reflectivity is not None and not 0.0 <= args.reflectivity <= 1.0:
+        raise ValueError(f"--reflectivity must lie in [0, 1], got {args.reflectivity:g}")
     materials = {id(mesh.material): mesh.material for mesh, _ in scene.meshes}
     for material in materials.values():
+        if args.reflectivity is not None:
+            material.reflectivity = args.reflectivity
         for field, tex in maps.items():
             setattr(material, field, tex)
         if args.bump_scale is not None:

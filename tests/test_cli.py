@@ -152,6 +152,27 @@ def test_map_options_match_the_library(tmp_path, capsys, option, field):
     assert np.abs(plain.color - frame.color).max() > 0.01  # the map made a difference
 
 
+def test_env_and_reflectivity_match_the_library(tmp_path, capsys):
+    rng = np.random.default_rng(5)
+    iio.imwrite(tmp_path / "sky.png", rng.integers(0, 256, (16, 32, 3), dtype=np.uint8))
+    out = tmp_path / "spot.png"
+    argv = ["render", SPOT, "-o", out, "--size", SIZE, "--linear", "--env", tmp_path / "sky.png",
+            "--env-rotate", "30", "--env-intensity", "0.5", "--reflectivity", "0.4"]
+    code, _, err = run(argv, capsys)
+    assert code == 0, err
+    args = cli.build_parser().parse_args([str(a) for a in argv])
+    scene = rd.Scene.load(SPOT)
+    camera = cli._camera(args, scene, 64, 48)
+    cli._apply_lighting(args, scene, camera)
+    scene.environment = rd.Environment(str(tmp_path / "sky.png"), rotation=30, intensity=0.5)
+    for mesh, _ in scene.meshes:
+        mesh.material.reflectivity = 0.4
+    frame = rd.render(scene, camera, 64, 48)
+    expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
+    np.testing.assert_array_equal(iio.imread(out), expected)
+    assert (frame.color[frame.triangle_id < 0] > 0).any()  # the skybox, not the black background
+
+
 def test_linear_output(tmp_path, capsys):
     a, b = tmp_path / "srgb.png", tmp_path / "lin.png"
     base = ["render", BOX_GLB, "--size", SIZE, "--view", "30,20"]
@@ -301,6 +322,7 @@ def _bad_files(tmp_path):
     write_text(tmp_path / "scene.stl", "solid\nendsolid\n")
     write_gltf(tmp_path / "inf.glb", positions=[[0, 0, 0], [np.inf, 0, 0], [0, 1, 0]], glb=True)
     write_gltf(tmp_path / "cams.gltf", **TWO_CAMERAS)
+    iio.imwrite(tmp_path / "sky.png", np.full((30, 70, 3), 128, np.uint8))
 
 
 BAD_ARGS = {
@@ -333,6 +355,9 @@ BAD_ARGS = {
     "bad_aov": (["render", SPOT, "-o", "{out}", "--aov", "depth,albedo"], "--aov"),
     "bad_ssaa": (["render", SPOT, "-o", "{out}", "--ssaa", "0"], "--ssaa"),
     "bad_filter": (["render", SPOT, "-o", "{out}", "--filter", "cubic"], "--filter"),
+    "missing_env": (["render", SPOT, "-o", "{out}", "--env", "{d}/nothing.hdr"], "--env"),
+    "bad_env_cross": (["render", SPOT, "-o", "{out}", "--env", "{d}/sky.png", "--env-format", "cross"], "cross"),
+    "bad_reflectivity": (["render", SPOT, "-o", "{out}", "--reflectivity", "2"], "--reflectivity"),
     "missing_bump_map": (["render", SPOT, "-o", "{out}", "--bump-map", "{d}/nothing.png"], "--bump-map"),
     "bad_bump_scale": (["render", SPOT, "-o", "{out}", "--bump-scale", "lots"], "--bump-scale"),
     "bad_anisotropy": (["render", SPOT, "-o", "{out}", "--anisotropy", "0"], "--anisotropy"),
