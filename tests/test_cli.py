@@ -102,6 +102,16 @@ def test_render_options_in_any_order_and_aovs(tmp_path, capsys):
     np.testing.assert_array_equal(depth_png, np.round(depth / depth.max() * 65535).astype(np.uint16))
 
 
+def spot_as_the_cli_sees_it(argv):
+    """(parsed args, Spot loaded, the CLI's default camera) with the CLI's default lighting
+    applied, for comparing a CLI render with the library's at 64x48."""
+    args = cli.build_parser().parse_args(cli._glue_negative_values([str(a) for a in argv]))
+    scene = rd.Scene.load(SPOT)
+    camera = cli._camera(args, scene, 64, 48)
+    cli._apply_lighting(args, scene, camera)
+    return args, scene, camera
+
+
 @pytest.mark.parametrize("texture_filter, anisotropy", [("nearest", None), ("bicubic", None),
                                                         ("trilinear", None), ("anisotropic", 4),
                                                         ("ewa", None)])
@@ -113,10 +123,7 @@ def test_filter_options_match_the_library(tmp_path, capsys, texture_filter, anis
     code, _, err = run(argv, capsys)
     assert code == 0, err
     # The same frame through the library, with the CLI's own default camera and headlight.
-    args = cli.build_parser().parse_args([str(a) for a in argv])
-    scene = rd.Scene.load(SPOT)
-    camera = cli._camera(args, scene, 64, 48)
-    cli._apply_lighting(args, scene, camera)
+    args, scene, camera = spot_as_the_cli_sees_it(argv)
     kwargs = {"texture_filter": texture_filter}
     if anisotropy is not None:
         kwargs["anisotropy"] = anisotropy
@@ -136,10 +143,7 @@ def test_map_options_match_the_library(tmp_path, capsys, option, field):
             scale, "-0.5"]
     code, _, err = run(argv, capsys)
     assert code == 0, err
-    args = cli.build_parser().parse_args(cli._glue_negative_values([str(a) for a in argv]))
-    scene = rd.Scene.load(SPOT)
-    camera = cli._camera(args, scene, 64, 48)
-    cli._apply_lighting(args, scene, camera)
+    args, scene, camera = spot_as_the_cli_sees_it(argv)
     for mesh, _ in scene.meshes:
         setattr(mesh.material, field, rd.Texture(tmp_path / "map.png", colorspace="linear"))
         setattr(mesh.material, field.replace("texture", "scale"), -0.5)
@@ -160,10 +164,7 @@ def test_env_and_reflectivity_match_the_library(tmp_path, capsys):
             "--env-rotate", "30", "--env-intensity", "0.5", "--reflectivity", "0.4"]
     code, _, err = run(argv, capsys)
     assert code == 0, err
-    args = cli.build_parser().parse_args([str(a) for a in argv])
-    scene = rd.Scene.load(SPOT)
-    camera = cli._camera(args, scene, 64, 48)
-    cli._apply_lighting(args, scene, camera)
+    args, scene, camera = spot_as_the_cli_sees_it(argv)
     scene.environment = rd.Environment(str(tmp_path / "sky.png"), rotation=30, intensity=0.5)
     for mesh, _ in scene.meshes:
         mesh.material.reflectivity = 0.4

@@ -27,6 +27,28 @@ TRIANGLE = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
 # helpers: write small glTF / GLB files by hand (independent of trimesh's exporter)
 
 
+def write_gltf_document(path, doc, blob, glb):
+    """Write glTF JSON `doc` with its one binary buffer `blob`: as a GLB, or as .gltf with a
+    .bin beside it. Returns the path."""
+    if glb:
+        doc["buffers"] = [{"byteLength": len(blob)}]
+        js = json.dumps(doc).encode()
+        js += b" " * (-len(js) % 4)
+        blob += b"\0" * (-len(blob) % 4)
+        total = 12 + 8 + len(js) + 8 + len(blob)
+        with open(path, "wb") as fh:
+            fh.write(struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(js), b"JSON") + js
+                     + struct.pack("<I4s", len(blob), b"BIN\0") + blob)
+    else:
+        bin_name = os.path.splitext(os.path.basename(path))[0] + ".bin"
+        doc["buffers"] = [{"byteLength": len(blob), "uri": bin_name}]
+        with open(os.path.join(os.path.dirname(path), bin_name), "wb") as fh:
+            fh.write(blob)
+        with open(path, "w") as fh:
+            json.dump(doc, fh)
+    return path
+
+
 def write_gltf(path, positions=TRIANGLE, indices=(0, 1, 2), nodes=None, cameras=None, materials=None,
                extra=None, glb=False, normals=None):
     """Write a one-mesh glTF (.gltf + .bin beside it) or GLB; returns the path."""
@@ -64,24 +86,7 @@ def write_gltf(path, positions=TRIANGLE, indices=(0, 1, 2), nodes=None, cameras=
         doc["cameras"] = cameras
     if extra:
         doc.update(extra)
-    if glb:
-        doc["buffers"] = [{"byteLength": len(blob)}]
-        js = json.dumps(doc).encode()
-        js += b" " * (-len(js) % 4)
-        blob += b"\0" * (-len(blob) % 4)
-        total = 12 + 8 + len(js) + 8 + len(blob)
-        data = (struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(js), b"JSON") + js
-                + struct.pack("<I4s", len(blob), b"BIN\0") + blob)
-        with open(path, "wb") as fh:
-            fh.write(data)
-    else:
-        bin_name = os.path.splitext(os.path.basename(path))[0] + ".bin"
-        doc["buffers"] = [{"byteLength": len(blob), "uri": bin_name}]
-        with open(os.path.join(os.path.dirname(path), bin_name), "wb") as fh:
-            fh.write(blob)
-        with open(path, "w") as fh:
-            json.dump(doc, fh)
-    return path
+    return write_gltf_document(path, doc, blob, glb)
 
 
 def write_text(path, text):
@@ -693,23 +698,7 @@ def write_textured_gltf(path, sampler=None, image=None, embed=False, glb=False, 
     if not embed:
         with open(os.path.join(os.path.dirname(path), "tex.png"), "wb") as fh:
             fh.write(image)
-    if glb:
-        doc["buffers"] = [{"byteLength": len(blob)}]
-        js = json.dumps(doc).encode()
-        js += b" " * (-len(js) % 4)
-        blob += b"\0" * (-len(blob) % 4)
-        total = 12 + 8 + len(js) + 8 + len(blob)
-        with open(path, "wb") as fh:
-            fh.write(struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(js), b"JSON") + js
-                     + struct.pack("<I4s", len(blob), b"BIN\0") + blob)
-    else:
-        bin_name = os.path.splitext(os.path.basename(path))[0] + ".bin"
-        doc["buffers"] = [{"byteLength": len(blob), "uri": bin_name}]
-        with open(os.path.join(os.path.dirname(path), bin_name), "wb") as fh:
-            fh.write(blob)
-        with open(path, "w") as fh:
-            json.dump(doc, fh)
-    return path
+    return write_gltf_document(path, doc, blob, glb)
 
 
 def _loaded_texture(path):
