@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .displacement import displace
 from .normals import face_normals, vertex_normals
 from .scene import DirectionalLight, PointLight, Scene
 from .texture import FILTERS, WRAP_MODES
@@ -100,11 +101,14 @@ def _mesh_world(mesh, pose: np.ndarray):
 
 def flatten_geometry(scene: Scene) -> FlatGeometry:
     """Concatenate every mesh's world-space geometry (cached on the scene while it is unchanged)."""
-    key = tuple((id(mesh), pose.tobytes()) for mesh, pose in scene.meshes)
+    # Meshes with a displacement map are drawn tessellated and displaced (cached per mesh and
+    # parameters by renderer.displacement); the others are used as they are.
+    meshes = [(displace(mesh), pose) for mesh, pose in scene.meshes]
+    key = tuple((id(mesh), pose.tobytes()) for mesh, pose in meshes)
     cached = scene.__dict__.get("_geometry_cache")
     if cached is not None and cached[0] == key:
         return cached[1]
-    parts = [(mesh,) + _mesh_world(mesh, pose) for mesh, pose in scene.meshes]
+    parts = [(mesh,) + _mesh_world(mesh, pose) for mesh, pose in meshes]
     offsets = np.cumsum([0] + [len(mesh.vertices) for mesh, *_ in parts])
     if parts:
         positions = np.concatenate([p for _, p, _, _, _ in parts])
@@ -209,6 +213,7 @@ def _scene_tangents(scene: Scene, geo: FlatGeometry, needs: np.ndarray) -> np.nd
     out = np.zeros((len(geo.positions), 4), np.float32)
     offset = 0
     for (mesh, pose), need in zip(scene.meshes, needs):
+        mesh = displace(mesh)  # the geometry drawn (cached)
         n = len(mesh.vertices)
         if need:
             out[offset:offset + n] = _mesh_tangents(mesh, pose)

@@ -1,6 +1,6 @@
 """The render driver: one frame through the stages in order.
 
-flatten (renderer.flatten) -> vertex -> clip & cull -> setup -> bin -> [per-vertex or per-face
+displace (renderer.displacement, meshes with a displacement map) -> flatten (renderer.flatten) -> vertex -> clip & cull -> setup -> bin -> [per-vertex or per-face
 lighting for Gouraud / flat] -> raster & shade per tile -> resolve -> Frame.
 """
 from __future__ import annotations
@@ -14,6 +14,7 @@ from kernels import binning, clip, resolve, setup, shade, tiles, vertex
 
 from .buffers import output, scratch
 from .camera import Camera
+from .displacement import displace
 from .flatten import TEXTURE_FILTER_CODES, flatten_scene
 from .frame import Frame
 from .scene import Scene
@@ -107,6 +108,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         clock = now
 
     W, H = width * ssaa, height * ssaa
+    for mesh, _ in scene.meshes:
+        displace(mesh)  # tessellate and displace (once per mesh and parameters; timed apart)
+    lap("displace")
     filter_code = None if texture_filter is None else TEXTURE_FILTERS[texture_filter]
     flat = flatten_scene(scene, camera.position, filter_code)
     lap("flatten")
