@@ -185,7 +185,7 @@ def _aovs(text):
 VALUE_OPTIONS = ("-o", "--output", "--size", "--shading", "--eye", "--target", "--up", "--yfov",
                  "--znear", "--zfar", "--view", "--camera", "--light", "--ambient", "--background",
                  "--visibility", "--cull", "--filter", "--anisotropy", "--aov", "--threads",
-                 "--ssaa", "--tile-size", "--bump-map", "--bump-scale", "--normal-map", "--normal-scale",
+                 "--ssaa", "--tile-size", "--bump-map", "--bump-scale", "--normal-map", "--normal-scale", "--displacement-map", "--displacement-scale",
                  "--env", "--env-format", "--env-rotate", "--env-intensity", "--reflectivity")
 
 
@@ -239,6 +239,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--bump-scale", type=_float, metavar="S", help="bump mapping's c1 = c2 (default: the file's, else 1)")
     d.add_argument("--normal-map", metavar="FILE", help="tangent-space normal map (linear, OpenGL convention: +Y up)")
     d.add_argument("--normal-scale", type=_float, metavar="S", help="scale of the normal map's x and y (default: the file's, else 1)")
+    d.add_argument("--displacement-map", metavar="FILE", help="height map (linear, first channel) moving real geometry along the normals")
+    d.add_argument("--displacement-scale", type=_float, metavar="S", help="model-space height of a map value of 1 (default: the file's, else 0.1)")
     e = r.add_argument_group("environment")
     e.add_argument("--env", metavar="FILE", help="environment map: the background, and what --reflectivity mirrors "
                                                  "(.hdr, .exr, .png, .jpg; six comma-separated files for --env-format faces)")
@@ -432,7 +434,8 @@ def _apply_maps(args, scene) -> None:
     from .texture import Texture
 
     maps = {}
-    for option, field in (("bump_map", "bump_texture"), ("normal_map", "normal_texture")):
+    for option, field in (("bump_map", "bump_texture"), ("normal_map", "normal_texture"),
+                          ("displacement_map", "displacement_texture")):
         path = getattr(args, option)
         if path is not None:
             if not os.path.isfile(path):
@@ -460,6 +463,8 @@ def _apply_maps(args, scene) -> None:
             material.bump_scale = args.bump_scale
         if args.normal_scale is not None:
             material.normal_scale = args.normal_scale
+        if args.displacement_scale is not None:
+            material.displacement_scale = args.displacement_scale
 
 
 def _cmd_render(args) -> int:

@@ -133,12 +133,14 @@ def test_filter_options_match_the_library(tmp_path, capsys, texture_filter, anis
 
 
 @pytest.mark.parametrize("option, field", [("--bump-map", "bump_texture"),
-                                           ("--normal-map", "normal_texture")])
+                                           ("--normal-map", "normal_texture"),
+                                           ("--displacement-map", "displacement_texture")])
 def test_map_options_match_the_library(tmp_path, capsys, option, field):
     rng = np.random.default_rng(4)
     iio.imwrite(tmp_path / "map.png", rng.integers(0, 256, (16, 16, 3), dtype=np.uint8))
     out = tmp_path / "spot.png"
-    scale = "--bump-scale" if field == "bump_texture" else "--normal-scale"
+    scale = {"bump_texture": "--bump-scale", "normal_texture": "--normal-scale",
+             "displacement_texture": "--displacement-scale"}[field]
     argv = ["render", SPOT, "-o", out, "--size", SIZE, "--linear", option, tmp_path / "map.png",
             scale, "-0.5"]
     code, _, err = run(argv, capsys)
