@@ -178,6 +178,21 @@ def _pack_textures(textures: list, filters: list):
 _pack_textures.cache = {}
 
 
+def _check_normal_map(texture) -> None:
+    """A tangent-space normal map needs three channels: a greyscale image (R = G = B everywhere)
+    would tilt every normal along (1, 1, 1). Height maps may have any channels (the first is
+    used). Checked once per texture image."""
+    grey = texture.__dict__.get("_grey")
+    if grey is None:
+        t = texture.texels
+        grey = bool(np.array_equal(t[..., 0], t[..., 1]) and np.array_equal(t[..., 1], t[..., 2]))
+        texture.__dict__["_grey"] = grey
+    if grey:
+        name = texture.path or "array"
+        raise ValueError(f"normal map {name}: a tangent-space normal map needs three channels (RGB), "
+                         "but this one is greyscale; use it as a bump map instead")
+
+
 def _mesh_tangents(mesh, pose: np.ndarray) -> np.ndarray:
     """(n, 4) float64 world-space tangents of a mesh placed by pose, cached per pose: the file's
     (glTF TANGENT) carried by the model matrix, or generated from the UVs
@@ -284,6 +299,8 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
             rows.append(np.concatenate([mat.ambient, mat.diffuse, mat.specular, [mat.shininess]]))
             tex_ids.append(texture_index(mat.diffuse_texture) if has_uvs else -1)
             # Maps need UVs (and tangents, made from the UVs when the mesh has none).
+            if mat.normal_texture is not None:
+                _check_normal_map(mat.normal_texture)
             map_rows.append((texture_index(mat.normal_texture) if has_uvs else -1,
                              texture_index(mat.bump_texture) if has_uvs else -1))
             map_scales.append((mat.normal_scale, mat.bump_scale, mat.reflectivity))

@@ -120,3 +120,18 @@ def test_normal_then_bump_and_no_nan_with_degenerate_tangents():
     assert np.isfinite(frame.color).all() and np.isfinite(frame.normal).all()
     lengths = np.linalg.norm(frame.normal[frame.triangle_id >= 0], axis=1)
     np.testing.assert_allclose(lengths, 1.0, atol=1e-6)
+
+
+def test_greyscale_normal_map_is_a_clear_error():
+    grey = data_texture(np.full((4, 4), 0.5))
+    with pytest.raises(ValueError, match="normal map .*three channels"):
+        render(*quad_scene(plain(normal_texture=grey)))
+
+
+def test_rgb_height_map_uses_its_first_channel():
+    W = 32
+    ramp = 0.5 * (np.arange(W) + 0.5) / W
+    rgb = np.stack([np.tile(ramp, (8, 1)), np.zeros((8, W)), np.ones((8, W))], axis=-1)
+    frame = render(*quad_scene(plain(bump_texture=data_texture(rgb))))
+    grey = render(*quad_scene(plain(bump_texture=data_texture(np.tile(ramp, (8, 1))))))
+    np.testing.assert_allclose(frame.normal, grey.normal, atol=1e-12)
