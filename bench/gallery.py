@@ -82,15 +82,21 @@ def minification():
 
 
 def surface_detail():
-    """Spot bump mapped with scenes/spot/spot_rivets.png."""
-    scene, _ = spot_scene(textured=True)
-    rivets = rd.Texture(SPOT.parent / "spot_rivets.png", colorspace="linear")
-    for mesh, _ in scene.meshes:
-        mesh.material.bump_texture = rivets
-        mesh.material.bump_scale = 2.0
+    """The lecture notes' looks on Spot: Blinn-Phong without the texture, then bump mapped and
+    displaced with scenes/spot/spot_rivets.png (the normals and the texture are above)."""
     camera = rd.Camera.look_at((0, 0.05, 2.9), (0, 0.05, 0), (0, 1, 0), yfov=math.radians(45),
                                znear=0.1, zfar=50)
-    rd.render(scene, camera, SIZE, SIZE).save(OUT / "spot_bump.png")
+    plain, _ = spot_scene(textured=False)
+    rd.render(plain, camera, SIZE, SIZE).save(OUT / "spot_blinn_phong.png")
+    rivets = rd.Texture(SPOT.parent / "spot_rivets.png", colorspace="linear")
+    for name, fields in (("spot_bump.png", {"bump_texture": rivets, "bump_scale": 2.0}),
+                         ("spot_displaced.png", {"displacement_texture": rivets,
+                                                 "displacement_scale": 0.012})):
+        scene, _ = spot_scene(textured=True)
+        for mesh, _ in scene.meshes:
+            for field, value in fields.items():
+                setattr(mesh.material, field, value)
+        rd.render(scene, camera, SIZE, SIZE).save(OUT / name)
 
 
 def environment():
