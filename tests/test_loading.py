@@ -964,27 +964,13 @@ def write_tangent_gltf(path, positions, normals, tangents, indices, uvs=None, *,
            "meshes": [{"name": name, "primitives": prims}], "accessors": accessors, "bufferViews": views,
            "materials": [{"name": "plain", "pbrMetallicRoughness": {"metallicFactor": 0.0}}]}
     blob = bytes(blob) + b"\0" * (-len(blob) % 4)
-    if container == "glb":
-        doc["buffers"] = [{"byteLength": len(blob)}]
-        js = json.dumps(doc).encode()
-        js += b" " * (-len(js) % 4)
-        with open(path, "wb") as fh:
-            fh.write(struct.pack("<4sII", b"glTF", 2, 12 + 8 + len(js) + 8 + len(blob))
-                     + struct.pack("<I4s", len(js), b"JSON") + js + struct.pack("<I4s", len(blob), b"BIN\0")
-                     + blob)
-    elif container == "data-uri":
+    if container == "data-uri":
         doc["buffers"] = [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
                            + base64.b64encode(blob).decode()}]
         with open(path, "w") as fh:
             json.dump(doc, fh)
-    else:
-        bin_name = os.path.splitext(os.path.basename(path))[0] + ".bin"
-        doc["buffers"] = [{"byteLength": len(blob), "uri": bin_name}]
-        with open(os.path.join(os.path.dirname(path), bin_name), "wb") as fh:
-            fh.write(blob)
-        with open(path, "w") as fh:
-            json.dump(doc, fh)
-    return path
+        return path
+    return write_gltf_document(path, doc, blob, container == "glb")
 
 
 def _tangent_quad():
