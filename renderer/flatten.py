@@ -34,6 +34,7 @@ class FlatGeometry:
     face_normals: np.ndarray  # (m, 3) float32 unit, zero for degenerate triangles
     face_mesh: np.ndarray     # (m,) int32 index of the mesh in scene.meshes
     vertex_mesh: np.ndarray   # (n,) int32
+    meshes: list              # the (mesh, pose) drawn: displaced meshes in place of their sources
 
 
 @dataclass
@@ -127,7 +128,7 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
         fnormals = np.zeros((0, 3), np.float32)
         face_mesh = np.zeros(0, np.int32)
         vertex_mesh = np.zeros(0, np.int32)
-    geometry = FlatGeometry(positions, normals, uvs, faces, fnormals, face_mesh, vertex_mesh)
+    geometry = FlatGeometry(positions, normals, uvs, faces, fnormals, face_mesh, vertex_mesh, meshes)
     scene.__dict__["_geometry_cache"] = (key, geometry)
     return geometry
 
@@ -216,7 +217,7 @@ def _mesh_tangents(mesh, pose: np.ndarray) -> np.ndarray:
     return cache[key]
 
 
-def _scene_tangents(scene: Scene, geo: FlatGeometry, needs: np.ndarray) -> np.ndarray:
+def _scene_tangents(geo: FlatGeometry, needs: np.ndarray) -> np.ndarray:
     """(n, 4) float32 tangents for the meshes that need them (zeros elsewhere), cached on the
     geometry while the set of meshes needing them is unchanged."""
     if not needs.any():
@@ -227,8 +228,7 @@ def _scene_tangents(scene: Scene, geo: FlatGeometry, needs: np.ndarray) -> np.nd
         return cached[1]
     out = np.zeros((len(geo.positions), 4), np.float32)
     offset = 0
-    for (mesh, pose), need in zip(scene.meshes, needs):
-        mesh = displace(mesh)  # the geometry drawn (cached)
+    for (mesh, pose), need in zip(geo.meshes, needs):
         n = len(mesh.vertices)
         if need:
             out[offset:offset + n] = _mesh_tangents(mesh, pose)
@@ -338,7 +338,7 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         map_tex=np.array(map_rows, np.int32).reshape(-1, 2),
         map_scale=np.array(map_scales, np.float32).reshape(-1, 3),
         **_environment(scene, map_scales),
-        tangents=_scene_tangents(scene, geo, needs_tangents),
+        tangents=_scene_tangents(geo, needs_tangents),
         light_vec=light_vec.astype(np.float32), light_rgb=light_rgb.astype(np.float32),
         light_kind=light_kind, ambient=scene.ambient.astype(np.float32),
         background=scene.background.astype(np.float32))
