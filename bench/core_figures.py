@@ -79,23 +79,31 @@ def cli_figures(runs=3):
         return [timed_process(cmd, dict(os.environ))[0] for _ in range(runs)]
 
 
+# The buffers a frame fills: colour alone (what the CLI renders without --aov), or colour with
+# every AOV (the library's default).
+AOV_SETS = {"colour": (), "colour + depth, normal, id": ("depth", "normal", "triangle_id")}
+
+
 def frame_times(scene, camera, rounds):
-    """{threads: (seconds per frame, stats of the fastest frame)} for 1 and 2 threads, the two
-    alternating in blocks of BLOCK frames so that a noisy machine affects both alike (changing
-    the thread count at every frame costs time of its own)."""
-    times = {1: [], 2: []}
+    """{(aov set, threads): (seconds per frame, stats of the fastest frame)} for 1 and 2
+    threads and each AOV set, alternating in blocks of BLOCK frames so that a noisy machine
+    affects all alike (changing the thread count at every frame costs time of its own)."""
+    keys = [(a, t) for a in AOV_SETS for t in (1, 2)]
+    times = {k: [] for k in keys}
     best = {}
-    for threads in (1, 2):
-        rd.render(scene, camera, WIDTH, HEIGHT, threads=threads)
+    for aovs, threads in keys:
+        rd.render(scene, camera, WIDTH, HEIGHT, threads=threads, aovs=AOV_SETS[aovs])
     for _ in range(0, rounds, BLOCK):
-        for threads in (1, 2):
+        for key in keys:
+            aovs, threads = key
             for _ in range(BLOCK):
                 t0 = time.perf_counter()
-                frame = rd.render(scene, camera, WIDTH, HEIGHT, threads=threads)
+                frame = rd.render(scene, camera, WIDTH, HEIGHT, threads=threads,
+                                  aovs=AOV_SETS[aovs])
                 elapsed = time.perf_counter() - t0
-                if not times[threads] or elapsed < min(times[threads]):
-                    best[threads] = frame.stats
-                times[threads].append(elapsed)
+                if not times[key] or elapsed < min(times[key]):
+                    best[key] = frame.stats
+                times[key].append(elapsed)
                 del frame
     return {k: (times[k], best[k]) for k in times}
 
@@ -133,28 +141,29 @@ def main():
              "median, with the minimum in brackets; the machine is shared and noisy, so medians "
              "move by 10-30 % between runs).", "",
              f"## Frame time, {WIDTH}x{HEIGHT}, Phong, and error against the float64 reference", "",
-             "| scene | triangles | 1 thread ms | 2 threads ms | speed-up | stages of the fastest 2-thread frame (ms) "
+             "| scene | triangles | buffers | 1 thread ms | 2 threads ms | speed-up | stages of the fastest 2-thread frame (ms) "
              "| reference size | RMSE | p99 abs err | pixels within 1e-3 | same triangle |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     measured = {}
     for name in ("sphere20k", "sphere330k", "spot"):
         scene, camera = SCENES[name]()
         measured[name] = (scene, camera, frame_times(scene, camera, args.rounds))
     # The reference runs after every timing: its numpy work must not disturb them.
     for name, (scene, camera, runs) in measured.items():
-        (t1, _), (t2, stats) = runs[1], runs[2]
-        m1, m2 = statistics.median(t1) * 1e3, statistics.median(t2) * 1e3
-        stages = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in stats.items() if isinstance(v, float))
         if args.skip_reference:
             err = {"size": "-", "rmse": float("nan"), "p99": float("nan"), "within_1e-3": float("nan"),
                    "id_agree": float("nan")}
         else:
             err = reference_error(scene, camera, args.reference_scale)
-        lines.append(f"| {name} | {scene.triangle_count:,} | {m1:.1f} [{min(t1) * 1e3:.1f}] | "
-                     f"{m2:.1f} [{min(t2) * 1e3:.1f}] | {m1 / m2:.2f}x | {stages} | {err['size']} | "
-                     f"{err['rmse']:.2e} | {err['p99']:.2e} | {100 * err['within_1e-3']:.2f} % | "
-                     f"{100 * err['id_agree']:.2f} % |")
-        print(lines[-1], flush=True)
+        for aovs in AOV_SETS:
+            (t1, _), (t2, stats) = runs[aovs, 1], runs[aovs, 2]
+            m1, m2 = statistics.median(t1) * 1e3, statistics.median(t2) * 1e3
+            stages = ", ".join(f"{k} {v * 1e3:.1f}" for k, v in stats.items() if isinstance(v, float))
+            lines.append(f"| {name} | {scene.triangle_count:,} | {aovs} | {m1:.1f} [{min(t1) * 1e3:.1f}] | "
+                         f"{m2:.1f} [{min(t2) * 1e3:.1f}] | {m1 / m2:.2f}x | {stages} | {err['size']} | "
+                         f"{err['rmse']:.2e} | {err['p99']:.2e} | {100 * err['within_1e-3']:.2f} % | "
+                         f"{100 * err['id_agree']:.2f} % |")
+            print(lines[-1], flush=True)
 
     comp = compile_figures()
     lines += ["", "## Compile time and cached start-up (whole process, fresh NUMBA_CACHE_DIR)", "",

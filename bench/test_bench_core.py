@@ -18,12 +18,14 @@ def scene_camera(request):
     return request.param, scene, camera
 
 
+@pytest.mark.parametrize("aovs", [(), ("depth", "normal", "triangle_id")], ids=["colour", "all-aovs"])
 @pytest.mark.parametrize("threads", [1, 2])
-def test_frame_time(benchmark, scene_camera, threads):
+def test_frame_time(benchmark, scene_camera, threads, aovs):
     name, scene, camera = scene_camera
     benchmark.group = name
-    benchmark.extra_info.update(scene=name, threads=threads, width=WIDTH, height=HEIGHT)
+    benchmark.extra_info.update(scene=name, threads=threads, width=WIDTH, height=HEIGHT,
+                                aovs=",".join(aovs) or "colour only")
     frame = benchmark.pedantic(rd.render, args=(scene, camera, WIDTH, HEIGHT),
-                               kwargs={"shading": "phong", "threads": threads},
+                               kwargs={"shading": "phong", "threads": threads, "aovs": aovs},
                                rounds=10, warmup_rounds=2)
-    assert (frame.triangle_id >= 0).any()
+    assert (frame.color != frame.color[0, 0]).any()  # something was drawn over the background

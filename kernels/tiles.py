@@ -30,6 +30,9 @@ SHADE_FLAT = 0
 SHADE_GOURAUD = 1
 SHADE_PHONG = 2
 SPAN_TILES = 8  # tiles per work unit, along x
+AOV_DEPTH = 1  # bits of render_tiles' `aovs`: the extra buffers written beside colour
+AOV_NORMAL = 2
+AOV_ID = 4
 SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the L1 cache
 
 
@@ -131,7 +134,7 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                  face_material, materials, material_texture, texels, levels, tex_info, tex_lod,
                  max_aniso, tangents, map_tex, map_scale, env_texels, env_levels, env_info,
                  env_params, env_mode, env_camera, light_vec, light_rgb, light_kind, ambient, background, vertex_light,
-                 face_light, color, depth, normal_out, triangle_id, wants_pyramid):
+                 face_light, color, depth, normal_out, triangle_id, aovs, wants_pyramid):
     """Rasterise, shade and write every tile.
 
     Inputs from setup/binning: edges (k, 3, 3) int64, bbox (k, 4) int32, planes (k, 3, 3) float64,
@@ -149,7 +152,8 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     lights as in kernels.shade; ambient, background (3,) float32; vertex_light (n, 6) and
     face_light (m, 6) float32 light sums for Gouraud and flat (unused otherwise).
     Outputs: color (H, W, 3) float32, depth (H, W) float32, normal_out (H, W, 3) float32,
-    triangle_id (H, W) int32, wants_pyramid (n_workers, t) int32: set to 1 where a worker
+    triangle_id (H, W) int32, of which only those named in the bit set aovs (AOV_DEPTH |
+    AOV_NORMAL | AOV_ID) are written (the others may be any array, e.g. 1 x 1); wants_pyramid (n_workers, t) int32: set to 1 where a worker
     minified texture t while its pyramid was not packed.
 
     Work is handed out in spans of SPAN_TILES tiles along a row of tiles: writing the frame in
@@ -162,6 +166,9 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     spans_x = (tiles_x + SPAN_TILES - 1) // SPAN_TILES
     n_units = tiles_y * spans_x
     stride = SPAN_TILES * tile_size
+    aov_depth = (aovs & AOV_DEPTH) != 0
+    aov_normal = (aovs & AOV_NORMAL) != 0
+    aov_id = (aovs & AOV_ID) != 0
     work_counter = np.zeros(1, np.int64)
     for worker in nb.prange(n_workers):
         # Cleared once here; afterwards the gather pass clears each pixel as it reads it.
@@ -196,8 +203,9 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                                     material_texture, (texels, levels, tex_info, tex_lod,
                                     max_aniso, tangents, map_tex, map_scale, env_texels,
                                     env_levels, env_info, env_params, env_mode, env_camera, width,
-                                    height), background, vertex_light, face_light, color, depth,
-                                    normal_out, triangle_id, F, xs, mats, wants_pyramid[worker])
+                                    height, aov_depth, aov_normal, aov_id), background,
+                                    vertex_light, face_light, color, depth, normal_out,
+                                    triangle_id, F, xs, mats, wants_pyramid[worker])
                     if shading == SHADE_PHONG:
                         light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
                     if env_mode == 2:
@@ -223,11 +231,12 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
                 mats, wants_pyramid):
     """Write background, depth, normal and triangle id of row y in [x_begin, x_end), and gather
     the visible pixels' shading inputs into F / xs / mats, clearing zbuf / sid behind it for the
-    next unit. Returns how many were gathered. `texturing` is the tuple (texels, levels,
-    tex_info, tex_lod, max_aniso): Numba inlines a function of at most about thirty arguments,
+    next unit. Returns how many were gathered. `texturing` is the tuple of the texture,
+    environment and AOV arguments (unpacked below): Numba inlines a function of at most about thirty arguments,
     and inlining this one into the tile loop is worth about 15 % of a frame."""
     (texels, levels, tex_info, tex_lod, max_aniso, tangents, map_tex, map_scale, env_texels,
-     env_levels, env_info, env_params, env_mode, env_camera, width, height) = texturing
+     env_levels, env_info, env_params, env_mode, env_camera, width, height, aov_depth, aov_normal,
+     aov_id) = texturing
     py = y + 0.5
     n = 0
     x = x_begin
@@ -246,13 +255,17 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
                     color[y, r, 0] = background[0]
                     color[y, r, 1] = background[1]
                     color[y, r, 2] = background[2]
-            for r in range(x, run_end):
-                normal_out[y, r, 0] = 0.0
-                normal_out[y, r, 1] = 0.0
-                normal_out[y, r, 2] = 0.0
-            for r in range(x, run_end):
-                depth[y, r] = 0.0
-                triangle_id[y, r] = -1
+            if aov_normal:
+                for r in range(x, run_end):
+                    normal_out[y, r, 0] = 0.0
+                    normal_out[y, r, 1] = 0.0
+                    normal_out[y, r, 2] = 0.0
+            if aov_depth:
+                for r in range(x, run_end):
+                    depth[y, r] = 0.0
+            if aov_id:
+                for r in range(x, run_end):
+                    triangle_id[y, r] = -1
             x = run_end
             continue
         # A run of pixels of one sub-triangle: its data is loaded once for the run.
@@ -367,11 +380,14 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
             F[F_KR, n] = kr; F[F_KG, n] = kg; F[F_KB, n] = kb
             xs[n] = xr
             mats[n] = mat
-            depth[y, xr] = w
-            normal_out[y, xr, 0] = nx
-            normal_out[y, xr, 1] = ny
-            normal_out[y, xr, 2] = nz
-            triangle_id[y, xr] = t
+            if aov_depth:
+                depth[y, xr] = w
+            if aov_normal:
+                normal_out[y, xr, 0] = nx
+                normal_out[y, xr, 1] = ny
+                normal_out[y, xr, 2] = nz
+            if aov_id:
+                triangle_id[y, xr] = t
             n += 1
         x = run_end
     return n

@@ -483,7 +483,9 @@ def _cmd_render(args) -> int:
     from .render import render
 
     kwargs = dict(width=width, height=height, shading=args.shading, ssaa=args.ssaa,
-                  visibility=args.visibility, cull=args.cull, threads=args.threads)
+                  visibility=args.visibility, cull=args.cull, threads=args.threads,
+                  # Only the buffers that will be written: the others cost a frame nothing.
+                  aovs=tuple({"id": "triangle_id"}.get(name, name) for name in args.aov))
     if args.texture_filter is not None:
         kwargs["texture_filter"] = args.texture_filter
     if args.anisotropy is not None:

@@ -24,6 +24,8 @@ TEXTURE_FILTERS = TEXTURE_FILTER_CODES  # name -> kernels.texture_sample FILTER_
 MAX_ANISOTROPY = 64
 VISIBILITIES = ("zbuffer", "painter")
 CULLS = ("none", "back")
+# The buffers a frame can carry beside colour, and their kernel bits.
+AOVS = {"depth": tiles.AOV_DEPTH, "normal": tiles.AOV_NORMAL, "triangle_id": tiles.AOV_ID}
 # The fixed-point bound: the guard band (2^20 pixels beyond the screen centre) plus half a side
 # of at most MAX_SIDE keeps |screen coordinates| < 2^21 pixels = 2^29 sub-pixel units, so edge
 # function products stay below 2^61 in int64 (kernels/setup.py).
@@ -67,7 +69,7 @@ def _check_args(scene, camera, width, height, shading, texture_filter, anisotrop
 def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, shading: str = "phong",
            texture_filter: str | None = None, anisotropy: float = 16, ssaa: int = 1,
            visibility: str = "zbuffer", cull: str = "none", threads: int | None = None,
-           tile_size: int = 64) -> Frame:
+           tile_size: int = 64, aovs=tuple(AOVS)) -> Frame:
     """Render `scene` seen by `camera` into a width x height Frame.
 
     shading: "flat" | "gouraud" | "phong". texture_filter: "nearest" | "bilinear" | "bicubic"
@@ -77,12 +79,15 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     major axis, EXT_texture_filter_anisotropic). ssaa: k for k x k supersampling (box resolve);
     visibility: "zbuffer" or "painter" (triangles sorted far to near by centroid depth, drawn
     without a depth test); cull: "none" | "back" (counter-clockwise in NDC is front); threads:
-    worker threads (default: all); tile_size: the side of a screen tile in pixels.
+    worker threads (default: all); tile_size: the side of a screen tile in pixels; aovs: the
+    buffers to fill beside colour, any of "depth", "normal", "triangle_id" (default all three);
+    the Frame's others are None, and a frame that needs none of them does not pay for them.
     """
     _check_args(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa,
                 visibility, cull, threads, tile_size)
+    aov_bits = _aov_bits(aovs)
     args = (scene, camera, width, height, shading, texture_filter, float(anisotropy), ssaa,
-            visibility, cull, tile_size)
+            visibility, cull, tile_size, aov_bits)
     if threads is None:
         return _render(*args)
     # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
@@ -94,8 +99,23 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
         numba.set_num_threads(previous)
 
 
+def _aov_bits(aovs) -> int:
+    if isinstance(aovs, str):
+        aovs = (aovs,)
+    try:
+        names = list(aovs)
+    except TypeError:
+        raise ValueError(f"aovs must be a sequence of names from {', '.join(AOVS)}; got {aovs!r}") from None
+    bits = 0
+    for name in names:
+        if name not in AOVS:
+            raise ValueError(f"aovs must name {', '.join(AOVS)}; got {name!r}")
+        bits |= AOVS[name]
+    return bits
+
+
 def _render(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa, visibility,
-            cull, tile_size) -> Frame:
+            cull, tile_size, aov_bits) -> Frame:
     """The stages of one frame, in order (arguments checked by `render`)."""
     n_threads = numba.get_num_threads()
     stats = {}
@@ -198,11 +218,16 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     lap("light")
 
     # With supersampling the full-size buffers are internal; the resolved ones are the output.
+    # An AOV not asked for is a 1-pixel stand-in the kernels never write.
     take = scratch if ssaa > 1 else output
+
+    def aov(take, name, shape, dtype, bit):
+        return take(name, shape, dtype) if aov_bits & bit else np.zeros((1,) * len(shape), dtype)
+
     color = take("color", (H, W, 3), np.float32)
-    depth = take("depth", (H, W), np.float32)
-    normal = take("normal", (H, W, 3), np.float32)
-    triangle_id = take("triangle_id", (H, W), np.int32)
+    depth = aov(take, "depth", (H, W), np.float32, tiles.AOV_DEPTH)
+    normal = aov(take, "normal", (H, W, 3), np.float32, tiles.AOV_NORMAL)
+    triangle_id = aov(take, "triangle_id", (H, W), np.int32, tiles.AOV_ID)
     n_workers = min(n_threads, n_tiles)
     # The view direction of NDC (x, y) is forward + x * right + y * up (world space).
     half_h = np.tan(camera.yfov / 2.0)
@@ -219,7 +244,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                            flat.map_scale, flat.env_texels, flat.env_levels, flat.env_info,
                            flat.env_params, flat.env_mode, env_camera, flat.light_vec,
                            flat.light_rgb, flat.light_kind, flat.ambient, flat.background,
-                           vertex_light, face_light, color, depth, normal, triangle_id, wants)
+                           vertex_light, face_light, color, depth, normal, triangle_id, aov_bits,
+                           wants)
         return np.flatnonzero(wants.any(axis=0))
 
     minified = raster_shade(flat)
@@ -236,13 +262,20 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
 
     if ssaa > 1:
         out_color = output("color", (height, width, 3), np.float32)
-        out_depth = output("depth", (height, width), np.float32)
-        out_normal = output("normal", (height, width, 3), np.float32)
-        out_id = output("triangle_id", (height, width), np.int32)
+        out_depth = aov(output, "depth", (height, width), np.float32, tiles.AOV_DEPTH)
+        out_normal = aov(output, "normal", (height, width, 3), np.float32, tiles.AOV_NORMAL)
+        out_id = aov(output, "triangle_id", (height, width), np.int32, tiles.AOV_ID)
         resolve.resolve_box(color, depth, normal, triangle_id, ssaa, out_color, out_depth,
-                            out_normal, out_id)
+                            out_normal, out_id, bool(aov_bits & tiles.AOV_DEPTH),
+                            bool(aov_bits & tiles.AOV_NORMAL), bool(aov_bits & tiles.AOV_ID))
         color, depth, normal, triangle_id = out_color, out_depth, out_normal, out_id
         lap("resolve")
+    if not aov_bits & tiles.AOV_DEPTH:
+        depth = None
+    if not aov_bits & tiles.AOV_NORMAL:
+        normal = None
+    if not aov_bits & tiles.AOV_ID:
+        triangle_id = None
     stats["triangles"] = m
     stats["subtriangles"] = k
     stats["clipped"] = c

@@ -13,7 +13,8 @@ def run(color_hi, depth_hi, normal_hi, id_hi, k):
     depth = np.full((H, W), np.nan, np.float32)
     normal = np.full((H, W, 3), np.nan, np.float32)
     tid = np.full((H, W), -99, np.int32)
-    resolve.resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, tid)
+    resolve.resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, tid,
+                        True, True, True)
     return color, depth, normal, tid
 
 

@@ -294,6 +294,30 @@ def test_ssaa_is_the_box_average_of_the_supersampled_render():
     assert np.all(match.any(axis=-1))
 
 
+@pytest.mark.parametrize("ssaa", [1, 2])
+@pytest.mark.parametrize("aovs", [(), ("depth",), ("normal",), ("triangle_id",), ("depth", "triangle_id")])
+def test_aovs_not_asked_for_are_none_and_the_rest_unchanged(aovs, ssaa):
+    scene = _random_scene(seed=11)
+    cam = camera_at_origin()
+    full = rd.render(scene, cam, width=96, height=64, ssaa=ssaa)
+    full = dict(zip(("color", "depth", "normal", "triangle_id"), _frame_arrays(full)))
+    part = rd.render(scene, cam, width=96, height=64, ssaa=ssaa, aovs=aovs)
+    np.testing.assert_array_equal(part.color, full["color"])
+    for name in ("depth", "normal", "triangle_id"):
+        got = getattr(part, name)
+        if name in aovs:
+            np.testing.assert_array_equal(got, full[name], err_msg=name)
+        else:
+            assert got is None, name
+    assert (full["triangle_id"] >= 0).mean() > 0.3  # the comparison covers real geometry
+
+
+@pytest.mark.parametrize("bad", [("colour",), ("depth", "id"), 3])
+def test_unknown_aov_is_a_value_error(bad):
+    with pytest.raises(ValueError, match="aovs"):
+        rd.render(_lit_scene(), camera_at_origin(), width=8, height=8, aovs=bad)
+
+
 # ----------------------------------------------------------------------------- tiles and threads
 
 def _random_scene(n=150, seed=3):
