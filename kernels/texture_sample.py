@@ -366,6 +366,12 @@ def sample_texture(texels, levels, tex_info, tex_lod, tex, u, v, dudx, dvdx, dud
     py = math.sqrt(uy * uy + vy * vy)
     pmax = max(px, py)
     if mode == FILTER_EWA:
+        # EWA is a minification filter: a footprint within one texel whose GL lambda is <= 0
+        # takes the magnification filter, bilinear, as trilinear does.
+        if pmax <= 1.0 and clamp_lod(
+                tex_lod, tex, math.log2(pmax) if pmax > 0.0 else -math.inf) <= 0.0:
+            r, g, b = bilinear_level(texels, levels, first, ws, wt, u, v)
+            return r, g, b, False
         r, g, b, lam = ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy,
                            max_aniso, tex_lod, tex)
         return r, g, b, n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0

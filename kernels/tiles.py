@@ -116,7 +116,7 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
             base = (y - ty0) * stride - ox
             if depth_test:
                 for x in range(lo, hi + 1):
-                    iw = np.float32(pa * (x + 0.5) + row)
+                    iw = zbuf.dtype.type(pa * (x + 0.5) + row)
                     idx = base + x
                     if iw > zbuf[idx]:
                         zbuf[idx] = iw
@@ -134,7 +134,8 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                  face_material, materials, material_texture, texels, levels, tex_info, tex_lod,
                  max_aniso, tangents, map_tex, map_scale, env_texels, env_levels, env_info,
                  env_params, env_mode, env_camera, light_vec, light_rgb, light_kind, ambient, background, vertex_light,
-                 face_light, color, depth, normal_out, triangle_id, aovs, wants_pyramid):
+                 face_light, color, depth, normal_out, triangle_id, aovs, footprint,
+                 wants_pyramid):
     """Rasterise, shade and write every tile.
 
     Inputs from setup/binning: edges (k, 3, 3) int64, bbox (k, 4) int32, planes (k, 3, 3) float64,
@@ -153,7 +154,9 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     face_light (m, 6) float32 light sums for Gouraud and flat (unused otherwise).
     Outputs: color (H, W, 3) float32, depth (H, W) float32, normal_out (H, W, 3) float32,
     triangle_id (H, W) int32, of which only those named in the bit set aovs (AOV_DEPTH |
-    AOV_NORMAL | AOV_ID) are written (the others may be any array, e.g. 1 x 1); wants_pyramid (n_workers, t) int32: set to 1 where a worker
+    AOV_NORMAL | AOV_ID) are written (the others may be any array, e.g. 1 x 1); footprint
+    (float64) scales the screen-space derivatives that choose mip levels (1 / k when each pixel
+    is one of k x k samples of a larger one); wants_pyramid (n_workers, t) int32: set to 1 where a worker
     minified texture t while its pyramid was not packed.
 
     Work is handed out in spans of SPAN_TILES tiles along a row of tiles: writing the frame in
@@ -172,7 +175,7 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     work_counter = np.zeros(1, np.int64)
     for worker in nb.prange(n_workers):
         # Cleared once here; afterwards the gather pass clears each pixel as it reads it.
-        zbuf = np.zeros(stride * tile_size, np.float32)
+        zbuf = np.zeros(stride * tile_size, rel_pos.dtype)  # float64 in reference quality
         sid = np.full(stride * tile_size, -1, np.int32)
         F = np.empty((N_FIELDS, SHADE_CHUNK))
         xs = np.empty(SHADE_CHUNK, np.int64)
@@ -203,7 +206,7 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                                     material_texture, (texels, levels, tex_info, tex_lod,
                                     max_aniso, tangents, map_tex, map_scale, env_texels,
                                     env_levels, env_info, env_params, env_mode, env_camera, width,
-                                    height, aov_depth, aov_normal, aov_id), background,
+                                    height, aov_depth, aov_normal, aov_id, footprint), background,
                                     vertex_light, face_light, color, depth, normal_out,
                                     triangle_id, F, xs, mats, wants_pyramid[worker])
                     if shading == SHADE_PHONG:
@@ -236,7 +239,7 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
     and inlining this one into the tile loop is worth about 15 % of a frame."""
     (texels, levels, tex_info, tex_lod, max_aniso, tangents, map_tex, map_scale, env_texels,
      env_levels, env_info, env_params, env_mode, env_camera, width, height, aov_depth, aov_normal,
-     aov_id) = texturing
+     aov_id, footprint) = texturing
     py = y + 0.5
     n = 0
     x = x_begin
@@ -249,7 +252,7 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
                 run_end += 1
             if env_mode > 0:
                 _environment_row(y, x, run_end, width, height, env_texels, env_levels, env_info,
-                                 env_params, env_camera, color)
+                                 env_params, env_camera, footprint, color)
             else:
                 for r in range(x, run_end):
                     color[y, r, 0] = background[0]
@@ -319,6 +322,8 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
                 # so d b_i / dx = (P_i,x - b_i Q_x) w (and b_0 = 1 - b_1 - b_2).
                 d1x = (pa1 - b1 * pa0) * w; d2x = (pa2 - b2 * pa0) * w
                 d1y = (pb1 - b1 * pb0) * w; d2y = (pb2 - b2 * pb0) * w
+                if footprint != 1.0:  # a sample's footprint is a fraction of the pixel's
+                    d1x *= footprint; d2x *= footprint; d1y *= footprint; d2y *= footprint
             if tex >= 0 or detail:
                 u = b0 * u0 + b1 * u1 + b2 * u2
                 v = b0 * v0 + b1 * v1 + b2 * v2
@@ -410,12 +415,12 @@ def _unit_and_derivatives(x, y, z, ax, ay, az, bx, by, bz):
 
 @nb.njit(cache=True, error_model="numpy")
 def _environment_row(y, x_begin, x_end, width, height, env_texels, env_levels, env_info,
-                     env_params, env_camera, color):
+                     env_params, env_camera, footprint, color):
     """The environment seen through pixels [x_begin, x_end) of row y (the skybox), mip-filtered
-    with the exact derivatives of the view direction across the pixel."""
+    with the exact derivatives of the view direction across the pixel, times footprint."""
     ndc_y = 1.0 - 2.0 * (y + 0.5) / height
-    sx = 2.0 / width  # d(ndc x) per pixel
-    sy = -2.0 / height
+    sx = 2.0 * footprint / width  # d(ndc x) per pixel
+    sy = -2.0 * footprint / height
     rx = env_camera[0, 0]; ry = env_camera[0, 1]; rz = env_camera[0, 2]
     ux = env_camera[1, 0]; uy = env_camera[1, 1]; uz = env_camera[1, 2]
     fx = env_camera[2, 0] + ndc_y * ux; fy = env_camera[2, 1] + ndc_y * uy; fz = env_camera[2, 2] + ndc_y * uz

@@ -5,6 +5,7 @@ lighting for Gouraud / flat] -> raster & shade per tile -> resolve -> Frame.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numba
@@ -24,6 +25,9 @@ TEXTURE_FILTERS = TEXTURE_FILTER_CODES  # name -> kernels.texture_sample FILTER_
 MAX_ANISOTROPY = 64
 VISIBILITIES = ("zbuffer", "painter")
 CULLS = ("none", "back")
+QUALITIES = ("fast", "reference")
+REFERENCE_SAMPLES = 8  # k of the reference's k x k strata when ssaa is left at 1
+REFERENCE_SEED = 20261213  # the strata's jitter: the same reference every time
 # The buffers a frame can carry beside colour, and their kernel bits.
 AOVS = {"depth": tiles.AOV_DEPTH, "normal": tiles.AOV_NORMAL, "triangle_id": tiles.AOV_ID}
 # The fixed-point bound: the guard band (2^20 pixels beyond the screen centre) plus half a side
@@ -69,7 +73,7 @@ def _check_args(scene, camera, width, height, shading, texture_filter, anisotrop
 def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, shading: str = "phong",
            texture_filter: str | None = None, anisotropy: float = 16, ssaa: int = 1,
            visibility: str = "zbuffer", cull: str = "none", threads: int | None = None,
-           tile_size: int = 64, aovs=tuple(AOVS)) -> Frame:
+           tile_size: int = 64, aovs=tuple(AOVS), quality: str = "fast") -> Frame:
     """Render `scene` seen by `camera` into a width x height Frame.
 
     shading: "flat" | "gouraud" | "phong". texture_filter: "nearest" | "bilinear" | "bicubic"
@@ -82,21 +86,78 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     worker threads (default: all); tile_size: the side of a screen tile in pixels; aovs: the
     buffers to fill beside colour, any of "depth", "normal", "triangle_id" (default all three);
     the Frame's others are None, and a frame that needs none of them does not pay for them.
+
+    quality="reference" renders the truth that errors are measured against: float64 geometry,
+    depth and colour, k x k stratified samples per pixel (k = ssaa, or 8 when ssaa is 1), each
+    at a jittered position in its stratum (a fixed seed, so the same image every time) with
+    texture footprints of 1/k pixel, EWA texture filtering (bilinear where a sample magnifies)
+    at the largest anisotropy, and a box resolve. texture_filter and anisotropy are ignored
+    there; colour is float64, the AOVs are those of the sample nearest the pixel's centre.
     """
     _check_args(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa,
                 visibility, cull, threads, tile_size)
+    _check_choice("quality", quality, QUALITIES)
     aov_bits = _aov_bits(aovs)
-    args = (scene, camera, width, height, shading, texture_filter, float(anisotropy), ssaa,
-            visibility, cull, tile_size, aov_bits)
+    if quality == "reference":
+        k = REFERENCE_SAMPLES if ssaa == 1 else ssaa
+
+        def draw():
+            return _render_reference(scene, camera, width, height, shading, k, visibility, cull,
+                                     tile_size, aov_bits)
+    else:
+        def draw():
+            return _render(scene, camera, width, height, shading, texture_filter,
+                           float(anisotropy), ssaa, visibility, cull, tile_size, aov_bits)
     if threads is None:
-        return _render(*args)
+        return draw()
     # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
     previous = numba.get_num_threads()
     numba.set_num_threads(int(threads))
     try:
-        return _render(*args)
+        return draw()
     finally:
         numba.set_num_threads(previous)
+
+
+def _render_reference(scene, camera, width, height, shading, k, visibility, cull, tile_size,
+                      aov_bits) -> Frame:
+    """quality="reference": the mean of k x k float64 passes, pass (i, j) shifted by a jittered
+    sub-pixel offset in stratum (i, j) of every pixel (render's docstring)."""
+    rng = np.random.default_rng(REFERENCE_SEED)
+    total = np.zeros((height, width, 3))
+    stats: dict = {}
+    aov_pass = (k // 2, k // 2)  # the stratum holding (or, for even k, next to) the centre
+    aov_frame = None
+    for sy in range(k):
+        for sx in range(k):
+            jx, jy = rng.random(2)
+            offset = ((sx + jx) / k - 0.5, (sy + jy) / k - 0.5)
+            bits = aov_bits if (sx, sy) == aov_pass else 0
+            frame = _render(scene, camera, width, height, shading, "ewa", float(MAX_ANISOTROPY),
+                            1, visibility, cull, tile_size, bits, precision=np.float64,
+                            offset=offset, footprint=1.0 / k)
+            total += frame.color
+            if bits:
+                aov_frame = frame
+            for key, value in frame.stats.items():
+                stats[key] = stats.get(key, 0) + value if isinstance(value, float) else value
+    total *= 1.0 / (k * k)
+    stats["samples"] = k * k
+    depth = normal = triangle_id = None
+    if aov_frame is not None:
+        depth, normal, triangle_id = aov_frame.depth, aov_frame.normal, aov_frame.triangle_id
+    return Frame(total, depth, normal, triangle_id, stats)
+
+
+def _in_precision(flat, dtype):
+    """The FlatScene with its geometry attributes (normals, UVs, face normals, tangents, light
+    vectors) in `dtype`; the same object for float32."""
+    if dtype == np.float32:
+        return flat
+    return dataclasses.replace(
+        flat, normals=flat.normals.astype(dtype), uvs=flat.uvs.astype(dtype),
+        face_normals=flat.face_normals.astype(dtype), tangents=flat.tangents.astype(dtype),
+        light_vec=flat.light_vec.astype(dtype))
 
 
 def _aov_bits(aovs) -> int:
@@ -115,8 +176,12 @@ def _aov_bits(aovs) -> int:
 
 
 def _render(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa, visibility,
-            cull, tile_size, aov_bits) -> Frame:
-    """The stages of one frame, in order (arguments checked by `render`)."""
+            cull, tile_size, aov_bits, precision=np.float32, offset=(0.0, 0.0),
+            footprint=1.0) -> Frame:
+    """The stages of one frame, in order (arguments checked by `render`). precision: the dtype
+    of positions, attributes, depth and colour in the kernels; offset: (x, y) in pixels (y
+    down) of the point each pixel samples, from its centre; footprint: the texture footprint
+    as a fraction of a pixel."""
     n_threads = numba.get_num_threads()
     stats = {}
     clock = time.perf_counter()
@@ -132,16 +197,20 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         displace(mesh)  # tessellate and displace (once per mesh and parameters; timed apart)
     lap("displace")
     filter_code = None if texture_filter is None else TEXTURE_FILTERS[texture_filter]
-    flat = flatten_scene(scene, camera.position, filter_code)
+    flat = _in_precision(flatten_scene(scene, camera.position, filter_code), precision)
     lap("flatten")
 
     # Vertex stage: world -> camera-relative (float64, then float32) -> clip space.
     view = np.eye(4)
     view[:3, :3] = camera.pose[:3, :3].T
-    view_projection = camera.projection_matrix(W / H) @ view
+    # A sample offset shifts the image the other way: clip x' = x - (2 dx / W) w, y' = y + (2 dy / H) w.
+    shift = np.eye(4)
+    shift[0, 3] = -2.0 * offset[0] / W
+    shift[1, 3] = 2.0 * offset[1] / H
+    view_projection = shift @ camera.projection_matrix(W / H) @ view
     n_vertices = len(flat.positions)
-    rel_pos = scratch("rel_pos", (n_vertices, 3), np.float32)
-    clip_pos = scratch("clip_pos", (n_vertices, 4), np.float32)
+    rel_pos = scratch("rel_pos", (n_vertices, 3), precision)
+    clip_pos = scratch("clip_pos", (n_vertices, 4), precision)
     vertex.project_vertices(flat.positions, camera.position, view_projection, rel_pos, clip_pos)
     lap("vertex")
 
@@ -173,8 +242,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     c = int(clipped_offset[-1])
     sub_src = scratch("sub_src", (k,), np.int32)
     sub_slot = scratch("sub_slot", (k,), np.int32)
-    clipped_clip = scratch("clipped_clip", (c, 3, 4), np.float32)
-    clipped_bary = scratch("clipped_bary", (c, 3, 3), np.float32)
+    clipped_clip = scratch("clipped_clip", (c, 3, 4), precision)
+    clipped_bary = scratch("clipped_bary", (c, 3, 3), precision)
     clip.fill_subtriangles(clip_pos, flat.faces, order, znear, zfar, gx, gy, n_chunks, sub_count,
                            clipped_count, sub_offset, clipped_offset, sub_src, sub_slot,
                            clipped_clip, clipped_bary)
@@ -205,14 +274,14 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
 
     # Lighting that flat and Gouraud shading evaluate before rasterisation.
     mode = SHADINGS[shading]
-    vertex_light = np.zeros((1, 6), np.float32)
-    face_light = np.zeros((1, 6), np.float32)
+    vertex_light = np.zeros((1, 6), precision)
+    face_light = np.zeros((1, 6), precision)
     if mode == tiles.SHADE_GOURAUD:
-        vertex_light = scratch("vertex_light", (n_vertices, 6), np.float32)
+        vertex_light = scratch("vertex_light", (n_vertices, 6), precision)
         shade.shade_vertices(rel_pos, flat.normals, flat.vertex_material, flat.materials,
                              flat.light_vec, flat.light_rgb, flat.light_kind, vertex_light)
     elif mode == tiles.SHADE_FLAT:
-        face_light = scratch("face_light", (m, 6), np.float32)
+        face_light = scratch("face_light", (m, 6), precision)
         shade.shade_faces(rel_pos, flat.faces, flat.face_normals, flat.face_material,
                           flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind, face_light)
     lap("light")
@@ -224,7 +293,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     def aov(take, name, shape, dtype, bit):
         return take(name, shape, dtype) if aov_bits & bit else np.zeros((1,) * len(shape), dtype)
 
-    color = take("color", (H, W, 3), np.float32)
+    color = take("color", (H, W, 3), precision)
     depth = aov(take, "depth", (H, W), np.float32, tiles.AOV_DEPTH)
     normal = aov(take, "normal", (H, W, 3), np.float32, tiles.AOV_NORMAL)
     triangle_id = aov(take, "triangle_id", (H, W), np.int32, tiles.AOV_ID)
@@ -233,6 +302,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     half_h = np.tan(camera.yfov / 2.0)
     env_camera = np.stack([camera.pose[:3, 0] * half_h * (W / H), camera.pose[:3, 1] * half_h,
                            -camera.pose[:3, 2]]).astype(np.float64)
+    env_camera[2] += (2.0 * offset[0] / W) * env_camera[0] - (2.0 * offset[1] / H) * env_camera[1]
 
     def raster_shade(flat):
         wants = np.zeros((n_workers, len(flat.tex_info)), np.int32)
@@ -245,7 +315,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                            flat.env_params, flat.env_mode, env_camera, flat.light_vec,
                            flat.light_rgb, flat.light_kind, flat.ambient, flat.background,
                            vertex_light, face_light, color, depth, normal, triangle_id, aov_bits,
-                           wants)
+                           float(footprint), wants)
         return np.flatnonzero(wants.any(axis=0))
 
     minified = raster_shade(flat)
@@ -255,7 +325,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         # renders again with it; a texture that is only ever magnified never builds one.
         for t in minified:
             flat.textures[t].pyramid()
-        flat = flatten_scene(scene, camera.position, filter_code)
+        flat = _in_precision(flatten_scene(scene, camera.position, filter_code), precision)
         lap("pyramid")
         raster_shade(flat)
         lap("raster_shade_mipmapped")

@@ -704,12 +704,17 @@ def test_ewa_level_of_detail():
     expected = 0.5 * (ref.ewa_level(pyr[1], REPEAT, REPEAT, u, v, cov, (W, H))
                       + ref.ewa_level(pyr[2], REPEAT, REPEAT, u, v, cov, (W, H)))
     close(kernel_rgb(full, 0, u, v, d), expected)
-    # One texel a pixel or less: the base level, no pyramid wanted.
-    for r in (1.0, 0.5):
+    # One texel a pixel or less is magnification: bilinear on the base level (GL's rule for
+    # lambda <= 0), no pyramid wanted; just above one texel the Gaussian takes over.
+    for r in (1.0, 0.5, 0.01):
         d = (r / W, 0.0, 0.0, r / H)
-        cov, _ = ref.ewa_covariance(r, 0.0, 0.0, r, ANISO)
-        close(kernel_rgb(full, 0, u, v, d), ref.ewa_level(img, REPEAT, REPEAT, u, v, cov, (W, H)))
+        close(kernel_rgb(full, 0, u, v, d), ref.bilinear(img, REPEAT, REPEAT, u, v))
+        close(kernel_rgb(full, 0, u, v, d), ref.ewa(pyr, REPEAT, REPEAT, u, v, *d, ANISO))
         assert not sample(base_only, 0, u, v, d)[1]
+    d = (1.01 / W, 0.0, 0.0, 1.01 / H)
+    close(kernel_rgb(full, 0, u, v, d), ref.ewa(pyr, REPEAT, REPEAT, u, v, *d, ANISO))
+    assert not np.allclose(kernel_rgb(full, 0, u, v, d), ref.bilinear(img, REPEAT, REPEAT, u, v),
+                           rtol=1e-3)
     # Anisotropic 8 x 1: the minor axis decides (level 0); capped 64 x 1 at max_aniso 4: the
     # minor axis is widened to 16 texels (level 4).
     assert ref.ewa_lod(W, H, 8 / W, 0.0, 0.0, 1 / H, ANISO) == pytest.approx(0.0, abs=1e-12)

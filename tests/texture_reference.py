@@ -248,8 +248,13 @@ def ewa(pyr, ws, wt, u, v, dudx, dvdx, dudy, dvdy, max_aniso, lod=(0.0, 0.0, 100
     """Two levels around the clamped lambda, blended linearly in lambda. When the level used is
     finer than the natural one (max lod, a negative bias, the top of the pyramid, a base-only
     pass), the kernel docstring's rule: the footprint shrinks to one texel across on that
-    level (covariance times 4^(lambda - natural)), bounding the work."""
+    level (covariance times 4^(lambda - natural)), bounding the work. A footprint within one
+    texel (rho <= 1) whose GL lambda (clamped log2(rho) + bias) is <= 0 is magnified: bilinear
+    on the base level."""
     h, w, _ = pyr[0].shape
+    rho = max(footprint(w, h, dudx, dvdx, dudy, dvdy))
+    if rho <= 1.0 and gl_clamp_lod(math.log2(rho) if rho > 0 else -math.inf, *lod) <= 0.0:
+        return bilinear(pyr[0], ws, wt, u, v)
     cov, _ = ewa_covariance(dudx * w, dvdx * h, dudy * w, dvdy * h, max_aniso)
     natural = ewa_natural_lod(w, h, dudx, dvdx, dudy, dvdy, max_aniso)
     top = len(pyr) - 1
