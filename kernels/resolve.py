@@ -1,4 +1,4 @@
-"""Resolve stage: k x k supersampled buffers -> the output frame (box filter for colour; the
+"""Resolve stage: k x k supersampled buffers -> the output frame (box or tent filter for colour; the
 centre sample for depth, normal and triangle id, which must not be averaged)."""
 import numba as nb
 import numpy as np
@@ -32,3 +32,43 @@ def resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, t
                     normal[y, x, ch] = normal_hi[y * k + c, x * k + c, ch]
             if aov_id:
                 triangle_id[y, x] = id_hi[y * k + c, x * k + c]
+
+
+def tent_weights(k):
+    """(3 k,) float64 weights of the tent filter for the k x k samples of a pixel and of its
+    neighbours on each side along one axis: sample i of the three blocks lies at
+    t = (i + 0.5) / k - 1.5 output pixels from the centre, weight max(0, 1 - |t|)."""
+    t = (np.arange(3 * k) + 0.5) / k - 1.5
+    return np.maximum(0.0, 1.0 - np.abs(t))
+
+
+@nb.njit(parallel=True, cache=True, error_model="numpy")
+def resolve_tent(color_hi, k, weights, color):
+    """color_hi (kH, kW, 3) -> color (H, W, 3) float32: each output pixel the tent-weighted mean
+    (separable, radius one output pixel, weights from tent_weights(k)) of the samples around it;
+    at the image border the weights of the samples that exist are renormalised."""
+    height = color.shape[0]
+    width = color.shape[1]
+    kh = color_hi.shape[0]
+    kw = color_hi.shape[1]
+    for y in nb.prange(height):
+        sy0 = max((y - 1) * k, 0)
+        sy1 = min((y + 2) * k, kh)
+        for x in range(width):
+            sx0 = max((x - 1) * k, 0)
+            sx1 = min((x + 2) * k, kw)
+            r = 0.0; g = 0.0; b = 0.0; total = 0.0
+            for sy in range(sy0, sy1):
+                wy = weights[sy - (y - 1) * k]
+                if wy == 0.0:
+                    continue
+                for sx in range(sx0, sx1):
+                    w = wy * weights[sx - (x - 1) * k]
+                    r += w * color_hi[sy, sx, 0]
+                    g += w * color_hi[sy, sx, 1]
+                    b += w * color_hi[sy, sx, 2]
+                    total += w
+            inv = 1.0 / total
+            color[y, x, 0] = r * inv
+            color[y, x, 1] = g * inv
+            color[y, x, 2] = b * inv

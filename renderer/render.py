@@ -26,6 +26,7 @@ MAX_ANISOTROPY = 64
 VISIBILITIES = ("zbuffer", "painter")
 CULLS = ("none", "back")
 QUALITIES = ("fast", "reference")
+SSAA_FILTERS = ("box", "tent")
 REFERENCE_SAMPLES = 8  # k of the reference's k x k strata when ssaa is left at 1
 REFERENCE_SEED = 20261213  # the strata's jitter: the same reference every time
 # The buffers a frame can carry beside colour, and their kernel bits.
@@ -73,14 +74,17 @@ def _check_args(scene, camera, width, height, shading, texture_filter, anisotrop
 def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, shading: str = "phong",
            texture_filter: str | None = None, anisotropy: float = 16, ssaa: int = 1,
            visibility: str = "zbuffer", cull: str = "none", threads: int | None = None,
-           tile_size: int = 64, aovs=tuple(AOVS), quality: str = "fast") -> Frame:
+           tile_size: int = 64, aovs=tuple(AOVS), quality: str = "fast",
+           ssaa_filter: str = "box") -> Frame:
     """Render `scene` seen by `camera` into a width x height Frame.
 
     shading: "flat" | "gouraud" | "phong". texture_filter: "nearest" | "bilinear" | "bicubic"
     (base level only) | "trilinear" | "anisotropic" | "ewa" (mipmapped) for every texture, or
     None for each texture's own filter (its glTF sampler's), trilinear where it has none.
     anisotropy: the largest footprint ratio "anisotropic" and "ewa" follow (probes along the
-    major axis, EXT_texture_filter_anisotropic). ssaa: k for k x k supersampling (box resolve);
+    major axis, EXT_texture_filter_anisotropic). ssaa: k for k x k supersampling, resolved by
+    ssaa_filter: "box" (the mean of the pixel's samples) or "tent" (a tent of radius one pixel
+    over its and its neighbours' samples: smoother edges, slightly softer detail);
     visibility: "zbuffer" or "painter" (triangles sorted far to near by centroid depth, drawn
     without a depth test); cull: "none" | "back" (counter-clockwise in NDC is front); threads:
     worker threads (default: all); tile_size: the side of a screen tile in pixels; aovs: the
@@ -97,6 +101,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     _check_args(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa,
                 visibility, cull, threads, tile_size)
     _check_choice("quality", quality, QUALITIES)
+    _check_choice("ssaa_filter", ssaa_filter, SSAA_FILTERS)
     aov_bits = _aov_bits(aovs)
     if quality == "reference":
         k = REFERENCE_SAMPLES if ssaa == 1 else ssaa
@@ -107,7 +112,8 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     else:
         def draw():
             return _render(scene, camera, width, height, shading, texture_filter,
-                           float(anisotropy), ssaa, visibility, cull, tile_size, aov_bits)
+                           float(anisotropy), ssaa, visibility, cull, tile_size, aov_bits,
+                           ssaa_filter=ssaa_filter)
     if threads is None:
         return draw()
     # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
@@ -177,7 +183,7 @@ def _aov_bits(aovs) -> int:
 
 def _render(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa, visibility,
             cull, tile_size, aov_bits, precision=np.float32, offset=(0.0, 0.0),
-            footprint=1.0) -> Frame:
+            footprint=1.0, ssaa_filter="box") -> Frame:
     """The stages of one frame, in order (arguments checked by `render`). precision: the dtype
     of positions, attributes, depth and colour in the kernels; offset: (x, y) in pixels (y
     down) of the point each pixel samples, from its centre; footprint: the texture footprint
@@ -338,6 +344,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         resolve.resolve_box(color, depth, normal, triangle_id, ssaa, out_color, out_depth,
                             out_normal, out_id, bool(aov_bits & tiles.AOV_DEPTH),
                             bool(aov_bits & tiles.AOV_NORMAL), bool(aov_bits & tiles.AOV_ID))
+        if ssaa_filter == "tent":  # colour again, over the neighbours' samples too
+            resolve.resolve_tent(color, ssaa, resolve.tent_weights(ssaa), out_color)
         color, depth, normal, triangle_id = out_color, out_depth, out_normal, out_id
         lap("resolve")
     if not aov_bits & tiles.AOV_DEPTH:

@@ -72,3 +72,45 @@ def test_background_and_partial_coverage():
     np.testing.assert_allclose(color[0, 0], [0.4, 0.55, 0.7], rtol=1e-6)
     assert (tid[0, 0], depth[0, 0]) in ((5, 3.0), (-1, 0.0))
     assert (tid[0, 0] == 5) == (normal[0, 0, 2] == 1.0)
+
+
+def tent_reference(color_hi, k):
+    """The tent resolve in float64 numpy: every output pixel's weights over all samples, from
+    the distance of each sample position to the pixel centre in output pixels."""
+    kh, kw, _ = color_hi.shape
+    H, W = kh // k, kw // k
+    sample_pos_y = (np.arange(kh) + 0.5) / k  # in output pixels
+    sample_pos_x = (np.arange(kw) + 0.5) / k
+    out = np.zeros((H, W, 3))
+    for y in range(H):
+        wy = np.maximum(0.0, 1.0 - np.abs(sample_pos_y - (y + 0.5)))
+        for x in range(W):
+            wx = np.maximum(0.0, 1.0 - np.abs(sample_pos_x - (x + 0.5)))
+            w = wy[:, None] * wx[None, :]
+            out[y, x] = (w[..., None] * color_hi).sum(axis=(0, 1)) / w.sum()
+    return out
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_tent_resolve_matches_numpy(k):
+    rng = np.random.default_rng(10 + k)
+    H, W = 5, 7
+    color_hi = rng.uniform(0, 10, size=(H * k, W * k, 3)).astype(np.float32)
+    color = np.full((H, W, 3), np.nan, np.float32)
+    resolve.resolve_tent(color_hi, k, resolve.tent_weights(k), color)
+    np.testing.assert_allclose(color, tent_reference(color_hi.astype(np.float64), k), rtol=2e-6)
+    if k == 1:  # sample t = -1, 0, 1: weights 0, 1, 0, the identity
+        np.testing.assert_array_equal(color, color_hi)
+    # A constant stays exactly that constant, at the border too (renormalised weights).
+    const = np.full_like(color_hi, 0.375)
+    resolve.resolve_tent(const, k, resolve.tent_weights(k), color)
+    np.testing.assert_array_equal(color, 0.375)
+
+
+def test_tent_weights_sum_to_k_per_axis():
+    # Each axis' weights over the three blocks sum to k: interior pixels need no renormalising.
+    for k in range(1, 9):
+        w = resolve.tent_weights(k)
+        assert w.shape == (3 * k,)
+        assert w.sum() == pytest.approx(k, rel=1e-12)
+        assert np.all(w[k:2 * k] > 0)

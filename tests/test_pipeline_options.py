@@ -294,6 +294,22 @@ def test_ssaa_is_the_box_average_of_the_supersampled_render():
     assert np.all(match.any(axis=-1))
 
 
+def test_ssaa_tent_is_the_tent_resolve_of_the_supersampled_render():
+    from test_kernel_resolve import tent_reference
+
+    scene = _lit_scene()
+    W = H = 40
+    lo = rd.render(scene, camera_at_origin(), width=W, height=H, ssaa=3, ssaa_filter="tent")
+    box = rd.render(scene, camera_at_origin(), width=W, height=H, ssaa=3)
+    hi = rd.render(scene, camera_at_origin(), width=3 * W, height=3 * H)
+    np.testing.assert_allclose(lo.color, tent_reference(hi.color.astype(np.float64), 3),
+                               rtol=1e-5, atol=1e-6)
+    np.testing.assert_array_equal(lo.triangle_id, box.triangle_id)  # AOVs: one sample, as box
+    assert np.abs(lo.color - box.color).max() > 1e-2  # the filters really differ at the edges
+    with pytest.raises(ValueError, match="ssaa_filter"):
+        rd.render(scene, camera_at_origin(), width=8, height=8, ssaa=2, ssaa_filter="gauss")
+
+
 @pytest.mark.parametrize("ssaa", [1, 2])
 @pytest.mark.parametrize("aovs", [(), ("depth",), ("normal",), ("triangle_id",), ("depth", "triangle_id")])
 def test_aovs_not_asked_for_are_none_and_the_rest_unchanged(aovs, ssaa):
