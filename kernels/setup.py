@@ -74,13 +74,15 @@ def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, inv_det):
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
 def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, width, height,
-                    cull_back, edges, bbox, planes):
-    """For every sub-triangle k (see kernels.clip):
+                    cull_back, margin, edges, bbox, planes):
+    """For every sub-triangle k (see kernels.clip), with samples at most `margin` sub-pixel
+    units (int, 0 for one sample at the centre) from their pixel's centre on either axis:
 
     edges (k, 3, 3) int64: per edge (A, B, C), E(X, Y) = A*X + B*Y + C in sub-pixel units,
         inside when all three are >= 0.
-    bbox (k, 4) int32: first and last covered pixel column and row, clamped to the screen;
-        x0 > x1 marks a sub-triangle that covers no pixel centre (degenerate or off-screen).
+    bbox (k, 4) int32: first and last pixel column and row that may have a covered sample,
+        clamped to the screen; x0 > x1 marks a sub-triangle that covers no sample (degenerate,
+        culled or off-screen).
     planes (k, 3, 3) float64: (a, b, c) of 1/w, b1/w and b2/w as a*x + b*y + c at pixel
         coordinates (x, y) (a pixel centre is (i + 0.5, j + 0.5)); b_i are barycentric
         coordinates in the source triangle, so b_i = plane_i / plane_0 and b0 = 1 - b1 - b2.
@@ -120,11 +122,11 @@ def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, 
                 xmax = max(X0, max(X1, X2))
                 ymin = min(Y0, min(Y1, Y2))
                 ymax = max(Y0, max(Y1, Y2))
-                # Pixel centres at SUBPIXEL * i + HALF inside [min, max].
-                i0 = -_floor_div(-(xmin - HALF), SUBPIXEL)
-                i1 = _floor_div(xmax - HALF, SUBPIXEL)
-                j0 = -_floor_div(-(ymin - HALF), SUBPIXEL)
-                j1 = _floor_div(ymax - HALF, SUBPIXEL)
+                # Pixels with a sample (centre SUBPIXEL * i + HALF, +- margin) inside [min, max].
+                i0 = -_floor_div(-(xmin - HALF - margin), SUBPIXEL)
+                i1 = _floor_div(xmax - HALF + margin, SUBPIXEL)
+                j0 = -_floor_div(-(ymin - HALF - margin), SUBPIXEL)
+                j1 = _floor_div(ymax - HALF + margin, SUBPIXEL)
                 bbox[k, 0] = max(i0, 0)
                 bbox[k, 1] = min(i1, width - 1)
                 bbox[k, 2] = max(j0, 0)

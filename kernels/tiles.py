@@ -80,8 +80,9 @@ def _crossing(A, B, C):
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, b1, depth_test,
-                 zbuf, sid):
-    """Rasterise the sub-triangles bins[b0:b1] into the pixels [tx0, tx1) x [ty0, ty1).
+                 zbuf, sid, dx, dy):
+    """Rasterise the sub-triangles bins[b0:b1] into the pixels [tx0, tx1) x [ty0, ty1), each
+    pixel sampled at its centre moved by (dx, dy) sub-pixel units (int64; 0, 0 without MSAA).
 
     zbuf (float32, 1/w: float32 keeps 24 bits of relative precision at every distance) and sid
     (int32 sub-triangle, -1 = empty) are span buffers whose pixel (x, y) lives at
@@ -96,13 +97,16 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
         y1 = min(bbox[s, 3], ty1 - 1)
         if x0 > x1 or y0 > y1:
             continue
-        A0 = edges[s, 0, 0]; B0 = edges[s, 0, 1]; C0 = edges[s, 0, 2]
-        A1 = edges[s, 1, 0]; B1 = edges[s, 1, 1]; C1 = edges[s, 1, 2]
-        A2 = edges[s, 2, 0]; B2 = edges[s, 2, 1]; C2 = edges[s, 2, 2]
+        # The sample offset moves every edge function by A dx + B dy (exact integers, so the
+        # top-left rule holds at every sample position).
+        A0 = edges[s, 0, 0]; B0 = edges[s, 0, 1]; C0 = edges[s, 0, 2] + A0 * dx + B0 * dy
+        A1 = edges[s, 1, 0]; B1 = edges[s, 1, 1]; C1 = edges[s, 1, 2] + A1 * dx + B1 * dy
+        A2 = edges[s, 2, 0]; B2 = edges[s, 2, 1]; C2 = edges[s, 2, 2] + A2 * dx + B2 * dy
         f0, g0 = _crossing(A0, B0, C0)
         f1, g1 = _crossing(A1, B1, C1)
         f2, g2 = _crossing(A2, B2, C2)
-        pa = planes[s, 0, 0]; pb = planes[s, 0, 1]; pc = planes[s, 0, 2]
+        pa = planes[s, 0, 0]; pb = planes[s, 0, 1]
+        pc = planes[s, 0, 2] + (pa * dx + pb * dy) * (1.0 / SUBPIXEL)
         # Along a row, E(x) = A * (SUBPIXEL * x + HALF) + B * sy + C = a * x + c.
         a0 = A0 * SUBPIXEL; a1 = A1 * SUBPIXEL; a2 = A2 * SUBPIXEL
         for y in range(y0, y1 + 1):
@@ -135,7 +139,7 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                  max_aniso, tangents, map_tex, map_scale, env_texels, env_levels, env_info,
                  env_params, env_mode, env_camera, light_vec, light_rgb, light_kind, ambient, background, vertex_light,
                  face_light, color, depth, normal_out, triangle_id, aovs, footprint,
-                 wants_pyramid):
+                 sample_offsets, wants_pyramid):
     """Rasterise, shade and write every tile.
 
     Inputs from setup/binning: edges (k, 3, 3) int64, bbox (k, 4) int32, planes (k, 3, 3) float64,
@@ -156,7 +160,12 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     triangle_id (H, W) int32, of which only those named in the bit set aovs (AOV_DEPTH |
     AOV_NORMAL | AOV_ID) are written (the others may be any array, e.g. 1 x 1); footprint
     (float64) scales the screen-space derivatives that choose mip levels (1 / k when each pixel
-    is one of k x k samples of a larger one); wants_pyramid (n_workers, t) int32: set to 1 where a worker
+    is one of k x k samples of a larger one); sample_offsets (S, 2) int64: the coverage and
+    depth samples of a pixel, in sub-pixel units from its centre (x right, y down): one row of
+    zeros for one sample, S rows for MSAA, where each pixel shades each triangle covering any
+    of its samples once, at the centroid of the samples it covers, weighted by their share
+    (its AOVs are those of the triangle covering most samples, background only where no sample
+    is covered); wants_pyramid (n_workers, t) int32: set to 1 where a worker
     minified texture t while its pyramid was not packed.
 
     Work is handed out in spans of SPAN_TILES tiles along a row of tiles: writing the frame in
@@ -172,15 +181,27 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     aov_depth = (aovs & AOV_DEPTH) != 0
     aov_normal = (aovs & AOV_NORMAL) != 0
     aov_id = (aovs & AOV_ID) != 0
+    n_samples = sample_offsets.shape[0]
+    msaa = n_samples > 1
+    plane = stride * tile_size  # one sample's span buffer
     work_counter = np.zeros(1, np.int64)
     for worker in nb.prange(n_workers):
         # Cleared once here; afterwards the gather pass clears each pixel as it reads it.
-        zbuf = np.zeros(stride * tile_size, rel_pos.dtype)  # float64 in reference quality
-        sid = np.full(stride * tile_size, -1, np.int32)
+        zbuf = np.zeros(n_samples * plane, rel_pos.dtype)  # float64 in reference quality
+        sid = np.full(n_samples * plane, -1, np.int32)
         F = np.empty((N_FIELDS, SHADE_CHUNK))
         xs = np.empty(SHADE_CHUNK, np.int64)
         mats = np.empty(SHADE_CHUNK, np.int64)
         scratch_i = np.empty(SHADE_CHUNK, np.int64)
+        # MSAA: per chunk of a row, the triangles of each pixel as passes (pass p holds each
+        # pixel's p-th most covering triangle), their weights and centroid offsets.
+        pass_sid = np.full((n_samples, SHADE_CHUNK), -1, np.int32)
+        pass_w = np.zeros((n_samples, SHADE_CHUNK))
+        pass_dx = np.zeros((n_samples, SHADE_CHUNK))
+        pass_dy = np.zeros((n_samples, SHADE_CHUNK))
+        bg_w = np.zeros(SHADE_CHUNK)
+        pass_zbuf = np.zeros(SHADE_CHUNK, rel_pos.dtype)  # what the gather clears: unused
+        found = np.zeros((4, n_samples), np.int64)
         while True:
             unit = next_unit(work_counter)
             if unit >= n_units:
@@ -195,36 +216,169 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
             for tx in range(tx_first, tx_last):
                 tile = ty * tiles_x + tx
                 x0 = tx * tile_size
-                _raster_tile(x0, y0, min(x0 + tile_size, width), y1, ox, stride, edges, bbox,
-                             planes, bins, tile_start[tile], tile_start[tile + 1], depth_test,
-                             zbuf, sid)
+                for q in range(n_samples):
+                    _raster_tile(x0, y0, min(x0 + tile_size, width), y1, ox, stride, edges,
+                                 bbox, planes, bins, tile_start[tile], tile_start[tile + 1],
+                                 depth_test, zbuf[q * plane:(q + 1) * plane],
+                                 sid[q * plane:(q + 1) * plane], sample_offsets[q, 0],
+                                 sample_offsets[q, 1])
             for y in range(y0, y1):
                 for xc in range(ox, ox1, SHADE_CHUNK):
-                    n = _gather_row(y, xc, min(xc + SHADE_CHUNK, ox1), zbuf, sid,
-                                    (y - y0) * stride - ox, planes, sub_src, shading, faces,
-                                    rel_pos, normals, uvs, face_normals, face_material, materials,
-                                    material_texture, (texels, levels, tex_info, tex_lod,
-                                    max_aniso, tangents, map_tex, map_scale, env_texels,
-                                    env_levels, env_info, env_params, env_mode, env_camera, width,
-                                    height, aov_depth, aov_normal, aov_id, footprint), background,
-                                    vertex_light, face_light, color, depth, normal_out,
-                                    triangle_id, F, xs, mats, wants_pyramid[worker])
-                    if shading == SHADE_PHONG:
-                        light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
-                    if env_mode == 2:
-                        for i in range(n):  # the environment's reflection on top
-                            x = xs[i]
-                            mat = mats[i]
-                            color[y, x, 0] = materials[mat, 0] * ambient[0] + F[F_KR, i] * F[F_DR, i] + materials[mat, 6] * F[F_SR, i] + F[F_ER, i]
-                            color[y, x, 1] = materials[mat, 1] * ambient[1] + F[F_KG, i] * F[F_DG, i] + materials[mat, 7] * F[F_SG, i] + F[F_EG, i]
-                            color[y, x, 2] = materials[mat, 2] * ambient[2] + F[F_KB, i] * F[F_DB, i] + materials[mat, 8] * F[F_SB, i] + F[F_EB, i]
-                        continue
-                    for i in range(n):
-                        x = xs[i]
-                        mat = mats[i]
-                        color[y, x, 0] = materials[mat, 0] * ambient[0] + F[F_KR, i] * F[F_DR, i] + materials[mat, 6] * F[F_SR, i]
-                        color[y, x, 1] = materials[mat, 1] * ambient[1] + F[F_KG, i] * F[F_DG, i] + materials[mat, 7] * F[F_SG, i]
-                        color[y, x, 2] = materials[mat, 2] * ambient[2] + F[F_KB, i] * F[F_DB, i] + materials[mat, 8] * F[F_SB, i]
+                    xe = min(xc + SHADE_CHUNK, ox1)
+                    row_base = (y - y0) * stride - ox
+                    n_pass = 1
+                    if msaa:
+                        n_pass = _msaa_passes(xc, xe, zbuf, sid, row_base, plane, sample_offsets,
+                                              pass_sid, pass_w, pass_dx, pass_dy, bg_w, found)
+                        _msaa_partial_background(y, xc, xe, pass_sid, bg_w, width, height,
+                                                 env_texels, env_levels, env_info, env_params,
+                                                 env_mode, env_camera, footprint, background,
+                                                 color)
+                    for p in range(n_pass):
+                        if msaa:
+                            row_sid = pass_sid[p]; row_zbuf = pass_zbuf; base = -xc
+                        else:
+                            row_sid = sid; row_zbuf = zbuf; base = row_base
+                        first = p == 0  # writes the AOVs and the empty pixels
+                        n = _gather_row(y, xc, xe, row_zbuf, row_sid, base, planes, sub_src,
+                                        shading, faces, rel_pos, normals, uvs, face_normals,
+                                        face_material, materials, material_texture,
+                                        (texels, levels, tex_info, tex_lod, max_aniso, tangents,
+                                         map_tex, map_scale, env_texels, env_levels, env_info,
+                                         env_params, env_mode, env_camera, width, height,
+                                         aov_depth and first, aov_normal and first,
+                                         aov_id and first, footprint, first, msaa, pass_dx[p],
+                                         pass_dy[p]), background, vertex_light, face_light,
+                                        color, depth, normal_out, triangle_id, F, xs, mats,
+                                        wants_pyramid[worker])
+                        if shading == SHADE_PHONG:
+                            light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
+                        if msaa:
+                            _msaa_combine(n, y, xc, first, F, xs, mats, materials, ambient,
+                                          env_mode, pass_w[p], bg_w, color)
+                            continue
+                        _combine(n, y, F, xs, mats, materials, ambient, env_mode, color)
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _combine(n, y, F, xs, mats, materials, ambient, env_mode, color):
+    """color = ka Ia + kd D + ks S (+ the environment's reflection) of the n gathered pixels."""
+    if env_mode == 2:
+        for i in range(n):  # the environment's reflection on top
+            x = xs[i]
+            mat = mats[i]
+            color[y, x, 0] = materials[mat, 0] * ambient[0] + F[F_KR, i] * F[F_DR, i] + materials[mat, 6] * F[F_SR, i] + F[F_ER, i]
+            color[y, x, 1] = materials[mat, 1] * ambient[1] + F[F_KG, i] * F[F_DG, i] + materials[mat, 7] * F[F_SG, i] + F[F_EG, i]
+            color[y, x, 2] = materials[mat, 2] * ambient[2] + F[F_KB, i] * F[F_DB, i] + materials[mat, 8] * F[F_SB, i] + F[F_EB, i]
+        return
+    for i in range(n):
+        x = xs[i]
+        mat = mats[i]
+        color[y, x, 0] = materials[mat, 0] * ambient[0] + F[F_KR, i] * F[F_DR, i] + materials[mat, 6] * F[F_SR, i]
+        color[y, x, 1] = materials[mat, 1] * ambient[1] + F[F_KG, i] * F[F_DG, i] + materials[mat, 7] * F[F_SG, i]
+        color[y, x, 2] = materials[mat, 2] * ambient[2] + F[F_KB, i] * F[F_DB, i] + materials[mat, 8] * F[F_SB, i]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _msaa_combine(n, y, xc, first, F, xs, mats, materials, ambient, env_mode, weight, bg_w,
+                  color):
+    """MSAA: add each gathered pixel's shading times its triangle's share of the samples
+    (weight, indexed by x - xc); the first pass starts from the background's share of what
+    _msaa_partial_background wrote (nothing where no sample is empty)."""
+    for i in range(n):
+        x = xs[i]
+        mat = mats[i]
+        w = weight[x - xc]
+        for c in range(3):
+            value = materials[mat, c] * ambient[c] + F[F_KR + c, i] * F[F_DR + c, i] + materials[mat, 6 + c] * F[F_SR + c, i]
+            if env_mode == 2:
+                value += F[F_ER + c, i]
+            if not first:
+                color[y, x, c] += w * value
+            elif bg_w[x - xc] > 0.0:
+                color[y, x, c] = bg_w[x - xc] * color[y, x, c] + w * value
+            else:
+                color[y, x, c] = w * value
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _msaa_partial_background(y, xc, xe, pass_sid, bg_w, width, height, env_texels, env_levels,
+                             env_info, env_params, env_mode, env_camera, footprint, background,
+                             color):
+    """MSAA: the background (flat or the environment) of the pixels of row y in [xc, xe) that
+    are partly covered, for _msaa_combine to weight (wholly empty pixels are the gather's)."""
+    x = xc
+    while x < xe:
+        if not (bg_w[x - xc] > 0.0 and pass_sid[0, x - xc] >= 0):
+            x += 1
+            continue
+        run_end = x + 1
+        while run_end < xe and bg_w[run_end - xc] > 0.0 and pass_sid[0, run_end - xc] >= 0:
+            run_end += 1
+        if env_mode > 0:
+            _environment_row(y, x, run_end, width, height, env_texels, env_levels, env_info,
+                             env_params, env_camera, footprint, color)
+        else:
+            for r in range(x, run_end):
+                for c in range(3):
+                    color[y, r, c] = background[c]
+        x = run_end
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _msaa_passes(xc, xe, zbuf, sid, row_base, plane, sample_offsets, pass_sid, pass_w, pass_dx,
+                 pass_dy, bg_w, found):
+    """Sort the samples of pixels [xc, xe) of one row (sample q of pixel x at sid[q * plane +
+    row_base + x]) into passes: pass p holds, for every pixel, the triangle covering its p-th
+    most samples (-1: none), with its share of the samples (pass_w) and the centroid of those
+    samples in pixels from the centre (pass_dx, pass_dy), where the triangle is shaded: inside
+    it, as GL's centroid sampling. bg_w: each pixel's share of empty samples. Clears the
+    samples read. found (4, S) int64 is scratch. Returns the number of passes needed (>= 1)."""
+    S = sample_offsets.shape[0]
+    inv_s = 1.0 / S
+    n_pass = 1
+    for x in range(xc, xe):
+        i = x - xc
+        distinct = 0
+        empty = 0
+        for q in range(S):
+            at = q * plane + row_base + x
+            s = sid[at]
+            sid[at] = -1
+            zbuf[at] = 0.0
+            if s < 0:
+                empty += 1
+                continue
+            j = 0
+            while j < distinct and found[0, j] != s:
+                j += 1
+            if j == distinct:
+                found[0, j] = s
+                found[1, j] = 0
+                found[2, j] = 0
+                found[3, j] = 0
+                distinct += 1
+            found[1, j] += 1
+            found[2, j] += sample_offsets[q, 0]
+            found[3, j] += sample_offsets[q, 1]
+        # Most samples first: the first pass writes the AOVs.
+        for p in range(distinct):
+            best = p
+            for j in range(p + 1, distinct):
+                if found[1, j] > found[1, best]:
+                    best = j
+            for r in range(4):
+                found[r, p], found[r, best] = found[r, best], found[r, p]
+            count = found[1, p]
+            pass_sid[p, i] = found[0, p]
+            pass_w[p, i] = count * inv_s
+            pass_dx[p, i] = found[2, p] / (count * SUBPIXEL)
+            pass_dy[p, i] = found[3, p] / (count * SUBPIXEL)
+        for p in range(distinct, S):
+            pass_sid[p, i] = -1
+        bg_w[i] = empty * inv_s
+        n_pass = max(n_pass, distinct)
+    return n_pass
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -239,7 +393,7 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
     and inlining this one into the tile loop is worth about 15 % of a frame."""
     (texels, levels, tex_info, tex_lod, max_aniso, tangents, map_tex, map_scale, env_texels,
      env_levels, env_info, env_params, env_mode, env_camera, width, height, aov_depth, aov_normal,
-     aov_id, footprint) = texturing
+     aov_id, footprint, draw_background, msaa, shade_dx, shade_dy) = texturing
     py = y + 0.5
     n = 0
     x = x_begin
@@ -250,6 +404,9 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
             run_end = x + 1
             while run_end < x_end and sid[sid_base + run_end] < 0:
                 run_end += 1
+            if not draw_background:  # a later MSAA pass: nothing more to draw here
+                x = run_end
+                continue
             if env_mode > 0:
                 _environment_row(y, x, run_end, width, height, env_texels, env_levels, env_info,
                                  env_params, env_camera, footprint, color)
@@ -308,10 +465,15 @@ def _gather_row(y, x_begin, x_end, zbuf, sid, sid_base, planes, sub_src, shading
             sid[sid_base + xr] = -1
             zbuf[sid_base + xr] = 0.0
             px = xr + 0.5
-            w = 1.0 / (pa0 * px + pc0)
+            q0 = pc0; q1 = pc1; q2 = pc2
+            if msaa:  # shaded at the centroid of the samples it covers
+                px += shade_dx[sid_base + xr]
+                dy = shade_dy[sid_base + xr]
+                q0 += pb0 * dy; q1 += pb1 * dy; q2 += pb2 * dy
+            w = 1.0 / (pa0 * px + q0)
             # Perspective-correct barycentrics in the source triangle: b_i = (b_i / w) / (1 / w).
-            b1 = (pa1 * px + pc1) * w
-            b2 = (pa2 * px + pc2) * w
+            b1 = (pa1 * px + q1) * w
+            b2 = (pa2 * px + q2) * w
             b0 = 1.0 - b1 - b2
             kr = kr0; kg = kg0; kb = kb0
             u = 0.0; v = 0.0

@@ -185,7 +185,7 @@ def _aovs(text):
 VALUE_OPTIONS = ("-o", "--output", "--size", "--shading", "--eye", "--target", "--up", "--yfov",
                  "--znear", "--zfar", "--view", "--camera", "--light", "--ambient", "--background",
                  "--visibility", "--cull", "--filter", "--anisotropy", "--aov", "--threads",
-                 "--ssaa", "--tile-size", "--bump-map", "--bump-scale", "--normal-map", "--normal-scale", "--displacement-map", "--displacement-scale",
+                 "--ssaa", "--ssaa-filter", "--msaa", "--quality", "--tile-size", "--bump-map", "--bump-scale", "--normal-map", "--normal-scale", "--displacement-map", "--displacement-scale",
                  "--env", "--env-format", "--env-rotate", "--env-intensity", "--reflectivity")
 
 
@@ -255,6 +255,12 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--filter", choices=TEXTURE_FILTERS, dest="texture_filter", help="texture filter (default: each texture's own, else trilinear)")
     q.add_argument("--anisotropy", type=_positive_int, metavar="N", help="maximum anisotropy for --filter anisotropic")
     q.add_argument("--ssaa", type=_positive_int, default=1, metavar="K", help="K x K supersampling (default 1)")
+    q.add_argument("--ssaa-filter", choices=("box", "tent"), default="box",
+                   help="how --ssaa's samples make a pixel (default box)")
+    q.add_argument("--msaa", type=int, choices=(1, 2, 4, 8), default=1, metavar="S",
+                   help="S coverage samples per pixel, one shading per triangle (1, 2, 4, 8; default 1)")
+    q.add_argument("--quality", choices=("fast", "reference"), default="fast",
+                   help="reference: float64, 8 x 8 (or --ssaa K) jittered samples, EWA; slow (default fast)")
     q.add_argument("--threads", type=_positive_int, metavar="N", help="worker threads (default: all cores)")
     q.add_argument("--tile-size", type=_positive_int, metavar="N", help="screen tile side in pixels (default 64)")
     q.add_argument("--aov", type=_aovs, default=(), metavar="depth,normal,id",
@@ -483,6 +489,7 @@ def _cmd_render(args) -> int:
     from .render import render
 
     kwargs = dict(width=width, height=height, shading=args.shading, ssaa=args.ssaa,
+                  ssaa_filter=args.ssaa_filter, msaa=args.msaa, quality=args.quality,
                   visibility=args.visibility, cull=args.cull, threads=args.threads,
                   # Only the buffers that will be written: the others cost a frame nothing.
                   aovs=tuple({"id": "triangle_id"}.get(name, name) for name in args.aov))

@@ -26,6 +26,14 @@ MAX_ANISOTROPY = 64
 VISIBILITIES = ("zbuffer", "painter")
 CULLS = ("none", "back")
 QUALITIES = ("fast", "reference")
+# MSAA sample positions: the standard Direct3D / Vulkan patterns, in 1/16 pixel from the
+# centre (x right, y down).
+MSAA_PATTERNS = {
+    1: ((0, 0),),
+    2: ((4, 4), (-4, -4)),
+    4: ((-2, -6), (6, -2), (-6, 2), (2, 6)),
+    8: ((1, -3), (-1, 3), (5, 1), (-3, -5), (-5, 5), (-7, -1), (3, 7), (7, -7)),
+}
 SSAA_FILTERS = ("box", "tent")
 REFERENCE_SAMPLES = 8  # k of the reference's k x k strata when ssaa is left at 1
 REFERENCE_SEED = 20261213  # the strata's jitter: the same reference every time
@@ -75,7 +83,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
            texture_filter: str | None = None, anisotropy: float = 16, ssaa: int = 1,
            visibility: str = "zbuffer", cull: str = "none", threads: int | None = None,
            tile_size: int = 64, aovs=tuple(AOVS), quality: str = "fast",
-           ssaa_filter: str = "box") -> Frame:
+           ssaa_filter: str = "box", msaa: int = 1) -> Frame:
     """Render `scene` seen by `camera` into a width x height Frame.
 
     shading: "flat" | "gouraud" | "phong". texture_filter: "nearest" | "bilinear" | "bicubic"
@@ -84,7 +92,10 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     anisotropy: the largest footprint ratio "anisotropic" and "ewa" follow (probes along the
     major axis, EXT_texture_filter_anisotropic). ssaa: k for k x k supersampling, resolved by
     ssaa_filter: "box" (the mean of the pixel's samples) or "tent" (a tent of radius one pixel
-    over its and its neighbours' samples: smoother edges, slightly softer detail);
+    over its and its neighbours' samples: smoother edges, slightly softer detail); msaa: 1, 2,
+    4 or 8 coverage and depth samples per pixel (the standard D3D / Vulkan positions) with one
+    shading per pixel per triangle, at the centroid of the samples it covers, as GPUs do with
+    centroid sampling: antialiased edges for about the cost of one shading per pixel;
     visibility: "zbuffer" or "painter" (triangles sorted far to near by centroid depth, drawn
     without a depth test); cull: "none" | "back" (counter-clockwise in NDC is front); threads:
     worker threads (default: all); tile_size: the side of a screen tile in pixels; aovs: the
@@ -102,6 +113,8 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
                 visibility, cull, threads, tile_size)
     _check_choice("quality", quality, QUALITIES)
     _check_choice("ssaa_filter", ssaa_filter, SSAA_FILTERS)
+    if isinstance(msaa, bool) or not isinstance(msaa, (int, np.integer)) or msaa not in MSAA_PATTERNS:
+        raise ValueError(f"msaa must be one of {', '.join(map(str, MSAA_PATTERNS))}; got {msaa!r}")
     aov_bits = _aov_bits(aovs)
     if quality == "reference":
         k = REFERENCE_SAMPLES if ssaa == 1 else ssaa
@@ -113,7 +126,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
         def draw():
             return _render(scene, camera, width, height, shading, texture_filter,
                            float(anisotropy), ssaa, visibility, cull, tile_size, aov_bits,
-                           ssaa_filter=ssaa_filter)
+                           ssaa_filter=ssaa_filter, msaa=msaa)
     if threads is None:
         return draw()
     # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
@@ -183,7 +196,7 @@ def _aov_bits(aovs) -> int:
 
 def _render(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa, visibility,
             cull, tile_size, aov_bits, precision=np.float32, offset=(0.0, 0.0),
-            footprint=1.0, ssaa_filter="box") -> Frame:
+            footprint=1.0, ssaa_filter="box", msaa=1) -> Frame:
     """The stages of one frame, in order (arguments checked by `render`). precision: the dtype
     of positions, attributes, depth and colour in the kernels; offset: (x, y) in pixels (y
     down) of the point each pixel samples, from its centre; footprint: the texture footprint
@@ -259,8 +272,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     edges = scratch("edges", (k, 3, 3), np.int64)
     bbox = scratch("bbox", (k, 4), np.int32)
     planes = scratch("planes", (k, 3, 3), np.float64)
+    sample_offsets = np.array(MSAA_PATTERNS[msaa], np.int64) * (setup.SUBPIXEL // 16)
     setup.setup_triangles(clip_pos, flat.faces, sub_src, sub_slot, clipped_clip, clipped_bary, W, H,
-                          cull_back, edges, bbox, planes)
+                          cull_back, int(np.abs(sample_offsets).max()), edges, bbox, planes)
     lap("setup")
 
     # Bin.
@@ -321,7 +335,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                            flat.env_params, flat.env_mode, env_camera, flat.light_vec,
                            flat.light_rgb, flat.light_kind, flat.ambient, flat.background,
                            vertex_light, face_light, color, depth, normal, triangle_id, aov_bits,
-                           float(footprint), wants)
+                           float(footprint), sample_offsets, wants)
         return np.flatnonzero(wants.any(axis=0))
 
     minified = raster_shade(flat)

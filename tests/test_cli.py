@@ -132,6 +132,24 @@ def test_filter_options_match_the_library(tmp_path, capsys, texture_filter, anis
     np.testing.assert_array_equal(iio.imread(out), expected)
 
 
+@pytest.mark.parametrize("options, kwargs", [
+    (["--msaa", "4"], {"msaa": 4}),
+    (["--ssaa", "2", "--ssaa-filter", "tent"], {"ssaa": 2, "ssaa_filter": "tent"}),
+    (["--quality", "reference", "--ssaa", "2"], {"quality": "reference", "ssaa": 2}),
+])
+def test_antialiasing_options_match_the_library(tmp_path, capsys, options, kwargs):
+    out = tmp_path / "spot.png"
+    argv = ["render", SPOT, "-o", out, "--size", SIZE, "--linear"] + options
+    code, _, err = run(argv, capsys)
+    assert code == 0, err
+    args, scene, camera = spot_as_the_cli_sees_it(argv)
+    frame = rd.render(scene, camera, 64, 48, **kwargs)
+    expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
+    np.testing.assert_array_equal(iio.imread(out), expected)
+    plain = rd.render(scene, camera, 64, 48)
+    assert np.abs(frame.color - plain.color).max() > 0.05  # the edges really changed
+
+
 @pytest.mark.parametrize("option, field", [("--bump-map", "bump_texture"),
                                            ("--normal-map", "normal_texture"),
                                            ("--displacement-map", "displacement_texture")])
@@ -358,6 +376,8 @@ BAD_ARGS = {
     "bad_aov": (["render", SPOT, "-o", "{out}", "--aov", "depth,albedo"], "--aov"),
     "bad_ssaa": (["render", SPOT, "-o", "{out}", "--ssaa", "0"], "--ssaa"),
     "bad_filter": (["render", SPOT, "-o", "{out}", "--filter", "cubic"], "--filter"),
+    "bad_msaa": (["render", SPOT, "-o", "{out}", "--msaa", "3"], "--msaa"),
+    "bad_quality": (["render", SPOT, "-o", "{out}", "--quality", "best"], "--quality"),
     "missing_env": (["render", SPOT, "-o", "{out}", "--env", "{d}/nothing.hdr"], "--env"),
     "bad_env_cross": (["render", SPOT, "-o", "{out}", "--env", "{d}/sky.png", "--env-format", "cross"], "cross"),
     "bad_reflectivity": (["render", SPOT, "-o", "{out}", "--reflectivity", "2"], "--reflectivity"),

@@ -31,7 +31,7 @@ def clip_from_screen(X, Y, w, width, height):
 
 
 def run_setup(clip, faces, width, height, cull_back=False, sub_slot=None, clipped_clip=None,
-              clipped_bary=None, sub_src=None):
+              clipped_bary=None, sub_src=None, margin=0):
     clip = np.ascontiguousarray(clip, np.float32)
     faces = np.ascontiguousarray(np.asarray(faces).reshape(-1, 3), np.int32)
     if sub_src is None:
@@ -48,7 +48,7 @@ def run_setup(clip, faces, width, height, cull_back=False, sub_slot=None, clippe
     planes = np.full((k, 3, 3), np.nan)
     ksetup.setup_triangles(clip, faces, sub_src, np.asarray(sub_slot, np.int32),
                            np.asarray(clipped_clip, np.float32), np.asarray(clipped_bary, np.float32),
-                           width, height, cull_back, edges, bbox, planes)
+                           width, height, cull_back, margin, edges, bbox, planes)
     return edges, bbox, planes
 
 
@@ -172,6 +172,41 @@ def test_snapping_rounds_to_nearest_from_arbitrary_floats():
         V = np.stack([X[k], Y[k]], axis=1)
         assert np.array_equal(kernel_mask(edges, bbox, k, width, height),
                               reference_coverage(V, width, height)), k
+
+
+@pytest.mark.parametrize("margin", [0, 16 * 4, 16 * 7])
+def test_bbox_with_a_margin_holds_every_pixel_with_a_covered_sample(margin):
+    """With samples up to `margin` sub-pixel units from the centre on each axis (MSAA), the
+    bbox is exactly the pixels whose sample square can meet the triangle's snapped extent; it
+    must contain every pixel with a covered sample at any offset in that square."""
+    rng = np.random.default_rng(31 + margin)
+    width, height = 24, 20
+    n = 150
+    sx = rng.uniform(-2, width + 2, size=(n, 1)) + rng.uniform(-3, 3, size=(n, 3))
+    sy = rng.uniform(-2, height + 2, size=(n, 1)) + rng.uniform(-3, 3, size=(n, 3))
+    ndc = np.stack([2 * sx / width - 1, 1 - 2 * sy / height], axis=-1)
+    clip = np.concatenate([ndc, np.zeros((n, 3, 1)), np.ones((n, 3, 1))], axis=-1)
+    edges, bbox, _ = run_setup(clip.reshape(-1, 4), np.arange(3 * n).reshape(-1, 3), width,
+                               height, margin=margin)
+    offsets = range(-margin, margin + 1, 16) if margin else [0]
+    drawn = extra = 0  # pixels with a covered sample; of them, with an uncovered centre
+    for k in range(n):
+        any_sample = np.zeros((height, width), bool)
+        for dx in offsets:
+            for dy in offsets:
+                shifted = edges[k].copy()
+                shifted[:, 2] += shifted[:, 0] * dx + shifted[:, 1] * dy
+                any_sample |= kernel_coverage(shifted, width, height)
+        if not np.any(edges[k]):
+            continue  # degenerate: never drawn
+        ys, xs = np.nonzero(any_sample)
+        drawn += len(xs)
+        extra += int((any_sample & ~kernel_coverage(edges[k], width, height)).sum())
+        if len(xs):
+            assert bbox[k, 0] <= xs.min() and xs.max() <= bbox[k, 1], k
+            assert bbox[k, 2] <= ys.min() and ys.max() <= bbox[k, 3], k
+    assert drawn > 200
+    assert (extra > 50) if margin else (extra == 0)  # the margin matters
 
 
 def _quad_split(Va, Vb, Vc, Vd, width, height, w=1.0):
