@@ -100,18 +100,21 @@ N_FIELDS = 26
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i):
+def light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i, specular):
     """Light sums D and S (F rows F_DR..F_SB) for the n surface points in F (rows F_PX..F_SHIN),
     the same model as light_sums, in loops without branches or calls so that they vectorise.
-    scratch_i: (>= n,) int64."""
+    scratch_i: (>= n,) int64. specular False (no material has ks > 0) leaves S at zero without
+    computing view vectors, half vectors or powers."""
     for i in range(n):
-        x = F[F_PX, i]; y = F[F_PY, i]; z = F[F_PZ, i]
-        inv_v = 1.0 / np.sqrt(max(x * x + y * y + z * z, 1e-300))
-        F[F_VX, i] = -x * inv_v
-        F[F_VY, i] = -y * inv_v
-        F[F_VZ, i] = -z * inv_v
         F[F_DR, i] = 0.0; F[F_DG, i] = 0.0; F[F_DB, i] = 0.0
         F[F_SR, i] = 0.0; F[F_SG, i] = 0.0; F[F_SB, i] = 0.0
+    if specular:
+        for i in range(n):
+            x = F[F_PX, i]; y = F[F_PY, i]; z = F[F_PZ, i]
+            inv_v = 1.0 / np.sqrt(max(x * x + y * y + z * z, 1e-300))
+            F[F_VX, i] = -x * inv_v
+            F[F_VY, i] = -y * inv_v
+            F[F_VZ, i] = -z * inv_v
     for k in range(light_kind.shape[0]):
         Lx = np.float64(light_vec[k, 0]); Ly = np.float64(light_vec[k, 1]); Lz = np.float64(light_vec[k, 2])
         Ir = np.float64(light_rgb[k, 0]); Ig = np.float64(light_rgb[k, 1]); Ib = np.float64(light_rgb[k, 2])
@@ -128,12 +131,16 @@ def light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i):
                 att = 1.0
             nx = F[F_NX, i]; ny = F[F_NY, i]; nz = F[F_NZ, i]
             diff = att * max(nx * lx + ny * ly + nz * lz, 0.0)
+            F[F_DR, i] += Ir * diff; F[F_DG, i] += Ig * diff; F[F_DB, i] += Ib * diff
+            if not specular:
+                continue
             hx = lx + F[F_VX, i]; hy = ly + F[F_VY, i]; hz = lz + F[F_VZ, i]
             # |h| = 0 only where n.h = 0 too; the floor keeps 0 * inf out.
             inv_h = 1.0 / np.sqrt(max(hx * hx + hy * hy + hz * hz, 1e-300))
             F[F_COS, i] = min(max((nx * hx + ny * hy + nz * hz) * inv_h, 0.0), 1.0)
             F[F_ATT, i] = att
-            F[F_DR, i] += Ir * diff; F[F_DG, i] += Ig * diff; F[F_DB, i] += Ib * diff
+        if not specular:
+            continue
         pow_unit(F[F_COS], F[F_SHIN], F[F_POW], n, scratch_i, F[F_TMP])
         for i in range(n):
             spec = F[F_ATT, i] * F[F_POW, i]

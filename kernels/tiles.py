@@ -33,7 +33,8 @@ SPAN_TILES = 8  # tiles per work unit, along x
 AOV_DEPTH = 1  # bits of render_tiles' `aovs`: the extra buffers written beside colour
 AOV_NORMAL = 2
 AOV_ID = 4
-SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the L1 cache
+SHADE_CHUNK = 128
+HIZ_INTERVAL = 8  # drawn triangles between refreshes of a tile's hierarchical-z bound  # pixels shaded per batch: the scratch rows then stay in the L1 cache
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -80,15 +81,25 @@ def _crossing(A, B, C):
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, b1, depth_test,
-                 zbuf, sid, dx, dy):
+                 zbuf, sid, dx, dy, hierarchical_z):
     """Rasterise the sub-triangles bins[b0:b1] into the pixels [tx0, tx1) x [ty0, ty1), each
     pixel sampled at its centre moved by (dx, dy) sub-pixel units (int64; 0, 0 without MSAA).
+
+    Hierarchical z (with the depth test): once every pixel of the tile holds a surface, the
+    farthest of them (the smallest 1/w, refreshed every HIZ_INTERVAL drawn triangles) bounds
+    the tile, and a triangle whose nearest point over its part of the tile (1/w is affine in
+    screen space, so the largest corner of that rectangle) is not nearer is skipped whole: it
+    would fail the depth test at every pixel, so the image is the same without it. Returns
+    how many triangles it skipped so.
 
     zbuf (float32, 1/w: float32 keeps 24 bits of relative precision at every distance) and sid
     (int32 sub-triangle, -1 = empty) are span buffers whose pixel (x, y) lives at
     (y - ty0) * stride + (x - ox); they arrive cleared. Each row's covered run is found from the
     three edge functions, so only covered pixels are visited.
     """
+    far = 0.0  # the tile's farthest 1/w once it is covered; 0: not known to be covered
+    drawn = 0
+    hidden = 0
     for q in range(b0, b1):
         s = bins[q]
         x0 = np.int64(max(bbox[s, 0], tx0))
@@ -97,6 +108,15 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
         y1 = min(bbox[s, 3], ty1 - 1)
         if x0 > x1 or y0 > y1:
             continue
+        if far > 0.0:
+            pa = planes[s, 0, 0]; pb = planes[s, 0, 1]
+            pc = planes[s, 0, 2] + (pa * dx + pb * dy) * (1.0 / SUBPIXEL)
+            near = (pc + max(pa * (x0 + 0.5), pa * (x1 + 0.5))
+                    + max(pb * (y0 + 0.5), pb * (y1 + 0.5)))
+            # A relative margin far above rounding keeps the test conservative.
+            if near + abs(near) * 1e-9 <= far:
+                hidden += 1
+                continue
         # The sample offset moves every edge function by A dx + B dy (exact integers, so the
         # top-left rule holds at every sample position).
         A0 = edges[s, 0, 0]; B0 = edges[s, 0, 1]; C0 = edges[s, 0, 2] + A0 * dx + B0 * dy
@@ -130,6 +150,21 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
                     idx = base + x
                     zbuf[idx] = pa * (x + 0.5) + row
                     sid[idx] = s
+        drawn += 1
+        if hierarchical_z and depth_test and drawn % HIZ_INTERVAL == 0 and q + 1 < b1:
+            far = _tile_farthest(tx0, ty0, tx1, ty1, ox, stride, zbuf)
+    return hidden
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _tile_farthest(tx0, ty0, tx1, ty1, ox, stride, zbuf):
+    """The smallest 1/w over the tile's pixels in zbuf, or 0 if one is empty."""
+    far = np.inf
+    for y in range(ty0, ty1):
+        base = (y - ty0) * stride - ox
+        for x in range(tx0, tx1):
+            far = min(far, np.float64(zbuf[base + x]))
+    return far if far > 0.0 else 0.0
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
@@ -139,7 +174,7 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                  max_aniso, tangents, map_tex, map_scale, env_texels, env_levels, env_info,
                  env_params, env_mode, env_camera, light_vec, light_rgb, light_kind, ambient, background, vertex_light,
                  face_light, color, depth, normal_out, triangle_id, aovs, footprint,
-                 sample_offsets, wants_pyramid):
+                 sample_offsets, hierarchical_z, hidden, wants_pyramid):
     """Rasterise, shade and write every tile.
 
     Inputs from setup/binning: edges (k, 3, 3) int64, bbox (k, 4) int32, planes (k, 3, 3) float64,
@@ -165,8 +200,9 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     zeros for one sample, S rows for MSAA, where each pixel shades each triangle covering any
     of its samples once, at the centroid of the samples it covers, weighted by their share
     (its AOVs are those of the triangle covering most samples, background only where no sample
-    is covered); wants_pyramid (n_workers, t) int32: set to 1 where a worker
-    minified texture t while its pyramid was not packed.
+    is covered); hierarchical_z: skip triangles a tile's depth bound hides (_raster_tile),
+    counting them per worker in hidden (n_workers,) int64; wants_pyramid (n_workers, t)
+    int32: set to 1 where a worker minified texture t while its pyramid was not packed.
 
     Work is handed out in spans of SPAN_TILES tiles along a row of tiles: writing the frame in
     row segments several tiles long streams through memory, where tile-by-tile writes (64 short
@@ -181,6 +217,12 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
     aov_depth = (aovs & AOV_DEPTH) != 0
     aov_normal = (aovs & AOV_NORMAL) != 0
     aov_id = (aovs & AOV_ID) != 0
+    # Without a specular material the lights' specular half is skipped (S stays 0).
+    specular = False
+    for q in range(materials.shape[0]):
+        for c in range(6, 9):
+            if materials[q, c] != 0.0:
+                specular = True
     n_samples = sample_offsets.shape[0]
     msaa = n_samples > 1
     plane = stride * tile_size  # one sample's span buffer
@@ -217,11 +259,11 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                 tile = ty * tiles_x + tx
                 x0 = tx * tile_size
                 for q in range(n_samples):
-                    _raster_tile(x0, y0, min(x0 + tile_size, width), y1, ox, stride, edges,
-                                 bbox, planes, bins, tile_start[tile], tile_start[tile + 1],
-                                 depth_test, zbuf[q * plane:(q + 1) * plane],
-                                 sid[q * plane:(q + 1) * plane], sample_offsets[q, 0],
-                                 sample_offsets[q, 1])
+                    hidden[worker] += _raster_tile(
+                        x0, y0, min(x0 + tile_size, width), y1, ox, stride, edges, bbox, planes,
+                        bins, tile_start[tile], tile_start[tile + 1], depth_test,
+                        zbuf[q * plane:(q + 1) * plane], sid[q * plane:(q + 1) * plane],
+                        sample_offsets[q, 0], sample_offsets[q, 1], hierarchical_z)
             for y in range(y0, y1):
                 for xc in range(ox, ox1, SHADE_CHUNK):
                     xe = min(xc + SHADE_CHUNK, ox1)
@@ -252,7 +294,8 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                                         color, depth, normal_out, triangle_id, F, xs, mats,
                                         wants_pyramid[worker])
                         if shading == SHADE_PHONG:
-                            light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i)
+                            light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i,
+                                            specular)
                         if msaa:
                             _msaa_combine(n, y, xc, first, F, xs, mats, materials, ambient,
                                           env_mode, pass_w[p], bg_w, color)

@@ -35,6 +35,9 @@ MSAA_PATTERNS = {
     8: ((1, -3), (-1, 3), (5, 1), (-3, -5), (-5, 5), (-7, -1), (3, 7), (7, -7)),
 }
 SSAA_FILTERS = ("box", "tent")
+# Skip triangles hidden behind a tile's depth bound (the image is the same either way; the
+# switch is for benchmarks and tests).
+HIERARCHICAL_Z = True
 REFERENCE_SAMPLES = 8  # k of the reference's k x k strata when ssaa is left at 1
 REFERENCE_SEED = 20261213  # the strata's jitter: the same reference every time
 # The buffers a frame can carry beside colour, and their kernel bits.
@@ -324,8 +327,11 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                            -camera.pose[:3, 2]]).astype(np.float64)
     env_camera[2] += (2.0 * offset[0] / W) * env_camera[0] - (2.0 * offset[1] / H) * env_camera[1]
 
+    hidden = np.zeros(n_workers, np.int64)
+
     def raster_shade(flat):
         wants = np.zeros((n_workers, len(flat.tex_info)), np.int32)
+        hidden[:] = 0
         tiles.render_tiles(edges, bbox, planes, sub_src, bins, tile_start, W, H, tile_size,
                            tiles_x, n_workers, visibility == "zbuffer", mode, flat.faces, rel_pos,
                            flat.normals, flat.uvs, flat.face_normals, flat.face_material,
@@ -335,7 +341,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                            flat.env_params, flat.env_mode, env_camera, flat.light_vec,
                            flat.light_rgb, flat.light_kind, flat.ambient, flat.background,
                            vertex_light, face_light, color, depth, normal, triangle_id, aov_bits,
-                           float(footprint), sample_offsets, wants)
+                           float(footprint), sample_offsets, HIERARCHICAL_Z, hidden, wants)
         return np.flatnonzero(wants.any(axis=0))
 
     minified = raster_shade(flat)
@@ -372,4 +378,5 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     stats["subtriangles"] = k
     stats["clipped"] = c
     stats["binned"] = int(tile_start[-1])
+    stats["hidden_by_hiz"] = int(hidden.sum())  # (triangle, tile) pairs skipped whole
     return Frame(color, depth, normal, triangle_id, stats)

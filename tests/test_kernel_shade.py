@@ -219,7 +219,7 @@ def test_shade_faces_at_centroid_with_face_normal_and_material():
 
 # ----------------------------------------------------------------------------- per-pixel (Phong) span version
 
-def kernel_span_sums(p, n, shininess, lv, lrgb, lkind, width=None):
+def kernel_span_sums(p, n, shininess, lv, lrgb, lkind, width=None, specular=True):
     """shade.light_sums_span on one span holding the points (in a wider scratch, as tiles uses it)."""
     count = len(p)
     width = width or count + 5
@@ -228,9 +228,19 @@ def kernel_span_sums(p, n, shininess, lv, lrgb, lkind, width=None):
     F[shade.F_NX, :count] = n[:, 0]; F[shade.F_NY, :count] = n[:, 1]; F[shade.F_NZ, :count] = n[:, 2]
     F[shade.F_SHIN, :count] = shininess
     scratch_i = np.zeros(width, np.int64)
-    shade.light_sums_span(count, F, lv, lrgb, lkind, scratch_i)
+    shade.light_sums_span(count, F, lv, lrgb, lkind, scratch_i, specular)
     rows = [shade.F_DR, shade.F_DG, shade.F_DB, shade.F_SR, shade.F_SG, shade.F_SB]
     return F[rows, :count].T.copy()
+
+
+def test_light_sums_span_without_specular_has_the_same_diffuse_and_zero_specular():
+    p, n, lv, lrgb, lkind = _highlight_inputs(20.0)
+    args = (p.astype(np.float64), n.astype(np.float64), 20.0, lv, lrgb, lkind)
+    full = kernel_span_sums(*args)
+    diffuse_only = kernel_span_sums(*args, specular=False)
+    np.testing.assert_array_equal(diffuse_only[:, :3], full[:, :3])
+    np.testing.assert_array_equal(diffuse_only[:, 3:], 0.0)
+    assert full[:, 3:].max() > 0.1  # the inputs do have highlights
 
 
 @pytest.mark.parametrize("shininess", [0.0, 1.0, 2.0, 20.0, 150.0, 1e4])

@@ -552,3 +552,64 @@ def test_threads_applies_to_one_frame_only():
     scene.add(rd.Mesh([[-1, -1, -3], [1, -1, -3], [0, 1, -3]], [[0, 1, 2]]))
     rd.render(scene, rd.Camera(), 16, 16, threads=1)
     assert numba.get_num_threads() == before
+
+
+# ----------------------------------------------------------------------------- work skipped
+
+def _layers(n_layers, nearest_first, cells=6):
+    """n_layers camera-facing grids (2 cells^2 triangles each) covering the whole view, at
+    depths 2..2 + n_layers, drawn nearest first or farthest first, each its own colour."""
+    scene = rd.Scene(ambient=(1, 1, 1), background=(0, 0, 0))
+    depths = np.arange(n_layers, dtype=np.float64) + 2.0
+    if not nearest_first:
+        depths = depths[::-1]
+    g = np.linspace(-1.0, 1.0, cells + 1)
+    X, Y = np.meshgrid(g, g)
+    i = np.arange(cells)
+    a = (i[:, None] * (cells + 1) + i[None, :]).ravel()
+    faces = np.concatenate([np.stack([a, a + 1, a + cells + 2], 1),
+                            np.stack([a, a + cells + 2, a + cells + 1], 1)])
+    for k, d in enumerate(depths):
+        verts = np.stack([X.ravel() * 3 * d, Y.ravel() * 3 * d, np.full(X.size, -d)], 1)
+        scene.add(rd.Mesh(verts, faces, material=unlit((0.1 * k, 0.5, 1.0 - 0.1 * k))))
+    return scene
+
+
+@pytest.mark.parametrize("nearest_first", [True, False])
+@pytest.mark.parametrize("msaa", [1, 4])
+def test_hierarchical_z_skips_hidden_triangles_without_changing_the_image(monkeypatch,
+                                                                           nearest_first, msaa):
+    import importlib
+
+    render_module = importlib.import_module("renderer.render")  # the module, not the function
+    scene = _layers(8, nearest_first)
+    cam = camera_at_origin(zfar=100.0)
+    frames = {}
+    for hiz in (False, True):
+        monkeypatch.setattr(render_module, "HIERARCHICAL_Z", hiz)
+        frames[hiz] = rd.render(scene, cam, width=96, height=80, tile_size=16, msaa=msaa)
+    for name in ("color", "depth", "normal", "triangle_id"):
+        np.testing.assert_array_equal(getattr(frames[True], name), getattr(frames[False], name))
+    assert frames[False].stats["hidden_by_hiz"] == 0
+    near_colour = np.array([0.0, 0.5, 1.0], np.float32) if nearest_first else np.array([0.7, 0.5, 0.3], np.float32)
+    np.testing.assert_allclose(frames[True].color, np.broadcast_to(near_colour, (80, 96, 3)), atol=1e-6)
+    hidden = frames[True].stats["hidden_by_hiz"]
+    if nearest_first:  # every layer behind the first is hidden in most tiles
+        assert hidden > 0.5 * frames[True].stats["binned"] * msaa
+    else:  # drawn far to near, each layer is nearer than the bound: nothing is skipped
+        assert hidden == 0
+
+
+def test_a_scene_without_specular_matches_one_whose_specular_path_runs():
+    """ks = 0 everywhere skips the specular half of the light loop; adding an off-screen mesh
+    with ks > 0 turns it back on and must not change a pixel."""
+    scene = _lit_scene()
+    for mesh, _ in scene.meshes:
+        mesh.material.specular = np.zeros(3)
+    cam = camera_at_origin()
+    plain = rd.render(scene, cam, width=40, height=40)
+    shiny = rd.Material(ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(1, 1, 1), shininess=5.0)
+    scene.add(rd.Mesh([(0, 0, 50), (1, 0, 50), (0, 1, 50)], [(0, 1, 2)], material=shiny))  # behind the camera
+    both = rd.render(scene, cam, width=40, height=40)
+    np.testing.assert_allclose(both.color, plain.color, rtol=1e-6, atol=1e-7)
+    assert (plain.triangle_id >= 0).mean() > 0.1
