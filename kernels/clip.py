@@ -125,7 +125,7 @@ def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
 @nb.njit(parallel=True, cache=True, error_model="numpy")
 def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
                        sub_count, clipped_count):
-    """Pass 1. clip (n, 4) float32; faces (m, 3) int32; order (m,) int32, the drawing order.
+    """Pass 1. clip (n, 4) float64; faces (m, 3) int32; order (m,) int32, the drawing order.
     Writes sub_count (m,) int32 (sub-triangles of the i-th triangle drawn; for triangles that
     need no clipping, 1 if kept, 0 if dropped) and clipped_count (m,) int32 (-1 for a triangle
     that needs no clipping, else its sub-triangles, which need stored vertices)."""
@@ -158,7 +158,7 @@ def fill_subtriangles(clip, faces, order, znear, zfar, gx, gy, n_chunks, sub_cou
     """Pass 2, after exclusive prefix sums of the counts (sub_offset, clipped_offset (m,) int64,
     the latter of max(clipped_count, 0)); reads clipped_count to tell the kinds apart.
     Writes sub_src (k,) int32 source triangle, sub_slot (k,) int32 (-1: use the source vertices,
-    else a row of clipped_clip (c, 3, 4) float32 and clipped_bary (c, 3, 3) float32)."""
+    else a row of clipped_clip (c, 3, 4) float64 and clipped_bary (c, 3, 3) float64)."""
     m = order.shape[0]
     counter = np.zeros(1, np.int64)
     for _ in nb.prange(n_chunks):  # each thread's first iteration drains the queue

@@ -16,7 +16,8 @@ def resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, t
     scale = 1.0 / (k * k)
     for y in nb.prange(height):
         for x in range(width):
-            r = 0.0; g = 0.0; b = 0.0
+            # float64 sums, also when run as Python (where 0.0 + float32 stays float32).
+            r = np.float64(0.0); g = np.float64(0.0); b = np.float64(0.0)
             for sy in range(k):
                 for sx in range(k):
                     r += color_hi[y * k + sy, x * k + sx, 0]

@@ -14,7 +14,7 @@ def project_vertices(world_positions, eye, view_projection, rel_positions, clip)
     world_positions: (n, 3) float64; eye: (3,) float64 world position of the camera;
     view_projection: (4, 4) float64, projection @ world-to-camera rotation (no translation).
     rel_positions: (n, 3) float32 output, world position minus eye (shading space);
-    clip: (n, 4) float32 output, (x, y, z, w) with w = -z_eye.
+    clip: (n, 4) float64 output, (x, y, z, w) with w = -z_eye.
     """
     m = view_projection
     ex = eye[0]

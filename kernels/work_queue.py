@@ -36,3 +36,13 @@ def next_unit(counter):
     """The next unclaimed work unit: 0, 1, 2, ... across all threads (counter: (1,) int64, 0 at
     the start). A worker stops when it gets one past the last unit."""
     return _fetch_add(counter, 1)
+
+
+if nb.config.DISABLE_JIT:
+    # Plain Python cannot run an intrinsic; prange runs sequentially there, so a plain
+    # increment is atomic enough, and the kernels run (and are tested) as Python.
+    def next_unit(counter):  # noqa: F811
+        """The next unclaimed work unit (plain-Python twin of the compiled one above)."""
+        value = int(counter[0])
+        counter[0] += 1
+        return value

@@ -232,7 +232,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     view_projection = shift @ camera.projection_matrix(W / H) @ view
     n_vertices = len(flat.positions)
     rel_pos = scratch("rel_pos", (n_vertices, 3), precision)
-    clip_pos = scratch("clip_pos", (n_vertices, 4), precision)
+    # Clip space is float64 at every quality: a vertex 1e7 away keeps its place to 1e-9, where
+    # float32 would move a huge triangle's plane (and its depth and barycentrics) visibly.
+    clip_pos = scratch("clip_pos", (n_vertices, 4), np.float64)
     vertex.project_vertices(flat.positions, camera.position, view_projection, rel_pos, clip_pos)
     lap("vertex")
 
@@ -264,8 +266,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     c = int(clipped_offset[-1])
     sub_src = scratch("sub_src", (k,), np.int32)
     sub_slot = scratch("sub_slot", (k,), np.int32)
-    clipped_clip = scratch("clipped_clip", (c, 3, 4), precision)
-    clipped_bary = scratch("clipped_bary", (c, 3, 3), precision)
+    clipped_clip = scratch("clipped_clip", (c, 3, 4), np.float64)
+    clipped_bary = scratch("clipped_bary", (c, 3, 3), np.float64)
     clip.fill_subtriangles(clip_pos, flat.faces, order, znear, zfar, gx, gy, n_chunks, sub_count,
                            clipped_count, sub_offset, clipped_offset, sub_src, sub_slot,
                            clipped_clip, clipped_bary)

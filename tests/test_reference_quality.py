@@ -151,13 +151,14 @@ def test_lit_sphere_is_the_pixel_average_of_exact_blinn_phong(k, worst, rms):
 
 
 def test_reference_depth_resolves_what_float32_cannot():
-    """Two camera-facing planes 2e-4 apart at distance 1e4 (znear 0.01): their 1/w differ by
-    2e-12 relative, far below float32's 6e-8, so the fast path's float32 depth buffer keeps the
-    first drawn (the far one) on many pixels, and the reference's float64 one shows the near
-    plane everywhere."""
+    """Two camera-facing planes 5e-5 apart at distance 1e4 (znear 0.01): their 1/w differ by
+    5e-9 relative, far below float32's 6e-8 (both round to the same float32, checked), so the
+    fast path's float32 depth buffer keeps the first drawn (the far one), and the reference's
+    float64 one shows the near plane everywhere."""
     W = H = 16
     scene = rd.Scene(ambient=(1, 1, 1), background=(0, 0, 0))
-    d, sep = 1e4, 2e-4
+    d, sep = 1e4, 5e-5
+    assert np.float32(1 / d) == np.float32(1 / (d - sep))
     for z, rgb in ((-d, (0, 0, 1)), (-(d - sep), (1, 0, 0))):  # far drawn first
         mat = rd.Material(ambient=rgb, diffuse=(0, 0, 0), specular=(0, 0, 0), shininess=1.0)
         q = 2 * d
@@ -166,7 +167,7 @@ def test_reference_depth_resolves_what_float32_cannot():
     cam = rd.Camera(pose=np.eye(4), yfov=FOV90, znear=0.01, zfar=None)
     fast = rd.render(scene, cam, W, H)
     ref = rd.render(scene, cam, W, H, quality="reference", ssaa=2)
-    assert (fast.color[..., 2] > 0.5).mean() > 0.5  # float32: the far plane shows through
+    assert (fast.color[..., 2] > 0.5).all()  # float32: the far plane, drawn first, stays
     np.testing.assert_allclose(ref.color, np.broadcast_to([1.0, 0.0, 0.0], ref.color.shape),
                                atol=1e-12)
 
