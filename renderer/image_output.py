@@ -34,11 +34,19 @@ def _atomic_write(path, write) -> None:
         raise
 
 
+ENCODE_ROWS = 64  # rows encoded at a time: the float64 temporaries stay a few MB at any size
+
+
 def encode_8bit(color: np.ndarray, linear: bool = False) -> np.ndarray:
     """(H, W, 3) float linear -> (H, W, 3) uint8, sRGB-encoded unless `linear`."""
-    c = np.nan_to_num(np.asarray(color, dtype=np.float64), nan=0.0, posinf=1.0, neginf=0.0)
-    c = np.clip(c, 0.0, 1.0) if linear else linear_to_srgb(c)
-    return np.round(c * 255.0).astype(np.uint8)
+    color = np.asarray(color)
+    out = np.empty(color.shape, np.uint8)
+    for r in range(0, color.shape[0], ENCODE_ROWS):
+        c = np.nan_to_num(np.asarray(color[r:r + ENCODE_ROWS], dtype=np.float64), nan=0.0,
+                          posinf=1.0, neginf=0.0)
+        c = np.clip(c, 0.0, 1.0) if linear else linear_to_srgb(c)
+        out[r:r + ENCODE_ROWS] = np.round(c * 255.0)
+    return out
 
 
 def write_color_image(path, color: np.ndarray, linear: bool = False) -> None:

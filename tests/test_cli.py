@@ -486,3 +486,22 @@ def test_renderer_script(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert sorted(os.listdir(tmp_path)) == ["out.id.npy", "out.png"]
     assert iio.imread(tmp_path / "out.png").shape == (24, 32, 3)
+
+
+def test_encoding_in_row_chunks_equals_the_formula_on_the_whole_image():
+    """encode_8bit works ENCODE_ROWS rows at a time (bounded memory at any size); the result is
+    the sRGB formula applied to the whole image, with NaN -> 0 and +Inf -> 255."""
+    from renderer import image_output
+    from renderer.colorspace import linear_to_srgb
+
+    rng = np.random.default_rng(3)
+    h = 2 * image_output.ENCODE_ROWS + 7
+    color = rng.uniform(-0.2, 1.3, size=(h, 5, 3)).astype(np.float32)
+    color[0, 0] = [np.nan, np.inf, -np.inf]
+    expected = np.round(linear_to_srgb(np.nan_to_num(color.astype(np.float64), nan=0.0, posinf=1.0,
+                                                     neginf=0.0)) * 255.0).astype(np.uint8)
+    np.testing.assert_array_equal(image_output.encode_8bit(color), expected)
+    assert list(image_output.encode_8bit(color)[0, 0]) == [0, 255, 0]
+    linear = np.round(np.clip(np.nan_to_num(color.astype(np.float64), nan=0.0, posinf=1.0,
+                                            neginf=0.0), 0, 1) * 255.0).astype(np.uint8)
+    np.testing.assert_array_equal(image_output.encode_8bit(color, linear=True), linear)
