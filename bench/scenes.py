@@ -1,4 +1,5 @@
-"""The benchmark scenes: textured Spot, and Phong-shaded icospheres of 20k and 330k triangles."""
+"""The benchmark scenes: textured Spot, and Phong-shaded icospheres of 20k and 330k triangles,
+plain or wrapped in a lat-long texture."""
 from __future__ import annotations
 
 import math
@@ -52,10 +53,74 @@ def sphere_scene(subdivisions: int):
     return scene, camera
 
 
+def latlong_uvs(directions: np.ndarray) -> np.ndarray:
+    """(n, 2) lat-long UVs of unit directions: u = 0.5 + atan2(x, z) / 2pi, v = 0.5 + asin(y) / pi.
+
+    u = 0.5 faces +Z (the benchmark cameras look at the sphere from +Z, so the image centre faces
+    them) and the seam u = 0 | 1 lies on the far side, at -Z; v = 1 is the top (+Y).
+    """
+    d = np.asarray(directions, np.float64)
+    u = 0.5 + np.arctan2(d[:, 0], d[:, 2]) / (2.0 * math.pi)
+    v = 0.5 + np.arcsin(np.clip(d[:, 1], -1.0, 1.0)) / math.pi
+    return np.stack([u, v], axis=1)
+
+
+def split_seam(vertices: np.ndarray, faces: np.ndarray, uvs: np.ndarray):
+    """(vertices, faces, uvs) with the lat-long seam cut open: a face whose u values span more
+    than half the texture crosses the seam, so its vertices with u < 0.5 are swapped for copies
+    at u + 1 (the texture repeats, so u in [1, 1.5] reads the same texels). Without the cut such
+    a face interpolates u across the whole texture backwards, and its huge UV derivatives pick
+    the coarsest mip level: a smeared stripe. The triangle count does not change."""
+    fu = uvs[faces, 0]
+    crossing = (fu.max(axis=1) - fu.min(axis=1)) > 0.5
+    low = crossing[:, None] & (fu < 0.5)
+    src = np.unique(faces[low])
+    new_index = np.full(len(vertices), -1, np.int64)
+    new_index[src] = len(vertices) + np.arange(len(src))
+    faces = faces.copy()
+    faces[low] = new_index[faces[low]]
+    return (np.vstack([vertices, vertices[src]]), faces,
+            np.vstack([uvs, uvs[src] + np.array([1.0, 0.0])]))
+
+
+SPOT_TEXTURE = ROOT / "scenes" / "spot" / "spot_texture.png"
+# Texture repeats around (u) and pole to pole (v): one 90 x 90 degree patch per copy, so that the
+# visible cap shows the texture's features (its centre is mostly plain) and minifies it towards
+# the silhouette. Whole numbers keep the seam continuous.
+SPHERE_TEXTURE_REPEATS = (4, 2)
+
+
+def textured_sphere_scene(subdivisions: int):
+    """sphere_scene's icosphere, light and camera with a trilinear-ready diffuse texture: Spot's
+    1024 x 1024 sRGB texture (a PNG, so llvmpipe gets it as 8-bit sRGB as a GL application
+    would) mapped by latlong_uvs, with the seam cut open (split_seam), and repeated
+    SPHERE_TEXTURE_REPEATS times (wrap "repeat"). The pole
+    vertices (0, +-1, 0) keep u = 0.5, so the fan of faces around each pole is pinched, as on
+    any lat-long sphere; the camera at +Z sees neither the poles nor the seam, and both
+    renderers get the same vertex data. kd is near white so that the texture, not a tint, sets
+    the colour."""
+    ico = trimesh.creation.icosphere(subdivisions=subdivisions)
+    directions = np.asarray(ico.vertices, np.float64)
+    vertices, faces, uvs = split_seam(directions, np.asarray(ico.faces, np.int64),
+                                      latlong_uvs(directions))
+    uvs = uvs * np.array(SPHERE_TEXTURE_REPEATS, np.float64)
+    material = rd.Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.9, 0.9, 0.9),
+                           specular=(0.5, 0.5, 0.5), shininess=64,
+                           diffuse_texture=rd.Texture(SPOT_TEXTURE))
+    scene = rd.Scene(ambient=(0.2, 0.2, 0.2))
+    scene.add(rd.Mesh(vertices, faces, normals=vertices, uvs=uvs, material=material))
+    scene.add(rd.PointLight((3, 3, 4), (30, 30, 30)))
+    camera = rd.Camera.look_at((0, 0, 3.0), (0, 0, 0), (0, 1, 0), yfov=math.radians(45),
+                               znear=0.1, zfar=50)
+    return scene, camera
+
+
 SCENES = {
     "spot": lambda: spot_scene(True),
     "sphere20k": lambda: sphere_scene(5),
     "sphere330k": lambda: sphere_scene(7),
+    "sphere20k_textured": lambda: textured_sphere_scene(5),
+    "sphere330k_textured": lambda: textured_sphere_scene(7),
 }
 
 

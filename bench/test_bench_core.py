@@ -11,7 +11,10 @@ from scenes import SCENES
 WIDTH, HEIGHT = 1920, 1080
 
 
-@pytest.fixture(scope="module", params=sorted(SCENES))
+CORE_SCENES = ("spot", "sphere20k", "sphere330k")  # the textured spheres: test_bench_vs_llvmpipe
+
+
+@pytest.fixture(scope="module", params=CORE_SCENES)
 def scene_camera(request):
     scene, camera = SCENES[request.param]()
     rd.render(scene, camera, WIDTH, HEIGHT)  # compile and fill the caches
