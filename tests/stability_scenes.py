@@ -42,6 +42,21 @@ def assert_finite(frame, label=""):
 
 # ----------------------------------------------------------------------------- geometry
 
+def ground_grid(y0: float, half: float, cells: int):
+    """A ground plane y = y0 of side 2 * half as cells x cells quads, counter-clockwise seen from
+    above: vertices (n, 3) float64 and faces (m, 3) int64."""
+    k = np.linspace(-half, half, cells + 1)
+    X, Z = np.meshgrid(k, k)
+    verts = np.column_stack([X.ravel(), np.full(X.size, float(y0)), Z.ravel()])
+    faces = []
+    for r in range(cells):
+        for c in range(cells):
+            a = r * (cells + 1) + c
+            b, d, e = a + 1, a + cells + 1, a + cells + 2
+            faces += [[a, d, e], [a, e, b]]
+    return verts, np.array(faces, np.int64)
+
+
 def icosphere(subdivisions: int = 2):
     """Unit icosphere: vertices (n, 3) float64 and counter-clockwise (outward) faces (m, 3)."""
     t = (1.0 + math.sqrt(5.0)) / 2.0

@@ -25,6 +25,7 @@ import pytest
 
 import renderer as rd
 from reference_renderer import reference_render
+from stability_scenes import ground_grid
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SPOT_DIR = os.path.join(HERE, "..", "scenes", "spot")
@@ -249,15 +250,7 @@ def test_multiple_meshes_materials_and_poses(shading):
 
 def ground_scene(y0, half, cells):
     """A ground plane y = y0 of side 2*half split into cells x cells quads (CCW seen from above)."""
-    k = np.linspace(-half, half, cells + 1)
-    X, Z = np.meshgrid(k, k)
-    verts = np.column_stack([X.ravel(), np.full(X.size, y0), Z.ravel()])
-    faces = []
-    for r in range(cells):
-        for c in range(cells):
-            a = r * (cells + 1) + c
-            b, d, e = a + 1, a + cells + 1, a + cells + 2
-            faces += [[a, d, e], [a, e, b]]
+    verts, faces = ground_grid(y0, half, cells)
     scene = rd.Scene(ambient=(1, 1, 1), background=(0.05, 0.1, 0.2))
     mat = rd.Material(ambient=(0.02, 0.02, 0.02), diffuse=(0.6, 0.5, 0.4), specular=(0.3, 0.3, 0.3), shininess=10)
     scene.add(rd.Mesh(verts, np.array(faces), normals=np.tile([0.0, 1.0, 0.0], (len(verts), 1)), material=mat))

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from reference_renderer import pixel_rays, reference_render, sample_bilinear
+from stability_scenes import icosphere
 
 
 # ----------------------------------------------------------------------------- scene helpers
@@ -307,33 +308,6 @@ def test_specular_not_gated_by_n_dot_l():
     np.testing.assert_allclose(out["color"][6, 2], [np.dot(n, h)] * 3, rtol=1e-12)
 
 
-def _icosphere(subdivisions):
-    t = (1 + 5 ** 0.5) / 2
-    v = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t], [0, -1, -t], [0, 1, -t],
-         [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]]
-    f = [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
-         [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
-         [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]]
-    v = [np.array(p, float) / np.linalg.norm(p) for p in v]
-    for _ in range(subdivisions):
-        cache = {}
-
-        def mid(a, b):
-            key = (min(a, b), max(a, b))
-            if key not in cache:
-                p = v[a] + v[b]
-                v.append(p / np.linalg.norm(p))
-                cache[key] = len(v) - 1
-            return cache[key]
-
-        nf = []
-        for a, b, c in f:
-            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
-            nf += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
-        f = nf
-    return np.array(v), np.array(f)
-
-
 def test_sphere_silhouette_matches_analytic_cone():
     """An off-axis inscribed icosphere: a ray hits iff its angle to the centre direction is below
     asin(R / D) (up to the polyhedron's deviation, < 0.05 px here; never outside the sphere)."""
@@ -343,7 +317,7 @@ def test_sphere_silhouette_matches_analytic_cone():
     cam = camera(pose_from(R, eye), yfov=math.radians(40))
     centre = eye + R @ np.array([0.6, -0.3, -4.0])
     radius = 1.1
-    v, f = _icosphere(4)
+    v, f = icosphere(4)
     verts = v * radius + centre
     out = reference_render(scene([mesh(verts, f, normals=v)]), cam, W, H, shading="phong")
     c = centre - eye

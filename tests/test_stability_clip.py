@@ -24,7 +24,7 @@ import pytest
 
 import renderer as rd
 from reference_renderer import reference_render
-from stability_scenes import assert_finite
+from stability_scenes import assert_finite, ground_grid
 from test_accuracy import assert_matches, compare, kernel_render
 
 W, H = 96, 64
@@ -46,15 +46,7 @@ def huge_ground(cells, half):
     """A ground plane y = -1 of side 2 * half (cells x cells quads, normal +Y), lit by a point
     light near the camera and a directional light: with half = 5e6, triangles of 1e6-1e7 units
     seen from 1 unit above, running far behind the camera and out to the horizon."""
-    k = np.linspace(-half, half, cells + 1)
-    X, Z = np.meshgrid(k, k)
-    verts = np.column_stack([X.ravel(), np.full(X.size, -1.0), Z.ravel()])
-    faces = []
-    for r in range(cells):
-        for c in range(cells):
-            a = r * (cells + 1) + c
-            b, d, e = a + 1, a + cells + 1, a + cells + 2
-            faces += [[a, d, e], [a, e, b]]
+    verts, faces = ground_grid(-1.0, half, cells)
     scene = rd.Scene(ambient=(1, 1, 1), background=(0.05, 0.1, 0.2))
     scene.add(rd.Mesh(verts, np.array(faces), normals=np.tile([0.0, 1.0, 0.0], (len(verts), 1)), material=lit()))
     scene.add(rd.PointLight((0.5, 1.0, -4.0), (8, 8, 8)))
