@@ -34,7 +34,7 @@ AOV_DEPTH = 1  # bits of render_tiles' `aovs`: the extra buffers written beside 
 AOV_NORMAL = 2
 AOV_ID = 4
 SHADE_CHUNK = 128
-HIZ_INTERVAL = 8  # drawn triangles between refreshes of a tile's hierarchical-z bound  # pixels shaded per batch: the scratch rows then stay in the L1 cache
+HIZ_REFRESH = 2  # tiles' worth of drawn pixels between refreshes of a tile's hi-z bound  # pixels shaded per batch: the scratch rows then stay in the L1 cache
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -86,8 +86,9 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
     pixel sampled at its centre moved by (dx, dy) sub-pixel units (int64; 0, 0 without MSAA).
 
     Hierarchical z (with the depth test): once every pixel of the tile holds a surface, the
-    farthest of them (the smallest 1/w, refreshed every HIZ_INTERVAL drawn triangles) bounds
-    the tile, and a triangle whose nearest point over its part of the tile (1/w is affine in
+    farthest of them (the smallest 1/w, refreshed whenever the triangles drawn since the last
+    refresh have spanned HIZ_REFRESH tiles' worth of pixels, so that the scans cost a fraction
+    of the raster work however small the triangles) bounds the tile, and a triangle whose nearest point over its part of the tile (1/w is affine in
     screen space, so the largest corner of that rectangle) is not nearer is skipped whole: it
     would fail the depth test at every pixel, so the image is the same without it. Returns
     how many triangles it skipped so.
@@ -98,7 +99,8 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
     three edge functions, so only covered pixels are visited.
     """
     far = 0.0  # the tile's farthest 1/w once it is covered; 0: not known to be covered
-    drawn = 0
+    spanned = 0  # pixels the triangles drawn since the last refresh spanned
+    refresh = HIZ_REFRESH * (tx1 - tx0) * (ty1 - ty0)
     hidden = 0
     for q in range(b0, b1):
         s = bins[q]
@@ -136,6 +138,7 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
             lo, hi = _edge_span(a2, A2 * HALF + B2 * sy + C2, f2 + g2 * y, lo, hi)
             if lo > hi:
                 continue
+            spanned += hi - lo + 1
             row = pb * (y + 0.5) + pc
             base = (y - ty0) * stride - ox
             if depth_test:
@@ -150,9 +153,9 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
                     idx = base + x
                     zbuf[idx] = pa * (x + 0.5) + row
                     sid[idx] = s
-        drawn += 1
-        if hierarchical_z and depth_test and drawn % HIZ_INTERVAL == 0 and q + 1 < b1:
+        if hierarchical_z and depth_test and spanned >= refresh and q + 1 < b1:
             far = _tile_farthest(tx0, ty0, tx1, ty1, ox, stride, zbuf)
+            spanned = 0
     return hidden
 
 

@@ -58,7 +58,7 @@ def _check_choice(name, value, choices):
 
 
 def _check_args(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa,
-                visibility, cull, threads, tile_size):
+                visibility, cull, threads, tile_size, scale):
     if not isinstance(scene, Scene):
         raise TypeError("scene must be a renderer.Scene")
     if not isinstance(camera, Camera):
@@ -66,9 +66,9 @@ def _check_args(scene, camera, width, height, shading, texture_filter, anisotrop
     for name, value in (("width", width), ("height", height), ("ssaa", ssaa), ("tile_size", tile_size)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    if width * height * ssaa * ssaa > MAX_PIXELS:
+    if width * height * scale * scale > MAX_PIXELS:
         raise ValueError(f"{width}x{height} with ssaa={ssaa} exceeds {MAX_PIXELS} samples")
-    if max(width, height) * ssaa > MAX_SIDE:
+    if max(width, height) * scale > MAX_SIDE:
         raise ValueError(f"{width}x{height} with ssaa={ssaa} exceeds {MAX_SIDE} samples on a side")
     _check_choice("shading", shading, tuple(SHADINGS))
     if texture_filter is not None:
@@ -112,9 +112,11 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     at the largest anisotropy, and a box resolve. texture_filter and anisotropy are ignored
     there; colour is float64, the AOVs are those of the sample nearest the pixel's centre.
     """
-    _check_args(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa,
-                visibility, cull, threads, tile_size)
     _check_choice("quality", quality, QUALITIES)
+    # The reference draws its k x k samples as passes of the frame's own size: no buffer is
+    # k times larger, so the size limits apply to the frame alone.
+    _check_args(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa,
+                visibility, cull, threads, tile_size, 1 if quality == "reference" else ssaa)
     _check_choice("ssaa_filter", ssaa_filter, SSAA_FILTERS)
     if isinstance(msaa, bool) or not isinstance(msaa, (int, np.integer)) or msaa not in MSAA_PATTERNS:
         raise ValueError(f"msaa must be one of {', '.join(map(str, MSAA_PATTERNS))}; got {msaa!r}")

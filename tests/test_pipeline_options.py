@@ -596,8 +596,10 @@ def test_hierarchical_z_skips_hidden_triangles_without_changing_the_image(monkey
     hidden = frames[True].stats["hidden_by_hiz"]
     if nearest_first:  # every layer behind the first is hidden in most tiles
         assert hidden > 0.5 * frames[True].stats["binned"] * msaa
-    else:  # drawn far to near, each layer is nearer than the bound: nothing is skipped
-        assert hidden == 0
+    else:
+        # Drawn far to near, each layer is nearer than the bound; only a layer's own later
+        # triangles in a tile it already covers can go (a tie the depth test refuses anyway).
+        assert hidden < frames[True].stats["binned"] * msaa / 8
 
 
 def test_a_scene_without_specular_matches_one_whose_specular_path_runs():

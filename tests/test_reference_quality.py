@@ -189,3 +189,8 @@ def test_reference_is_deterministic_and_its_aovs_come_from_one_sample():
     assert rd.render(scene, cam, 8, 8, quality="reference", ssaa=2, aovs=()).depth is None
     with pytest.raises(ValueError, match="quality"):
         rd.render(scene, cam, 8, 8, quality="best")
+    # The passes are the frame's own size: k beyond the supersampling limit is fine.
+    tall = rd.render(scene, cam, 4, 7000, quality="reference", ssaa=5, aovs=())
+    with pytest.raises(ValueError, match="exceeds"):
+        rd.render(scene, cam, 4, 7000, ssaa=5)  # 35,000 samples on a side
+    assert tall.color.shape == (7000, 4, 3)
