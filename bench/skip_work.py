@@ -7,9 +7,9 @@ Rows (skips | does): textures (Spot without | with its texture), tangent frames 
 normal map), environment (sphere | sphere with a cube-map skybox and reflections), specular
 (sphere with ks = 0 | ks > 0), lights (1 | 4 point lights), AOV buffers (colour only | colour,
 depth, normal, id), empty tiles (a sphere 1/20 of the frame's width | the frame's full sphere),
-back faces (cull none | back, 330k sphere), off-screen triangles (the 330k sphere seen whole |
-a close-up where most triangles are off screen, dropped before binning), hierarchical z (off |
-on, 24 camera-facing layers drawn nearest first). Frames of each pair alternate in turns of
+back faces (cull back | none, 330k sphere), off-screen triangles (the 20k sphere with the 330k
+sphere behind the camera | in view), hierarchical z (on | off, 24 camera-facing layers drawn
+nearest first). Frames of each pair alternate in turns of
 three, so that a noisy machine affects both alike.
 """
 from __future__ import annotations
@@ -69,11 +69,16 @@ def small_sphere():
     return scene, camera
 
 
-def close_up():
-    """The 330k sphere from 0.3 above its surface: most triangles lie off screen."""
-    scene, _ = sphere_scene(7)
-    camera = rd.Camera.look_at((0, 0, 1.3), (0, 0, 0), (0, 1, 0), yfov=math.radians(45),
-                               znear=0.01, zfar=50)
+def with_big_sphere(on_screen: bool):
+    """The 20k sphere and the 330k sphere beside it: in view (behind the small one, larger), or
+    moved behind the camera, where every one of its triangles fails the frustum test."""
+    scene, camera = sphere_scene(5)
+    big, _ = sphere_scene(7)
+    pose = np.eye(4)
+    pose[:3, 3] = (0.0, 0.0, -3.0) if on_screen else (0.0, 0.0, 10.0)
+    pose[:3, :3] *= 2.0
+    for mesh, _ in big.meshes:
+        scene.add(mesh, pose=pose)
     return scene, camera
 
 
@@ -130,9 +135,9 @@ ROWS = [
     ("back faces", "back-facing triangles dropped in setup, before binning",
      ("cull back", lambda: sphere_with(subdivisions=7), {"cull": "back"}, None),
      ("cull none", lambda: sphere_with(subdivisions=7), {"cull": "none"}, None)),
-    ("off-screen triangles", "triangles outside the frustum dropped before setup and binning",
-     ("close-up (mostly off screen)", close_up, {}, None),
-     ("whole sphere", lambda: sphere_with(subdivisions=7), {}, None)),
+    ("off-screen triangles", "triangles outside the frustum dropped in clip, before setup and binning",
+     ("20k sphere + 330k sphere behind the camera", lambda: with_big_sphere(False), {}, None),
+     ("20k sphere + 330k sphere in view", lambda: with_big_sphere(True), {}, None)),
     ("hierarchical z", "triangles hidden behind a covered tile's depth bound skipped whole",
      ("hi-z on", layers, {}, _hiz(True)),
      ("hi-z off", layers, {}, _hiz(False))),
