@@ -1,5 +1,5 @@
 """The README's pictures: Spot in each shading frequency, the z-buffer against the painter's
-algorithm, the AOV buffers, and the texture filters (magnification on a zoomed texture,
+algorithm, the AOV buffers, antialiasing, and the texture filters (magnification on a zoomed texture,
 minification on the grazing checkerboard beside its supersampled truth). Writes PNGs to
 bench/results/gallery/.
 
@@ -120,8 +120,23 @@ def environment():
     rd.render(spot, camera, SIZE, SIZE).save(OUT / "env_spot.png")
 
 
+def antialiasing():
+    """Spot's ear against the background at 4x zoom (a 90-pixel crop of a 360-pixel frame, each
+    pixel drawn 4 x 4): no antialiasing, msaa=4, ssaa=4 with the tent, and the reference."""
+    scene, _ = spot_scene(textured=True)
+    camera = rd.Camera.look_at((0, 0.05, 2.9), (0, 0.05, 0), (0, 1, 0), yfov=math.radians(45),
+                               znear=0.1, zfar=50)
+    modes = {"none": {}, "msaa4": {"msaa": 4}, "ssaa4_tent": {"ssaa": 4, "ssaa_filter": "tent"},
+             "reference": {"quality": "reference"}}
+    for name, kwargs in modes.items():
+        color = rd.render(scene, camera, SIZE, SIZE, aovs=(), **kwargs).color
+        crop = np.repeat(np.repeat(color[40:130, 40:130], 4, axis=0), 4, axis=1)
+        rd.Frame(crop.astype(np.float32), None, None, None).save(OUT / f"aa_{name}.png")
+
+
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
+    antialiasing()
     surface_detail()
     environment()
     spot_frames()
