@@ -156,9 +156,12 @@ def _pack_textures(textures: list, filters: list):
                 offset += w * h
         texels = np.concatenate(chunks) if chunks else np.zeros((1, 3), np.float32)
         levels = np.array(level_rows if level_rows else [(0, 1, 1)], np.int64)
-        hit = (texels, levels, [len(tex.pyramid()) if p else 1 for tex, p in zip(textures, with_pyramid)])
+        # The entry holds the images themselves: while it is cached, their ids cannot be
+        # reused by new images (which would otherwise be handed these stale texels).
+        hit = (texels, levels, [len(tex.pyramid()) if p else 1 for tex, p in zip(textures, with_pyramid)],
+               [t._image for t in textures])
         _pack_textures.cache = {key: hit}  # one scene's textures at a time
-    texels, levels, counts = hit
+    texels, levels, counts, _ = hit
     info = np.zeros((max(len(textures), 1), TEX_INFO_FIELDS), np.int64)
     info[:, TI_LEVELS] = 1
     info[:, TI_FULL_LEVELS] = 1

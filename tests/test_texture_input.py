@@ -437,3 +437,41 @@ def test_cli_subprocess_with_a_zero_byte_texture(tmp_path):
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith("renderer: error: ") and "empty.png" in lines[0], proc.stderr
     assert not (tmp_path / "out.png").exists()
+
+
+def _one_textured_quad(texels):
+    mat = rd.Material(ambient=(0, 0, 0), diffuse=(1, 1, 1), specular=(0, 0, 0), shininess=1,
+                      diffuse_texture=rd.Texture(texels, colorspace="linear"))
+    scene = rd.Scene(ambient=(0, 0, 0), background=(0, 0, 0))
+    scene.add(rd.Mesh([(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1)], [(0, 1, 2), (0, 2, 3)],
+                      normals=[(0, 0, 1)] * 4, uvs=[(0, 0), (1, 0), (1, 1), (0, 1)], material=mat))
+    scene.add(rd.DirectionalLight(direction=(0, 0, -1), intensity=(1, 1, 1)))
+    return scene, mat.diffuse_texture
+
+
+def test_a_new_texture_never_gets_a_dead_textures_packed_texels():
+    """The packed-texel cache is keyed by the images' ids. A key is only safe while its image
+    lives (CPython reuses a dead object's id for the next object of its size, which would then
+    be handed the stale texels: a full-suite run once drew one test's texture in another), so
+    the cache must hold its images: they outlive their scene while cached and are released
+    when the next scene's textures take the cache."""
+    import gc
+    import weakref
+
+    cam = rd.Camera(pose=np.eye(4), yfov=np.radians(90), znear=0.1, zfar=10)
+    rng = np.random.default_rng(12)
+    first = rng.random((4, 4, 3)).astype(np.float32)
+    scene, tex = _one_textured_quad(first)
+    frame = rd.render(scene, cam, 4, 4, texture_filter="nearest", aovs=())
+    # The array is an image (row 0 at the top, v = 1), as the frame is: pixel = texel.
+    np.testing.assert_allclose(frame.color, first, rtol=0, atol=1e-6)
+    image = weakref.ref(tex._image)
+    del scene, tex, frame
+    gc.collect()
+    assert image() is not None  # held by the cache: its id cannot be reused meanwhile
+    second = rng.random((4, 4, 3)).astype(np.float32)
+    scene, _ = _one_textured_quad(second)
+    frame = rd.render(scene, cam, 4, 4, texture_filter="nearest", aovs=())
+    np.testing.assert_allclose(frame.color, second, rtol=0, atol=1e-6)
+    gc.collect()
+    assert image() is None  # released once another scene's textures are packed
