@@ -81,25 +81,30 @@ def _crossing(A, B, C):
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, b1, depth_test,
-                 zbuf, sid, dx, dy, hierarchical_z):
-    """Rasterise the sub-triangles bins[b0:b1] into the pixels [tx0, tx1) x [ty0, ty1), each
-    pixel sampled at its centre moved by (dx, dy) sub-pixel units (int64; 0, 0 without MSAA).
+                 zbuf, sid, plane, sample_offsets, hierarchical_z, far, spanned):
+    """Rasterise the sub-triangles bins[b0:b1] into the pixels [tx0, tx1) x [ty0, ty1), once
+    per sample: sample k of a pixel lies sample_offsets[k] (int64 sub-pixel units) from its
+    centre and has its own span buffers, at offset k * plane in zbuf and sid. A triangle's
+    data is loaded once for all its samples.
 
-    Hierarchical z (with the depth test): once every pixel of the tile holds a surface, the
-    farthest of them (the smallest 1/w, refreshed whenever the triangles drawn since the last
-    refresh have spanned HIZ_REFRESH tiles' worth of pixels, so that the scans cost a fraction
-    of the raster work however small the triangles) bounds the tile, and a triangle whose nearest point over its part of the tile (1/w is affine in
-    screen space, so the largest corner of that rectangle) is not nearer is skipped whole: it
-    would fail the depth test at every pixel, so the image is the same without it. Returns
-    how many triangles it skipped so.
+    Hierarchical z (with the depth test), per sample: once every pixel of the tile holds a
+    surface, the farthest of them (the smallest 1/w, refreshed whenever the triangles drawn
+    since the last refresh have spanned HIZ_REFRESH tiles' worth of pixels, so that the scans
+    cost a fraction of the raster work however small the triangles) bounds the tile, and a
+    triangle whose nearest point over its part of the tile (1/w is affine in screen space, so
+    the largest corner of that rectangle) is not nearer is skipped whole: it would fail the
+    depth test at every pixel, so the image is the same without it. far (S,) float64 and
+    spanned (S,) int64 are scratch. Returns how many (triangle, sample) pairs it skipped so.
 
     zbuf (float32, 1/w: float32 keeps 24 bits of relative precision at every distance) and sid
     (int32 sub-triangle, -1 = empty) are span buffers whose pixel (x, y) lives at
     (y - ty0) * stride + (x - ox); they arrive cleared. Each row's covered run is found from the
     three edge functions, so only covered pixels are visited.
     """
-    far = 0.0  # the tile's farthest 1/w once it is covered; 0: not known to be covered
-    spanned = 0  # pixels the triangles drawn since the last refresh spanned
+    n_samples = sample_offsets.shape[0]
+    for k in range(n_samples):
+        far[k] = 0.0  # the tile's farthest 1/w once it is covered; 0: not known to be covered
+        spanned[k] = 0  # pixels the triangles drawn since the last refresh spanned
     refresh = HIZ_REFRESH * (tx1 - tx0) * (ty1 - ty0)
     hidden = 0
     for q in range(b0, b1):
@@ -110,61 +115,69 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
         y1 = min(bbox[s, 3], ty1 - 1)
         if x0 > x1 or y0 > y1:
             continue
-        if far > 0.0:
-            pa = planes[s, 0, 0]; pb = planes[s, 0, 1]
-            pc = planes[s, 0, 2] + (pa * dx + pb * dy) * (1.0 / SUBPIXEL)
-            near = (pc + max(pa * (x0 + 0.5), pa * (x1 + 0.5))
-                    + max(pb * (y0 + 0.5), pb * (y1 + 0.5)))
-            # A relative margin far above rounding keeps the test conservative.
-            if near + abs(near) * 1e-9 <= far:
-                hidden += 1
-                continue
-        # The sample offset moves every edge function by A dx + B dy (exact integers, so the
-        # top-left rule holds at every sample position).
-        A0 = edges[s, 0, 0]; B0 = edges[s, 0, 1]; C0 = edges[s, 0, 2] + A0 * dx + B0 * dy
-        A1 = edges[s, 1, 0]; B1 = edges[s, 1, 1]; C1 = edges[s, 1, 2] + A1 * dx + B1 * dy
-        A2 = edges[s, 2, 0]; B2 = edges[s, 2, 1]; C2 = edges[s, 2, 2] + A2 * dx + B2 * dy
-        f0, g0 = _crossing(A0, B0, C0)
-        f1, g1 = _crossing(A1, B1, C1)
-        f2, g2 = _crossing(A2, B2, C2)
+        A0 = edges[s, 0, 0]; B0 = edges[s, 0, 1]
+        A1 = edges[s, 1, 0]; B1 = edges[s, 1, 1]
+        A2 = edges[s, 2, 0]; B2 = edges[s, 2, 1]
         pa = planes[s, 0, 0]; pb = planes[s, 0, 1]
-        pc = planes[s, 0, 2] + (pa * dx + pb * dy) * (1.0 / SUBPIXEL)
         # Along a row, E(x) = A * (SUBPIXEL * x + HALF) + B * sy + C = a * x + c.
         a0 = A0 * SUBPIXEL; a1 = A1 * SUBPIXEL; a2 = A2 * SUBPIXEL
-        for y in range(y0, y1 + 1):
-            sy = np.int64(y) * SUBPIXEL + HALF
-            lo, hi = _edge_span(a0, A0 * HALF + B0 * sy + C0, f0 + g0 * y, x0, x1)
-            lo, hi = _edge_span(a1, A1 * HALF + B1 * sy + C1, f1 + g1 * y, lo, hi)
-            lo, hi = _edge_span(a2, A2 * HALF + B2 * sy + C2, f2 + g2 * y, lo, hi)
-            if lo > hi:
-                continue
-            spanned += hi - lo + 1
-            row = pb * (y + 0.5) + pc
-            base = (y - ty0) * stride - ox
-            if depth_test:
-                for x in range(lo, hi + 1):
-                    iw = zbuf.dtype.type(pa * (x + 0.5) + row)
-                    idx = base + x
-                    if iw > zbuf[idx]:
-                        zbuf[idx] = iw
+        for k in range(n_samples):
+            dx = sample_offsets[k, 0]
+            dy = sample_offsets[k, 1]
+            pc = planes[s, 0, 2] + (pa * dx + pb * dy) * (1.0 / SUBPIXEL)
+            if far[k] > 0.0:
+                near = (pc + max(pa * (x0 + 0.5), pa * (x1 + 0.5))
+                        + max(pb * (y0 + 0.5), pb * (y1 + 0.5)))
+                # A relative margin far above rounding keeps the test conservative.
+                if near + abs(near) * 1e-9 <= far[k]:
+                    hidden += 1
+                    continue
+            # The sample offset moves every edge function by A dx + B dy (exact integers, so
+            # the top-left rule holds at every sample position).
+            C0 = edges[s, 0, 2] + A0 * dx + B0 * dy
+            C1 = edges[s, 1, 2] + A1 * dx + B1 * dy
+            C2 = edges[s, 2, 2] + A2 * dx + B2 * dy
+            f0, g0 = _crossing(A0, B0, C0)
+            f1, g1 = _crossing(A1, B1, C1)
+            f2, g2 = _crossing(A2, B2, C2)
+            po = k * plane - ox
+            drawn = 0
+            for y in range(y0, y1 + 1):
+                sy = np.int64(y) * SUBPIXEL + HALF
+                lo, hi = _edge_span(a0, A0 * HALF + B0 * sy + C0, f0 + g0 * y, x0, x1)
+                lo, hi = _edge_span(a1, A1 * HALF + B1 * sy + C1, f1 + g1 * y, lo, hi)
+                lo, hi = _edge_span(a2, A2 * HALF + B2 * sy + C2, f2 + g2 * y, lo, hi)
+                if lo > hi:
+                    continue
+                drawn += hi - lo + 1
+                row = pb * (y + 0.5) + pc
+                base = (y - ty0) * stride + po
+                if depth_test:
+                    for x in range(lo, hi + 1):
+                        iw = zbuf.dtype.type(pa * (x + 0.5) + row)
+                        idx = base + x
+                        if iw > zbuf[idx]:
+                            zbuf[idx] = iw
+                            sid[idx] = s
+                else:
+                    for x in range(lo, hi + 1):
+                        idx = base + x
+                        zbuf[idx] = pa * (x + 0.5) + row
                         sid[idx] = s
-            else:
-                for x in range(lo, hi + 1):
-                    idx = base + x
-                    zbuf[idx] = pa * (x + 0.5) + row
-                    sid[idx] = s
-        if hierarchical_z and depth_test and spanned >= refresh and q + 1 < b1:
-            far = _tile_farthest(tx0, ty0, tx1, ty1, ox, stride, zbuf)
-            spanned = 0
+            spanned[k] += drawn
+            if hierarchical_z and depth_test and spanned[k] >= refresh and q + 1 < b1:
+                far[k] = _tile_farthest(tx0, ty0, tx1, ty1, k * plane - ox, stride, zbuf)
+                spanned[k] = 0
     return hidden
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _tile_farthest(tx0, ty0, tx1, ty1, ox, stride, zbuf):
-    """The smallest 1/w over the tile's pixels in zbuf, or 0 if one is empty."""
+def _tile_farthest(tx0, ty0, tx1, ty1, offset, stride, zbuf):
+    """The smallest 1/w over the tile's pixels in zbuf (pixel (x, y) at (y - ty0) * stride + x
+    + offset), or 0 if one is empty."""
     far = np.inf
     for y in range(ty0, ty1):
-        base = (y - ty0) * stride - ox
+        base = (y - ty0) * stride + offset
         for x in range(tx0, tx1):
             far = min(far, np.float64(zbuf[base + x]))
     return far if far > 0.0 else 0.0
@@ -247,6 +260,8 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
         bg_w = np.zeros(SHADE_CHUNK)
         pass_zbuf = np.zeros(SHADE_CHUNK, rel_pos.dtype)  # what the gather clears: unused
         found = np.zeros((4, n_samples), np.int64)
+        hiz_far = np.zeros(n_samples)
+        hiz_spanned = np.zeros(n_samples, np.int64)
         while True:
             unit = next_unit(work_counter)
             if unit >= n_units:
@@ -261,12 +276,10 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
             for tx in range(tx_first, tx_last):
                 tile = ty * tiles_x + tx
                 x0 = tx * tile_size
-                for q in range(n_samples):
-                    hidden[worker] += _raster_tile(
-                        x0, y0, min(x0 + tile_size, width), y1, ox, stride, edges, bbox, planes,
-                        bins, tile_start[tile], tile_start[tile + 1], depth_test,
-                        zbuf[q * plane:(q + 1) * plane], sid[q * plane:(q + 1) * plane],
-                        sample_offsets[q, 0], sample_offsets[q, 1], hierarchical_z)
+                hidden[worker] += _raster_tile(
+                    x0, y0, min(x0 + tile_size, width), y1, ox, stride, edges, bbox, planes, bins,
+                    tile_start[tile], tile_start[tile + 1], depth_test, zbuf, sid, plane,
+                    sample_offsets, hierarchical_z, hiz_far, hiz_spanned)
             for y in range(y0, y1):
                 for xc in range(ox, ox1, SHADE_CHUNK):
                     xe = min(xc + SHADE_CHUNK, ox1)
