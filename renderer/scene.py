@@ -90,6 +90,16 @@ class Material:
                 f"ks={self.specular.tolist()}, p={self.shininess:g}{extras})")
 
 
+def _per_vertex(values, n: int, columns: int, name: str) -> np.ndarray:
+    """(n, columns) float64 copy of a per-vertex attribute, checked for shape and finiteness."""
+    a = np.array(values, dtype=np.float64)
+    if a.shape != (n, columns):
+        raise ValueError(f"{name} must have shape ({n}, {columns}), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contain NaN or Inf")
+    return a
+
+
 def _finite(value, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not np.isfinite(value):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
@@ -138,14 +148,7 @@ class Mesh:
             # back to the face normal there instead of spreading NaN.
             n = np.where(np.isfinite(n), n, 0.0)
             self.normals = n
-        self.uvs = None
-        if uvs is not None:
-            uv = np.array(uvs, dtype=np.float64)
-            if uv.shape != (len(v), 2):
-                raise ValueError(f"uvs must have shape ({len(v)}, 2), got {uv.shape}")
-            if not np.all(np.isfinite(uv)):
-                raise ValueError("uvs contain NaN or Inf")
-            self.uvs = uv
+        self.uvs = None if uvs is None else _per_vertex(uvs, len(v), 2, "uvs")
         if material is not None and not isinstance(material, Material):
             raise TypeError("material must be a renderer.Material")
         self.material = material if material is not None else Material()
@@ -153,14 +156,7 @@ class Mesh:
             raise ValueError("normal_weighting must be 'uniform', 'area' or 'angle'")
         self.normal_weighting = normal_weighting
         self.name = name
-        self.tangents = None
-        if tangents is not None:
-            t = np.array(tangents, dtype=np.float64)
-            if t.shape != (len(v), 4):
-                raise ValueError(f"tangents must have shape ({len(v)}, 4), got {t.shape}")
-            if not np.all(np.isfinite(t)):
-                raise ValueError("tangents contain NaN or Inf")
-            self.tangents = t
+        self.tangents = None if tangents is None else _per_vertex(tangents, len(v), 4, "tangents")
         # The renderer caches world-space geometry per mesh, so the arrays are frozen.
         for arr in (self.vertices, self.faces, self.normals, self.uvs, self.tangents):
             if arr is not None:
