@@ -8,6 +8,11 @@ keeps |X|, |Y| below 2^29, so every product in an edge function fits easily in i
 Coverage: after orienting each triangle to positive area, a pixel centre is inside when every
 edge function is > 0, or = 0 on a top or left edge. The bias is folded into C, so the raster test
 is E >= 0 for all three edges. Shared edges are therefore drawn exactly once.
+
+Setup stores a triangle's three snapped, oriented corners (int32: 24 bytes), and the raster
+stage derives the edge functions from them (`edge`) when it meets the triangle: storing the
+nine int64 coefficients took three times the memory (24 MB more for a 330k-triangle frame)
+for a few integer operations saved per triangle and tile.
 """
 import numba as nb
 import numpy as np
@@ -50,17 +55,30 @@ def _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, j, width, height
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _edge(edges, k, e, Xa, Ya, Xb, Yb):
-    """Edge a -> b of a positively oriented triangle, with the top-left bias folded into C."""
+def edge(corners, k, e):
+    """(A, B, C) int64 of edge e (corner e -> corner e + 1) of sub-triangle k, from its
+    positively oriented corners ((k, 3, 2) int32, as setup_triangles writes them): E(X, Y) =
+    A*X + B*Y + C in sub-pixel units, with the top-left bias folded into C."""
+    f = (e + 1) % 3
+    Xa = np.int64(corners[k, e, 0])
+    Ya = np.int64(corners[k, e, 1])
+    Xb = np.int64(corners[k, f, 0])
+    Yb = np.int64(corners[k, f, 1])
     A = Ya - Yb
     B = Xb - Xa
     C = -(A * Xa + B * Ya)
-    top_left = (Ya == Yb and Xb > Xa) or (Yb < Ya)
-    if not top_left:
+    if not ((Ya == Yb and Xb > Xa) or Yb < Ya):  # not a top or left edge
         C -= 1
-    edges[k, e, 0] = A
-    edges[k, e, 1] = B
-    edges[k, e, 2] = C
+    return A, B, C
+
+
+@nb.njit(cache=True, error_model="numpy")
+def triangle_edges(corners, edges):
+    """edges (k, 3, 3) int64: (A, B, C) of every edge of every sub-triangle, from corners
+    (k, 3, 2) int32 -- the edge functions the raster stage evaluates, for tests and tools."""
+    for k in range(corners.shape[0]):
+        for e in range(3):
+            edges[k, e, 0], edges[k, e, 1], edges[k, e, 2] = edge(corners, k, e)
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -74,12 +92,14 @@ def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, inv_det):
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
 def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, width, height,
-                    cull_back, margin, edges, bbox, planes):
+                    cull_back, margin, corners, bbox, planes):
     """For every sub-triangle k (see kernels.clip), with samples at most `margin` sub-pixel
     units (int, 0 for one sample at the centre) from their pixel's centre on either axis:
 
-    edges (k, 3, 3) int64: per edge (A, B, C), E(X, Y) = A*X + B*Y + C in sub-pixel units,
-        inside when all three are >= 0.
+    corners (k, 3, 2) int32: the snapped corners (X, Y) in sub-pixel units, in positive
+        (clockwise on screen) order; edge(corners, k, e) gives the edge functions, a sample
+        being inside when all three are >= 0. All zero (no sample inside) for a culled or
+        degenerate sub-triangle.
     bbox (k, 4) int32: first and last pixel column and row that may have a covered sample,
         clamped to the screen; x0 > x1 marks a sub-triangle that covers no sample (degenerate,
         culled or off-screen).
@@ -104,6 +124,9 @@ def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, 
                 area2 = (X1 - X0) * (Y2 - Y0) - (Y1 - Y0) * (X2 - X0)
                 # Front faces are counter-clockwise in NDC, which is negative area with y pointing down.
                 if area2 == 0 or (cull_back and area2 > 0):
+                    for j in range(3):  # a point: edge functions that hold no sample
+                        corners[k, j, 0] = 0
+                        corners[k, j, 1] = 0
                     bbox[k, 0] = 1
                     bbox[k, 1] = 0
                     bbox[k, 2] = 1
@@ -115,9 +138,12 @@ def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, 
                     iw1, iw2 = iw2, iw1
                     p1, p2 = p2, p1
                     r1, r2 = r2, r1
-                _edge(edges, k, 0, X0, Y0, X1, Y1)
-                _edge(edges, k, 1, X1, Y1, X2, Y2)
-                _edge(edges, k, 2, X2, Y2, X0, Y0)
+                corners[k, 0, 0] = X0
+                corners[k, 0, 1] = Y0
+                corners[k, 1, 0] = X1
+                corners[k, 1, 1] = Y1
+                corners[k, 2, 0] = X2
+                corners[k, 2, 1] = Y2
                 xmin = min(X0, min(X1, X2))
                 xmax = max(X0, max(X1, X2))
                 ymin = min(Y0, min(Y1, Y2))

@@ -18,7 +18,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .setup import HALF, SUBPIXEL
+from .setup import HALF, SUBPIXEL, edge
 from .environment_sample import ENV_FILTER_TRILINEAR, sample_environment
 from .shade import (F_DB, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ,
                     F_PX, F_PY, F_PZ, F_SB, F_SG, F_SHIN, F_SR, N_FIELDS, light_sums_span)
@@ -80,7 +80,7 @@ def _crossing(A, B, C):
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, b1, depth_test,
+def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, corners, bbox, planes, bins, b0, b1, depth_test,
                  zbuf, sid, plane, sample_offsets, hierarchical_z, far, spanned):
     """Rasterise the sub-triangles bins[b0:b1] into the pixels [tx0, tx1) x [ty0, ty1), once
     per sample: sample k of a pixel lies sample_offsets[k] (int64 sub-pixel units) from its
@@ -115,9 +115,9 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
         y1 = min(bbox[s, 3], ty1 - 1)
         if x0 > x1 or y0 > y1:
             continue
-        A0 = edges[s, 0, 0]; B0 = edges[s, 0, 1]
-        A1 = edges[s, 1, 0]; B1 = edges[s, 1, 1]
-        A2 = edges[s, 2, 0]; B2 = edges[s, 2, 1]
+        A0, B0, E0 = edge(corners, s, 0)
+        A1, B1, E1 = edge(corners, s, 1)
+        A2, B2, E2 = edge(corners, s, 2)
         pa = planes[s, 0, 0]; pb = planes[s, 0, 1]
         # Along a row, E(x) = A * (SUBPIXEL * x + HALF) + B * sy + C = a * x + c.
         a0 = A0 * SUBPIXEL; a1 = A1 * SUBPIXEL; a2 = A2 * SUBPIXEL
@@ -134,9 +134,9 @@ def _raster_tile(tx0, ty0, tx1, ty1, ox, stride, edges, bbox, planes, bins, b0, 
                     continue
             # The sample offset moves every edge function by A dx + B dy (exact integers, so
             # the top-left rule holds at every sample position).
-            C0 = edges[s, 0, 2] + A0 * dx + B0 * dy
-            C1 = edges[s, 1, 2] + A1 * dx + B1 * dy
-            C2 = edges[s, 2, 2] + A2 * dx + B2 * dy
+            C0 = E0 + A0 * dx + B0 * dy
+            C1 = E1 + A1 * dx + B1 * dy
+            C2 = E2 + A2 * dx + B2 * dy
             f0, g0 = _crossing(A0, B0, C0)
             f1, g1 = _crossing(A1, B1, C1)
             f2, g2 = _crossing(A2, B2, C2)
@@ -184,7 +184,7 @@ def _tile_farthest(tx0, ty0, tx1, ty1, offset, stride, zbuf):
 
 
 @nb.njit(parallel=True, cache=True, error_model="numpy")
-def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, tile_size, tiles_x,
+def render_tiles(corners, bbox, planes, sub_src, bins, tile_start, width, height, tile_size, tiles_x,
                  n_workers, depth_test, shading, faces, rel_pos, normals, uvs, face_normals,
                  face_material, materials, material_texture, texels, levels, tex_info, tex_lod,
                  max_aniso, tangents, map_tex, map_scale, env_texels, env_levels, env_info,
@@ -193,7 +193,7 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                  sample_offsets, hierarchical_z, hidden, wants_pyramid):
     """Rasterise, shade and write every tile.
 
-    Inputs from setup/binning: edges (k, 3, 3) int64, bbox (k, 4) int32, planes (k, 3, 3) float64,
+    Inputs from setup/binning: corners (k, 3, 2) int32, bbox (k, 4) int32, planes (k, 3, 3) float64,
     sub_src (k,) int32, bins (b,) int32, tile_start (n_tiles + 1,) int64.
     Scene arrays: faces (m, 3) int32; rel_pos, normals (n, 3) float32; uvs (n, 2) float32;
     face_normals (m, 3) float32; face_material (m,) int32; materials (q, 10) float32;
@@ -277,7 +277,7 @@ def render_tiles(edges, bbox, planes, sub_src, bins, tile_start, width, height, 
                 tile = ty * tiles_x + tx
                 x0 = tx * tile_size
                 hidden[worker] += _raster_tile(
-                    x0, y0, min(x0 + tile_size, width), y1, ox, stride, edges, bbox, planes, bins,
+                    x0, y0, min(x0 + tile_size, width), y1, ox, stride, corners, bbox, planes, bins,
                     tile_start[tile], tile_start[tile + 1], depth_test, zbuf, sid, plane,
                     sample_offsets, hierarchical_z, hiz_far, hiz_spanned)
             for y in range(y0, y1):

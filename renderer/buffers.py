@@ -33,8 +33,10 @@ def scratch(name: str, shape, dtype) -> np.ndarray:
     pool = _pool("scratch")
     buf = pool.get(name)
     if buf is None or buf.dtype != dtype or buf.size < size:
-        # Grow by a margin so that a scene whose triangle count varies a little does not reallocate.
-        buf = np.empty(max(size + size // 8, 1), dtype)
+        # The first buffer fits exactly (a still scene pays nothing extra); a buffer that has to
+        # grow gets a margin, so a scene whose triangle count varies does not reallocate often.
+        margin = size // 8 if buf is not None and buf.dtype == dtype else 0
+        buf = np.empty(max(size + margin, 1), dtype)
         pool[name] = buf
     return buf[:size].reshape(shape)
 

@@ -15,6 +15,7 @@ from .displacement import displace
 from .normals import face_normals, vertex_normals
 from .scene import DirectionalLight, PointLight, Scene
 from .texture import FILTERS, WRAP_MODES
+from .texture_pyramid import packed_texels
 
 from kernels.texture_sample import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
                                     TI_FULL_LEVELS, TI_LEVELS, TI_WRAP_S, TI_WRAP_T)
@@ -70,7 +71,8 @@ class FlatScene:
 
 
 def _mesh_world(mesh, pose: np.ndarray):
-    """(positions f64, faces, unit normals f64, face normals f64) of a mesh placed by pose, cached.
+    """(positions f64, faces int32, unit vertex normals f32) of a mesh placed by pose, cached
+    (the mesh's own arrays where the pose leaves them as they are).
 
     A mirroring pose (negative determinant) turns counter-clockwise triangles clockwise; as glTF
     specifies, the winding is then reversed so that front faces, face normals and computed vertex
@@ -81,9 +83,9 @@ def _mesh_world(mesh, pose: np.ndarray):
     hit = cache.get(key)
     if hit is not None:
         return hit
-    positions = mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
+    identity = np.array_equal(pose, np.eye(4))
+    positions = mesh.vertices if identity else mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
     faces = mesh.faces[:, [0, 2, 1]] if np.linalg.det(pose[:3, :3]) < 0 else mesh.faces
-    fn = face_normals(positions, faces)
     if mesh.normals is not None:
         # Normals transform by the inverse transpose, so non-uniform scale keeps them perpendicular.
         normal_matrix = np.linalg.inv(pose[:3, :3]).T
@@ -96,7 +98,7 @@ def _mesh_world(mesh, pose: np.ndarray):
     else:
         n = vertex_normals(positions, faces, mesh.normal_weighting)
     cache.clear()  # keep one pose per mesh: an animated mesh must not grow the cache
-    cache[key] = (positions, faces, n, fn)
+    cache[key] = (positions, faces, n.astype(np.float32))  # float32: what the kernels read
     return cache[key]
 
 
@@ -111,13 +113,20 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
         return cached[1]
     parts = [(mesh,) + _mesh_world(mesh, pose) for mesh, pose in meshes]
     offsets = np.cumsum([0] + [len(mesh.vertices) for mesh, *_ in parts])
+
+    def joined(arrays, dtype):
+        # One mesh: its own array when the dtype already matches (no copy of 330k rows).
+        if len(arrays) == 1:
+            return np.ascontiguousarray(arrays[0], dtype)
+        return np.concatenate(arrays).astype(dtype, copy=False)
+
     if parts:
-        positions = np.concatenate([p for _, p, _, _, _ in parts])
-        normals = np.concatenate([n for _, _, _, n, _ in parts]).astype(np.float32)
-        uvs = np.concatenate([mesh.uvs if mesh.uvs is not None else np.zeros((len(mesh.vertices), 2))
-                              for mesh, *_ in parts]).astype(np.float32)
-        faces = np.concatenate([f + off for (_, _, f, _, _), off in zip(parts, offsets)]).astype(np.int32)
-        fnormals = np.concatenate([fn for *_, fn in parts]).astype(np.float32)
+        positions = joined([p for _, p, _, _ in parts], np.float64)
+        normals = joined([n for *_, n in parts], np.float32)
+        uvs = joined([mesh.uvs if mesh.uvs is not None else np.zeros((len(mesh.vertices), 2))
+                      for mesh, *_ in parts], np.float32)
+        faces = joined([f + off if off else f for (_, _, f, _), off in zip(parts, offsets)], np.int32)
+        fnormals = joined([face_normals(p, f).astype(np.float32) for _, p, f, _ in parts], np.float32)
         face_mesh = np.concatenate([np.full(len(mesh.faces), i, np.int32) for i, (mesh, *_) in enumerate(parts)])
         vertex_mesh = np.concatenate([np.full(len(mesh.vertices), i, np.int32) for i, (mesh, *_) in enumerate(parts)])
     else:
@@ -154,7 +163,12 @@ def _pack_textures(textures: list, filters: list):
                 level_rows.append((offset, w, h))
                 chunks.append(level.reshape(-1, 3))
                 offset += w * h
-        texels = np.concatenate(chunks) if chunks else np.zeros((1, 3), np.float32)
+        if len(textures) == 1:  # one image: its own (packed) texels, not a copy
+            texels = (packed_texels(textures[0].pyramid()) if with_pyramid[0] else None)
+            if texels is None:
+                texels = np.ascontiguousarray(chunks[0]) if len(chunks) == 1 else np.concatenate(chunks)
+        else:
+            texels = np.concatenate(chunks) if chunks else np.zeros((1, 3), np.float32)
         levels = np.array(level_rows if level_rows else [(0, 1, 1)], np.int64)
         # The entry holds the images themselves: while it is cached, their ids cannot be
         # reused by new images (which would otherwise be handed these stale texels).
@@ -204,7 +218,7 @@ def _mesh_tangents(mesh, pose: np.ndarray) -> np.ndarray:
     key = pose.tobytes()
     cache = mesh.__dict__.setdefault("_tangent_cache", {})
     if key not in cache:
-        positions, faces, normals, _ = _mesh_world(mesh, pose)
+        positions, faces, normals = _mesh_world(mesh, pose)
         if mesh.tangents is not None:
             t = np.empty((len(mesh.tangents), 4))
             t[:, :3] = mesh.tangents[:, :3] @ pose[:3, :3].T

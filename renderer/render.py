@@ -259,10 +259,13 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     clipped_count = scratch("clipped_count", (m,), np.int32)
     clip.count_subtriangles(clip_pos, flat.faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
                             sub_count, clipped_count)
-    sub_offset = np.zeros(m + 1, np.int64)
+    sub_offset = scratch("sub_offset", (m + 1,), np.int64)
+    sub_offset[0] = 0
     np.cumsum(sub_count, out=sub_offset[1:])
-    clipped_offset = np.zeros(m + 1, np.int64)
-    if m and clipped_count.max() > 0:  # most frames clip nothing: skip the second prefix sum
+    # Read only for triangles that are clipped: most frames clip nothing and skip this sum.
+    clipped_offset = scratch("clipped_offset", (m + 1,), np.int64)
+    clipped_offset[[0, -1]] = 0
+    if m and clipped_count.max() > 0:
         np.cumsum(np.maximum(clipped_count, 0), out=clipped_offset[1:])
     k = int(sub_offset[-1])
     c = int(clipped_offset[-1])
@@ -276,12 +279,12 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     lap("clip")
 
     # Setup.
-    edges = scratch("edges", (k, 3, 3), np.int64)
+    corners = scratch("corners", (k, 3, 2), np.int32)
     bbox = scratch("bbox", (k, 4), np.int32)
     planes = scratch("planes", (k, 3, 3), np.float64)
     sample_offsets = np.array(MSAA_PATTERNS[msaa], np.int64) * (setup.SUBPIXEL // 16)
     setup.setup_triangles(clip_pos, flat.faces, sub_src, sub_slot, clipped_clip, clipped_bary, W, H,
-                          cull_back, int(np.abs(sample_offsets).max()), edges, bbox, planes)
+                          cull_back, int(np.abs(sample_offsets).max()), corners, bbox, planes)
     lap("setup")
 
     # Bin.
@@ -336,7 +339,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     def raster_shade(flat):
         wants = np.zeros((n_workers, len(flat.tex_info)), np.int32)
         hidden[:] = 0
-        tiles.render_tiles(edges, bbox, planes, sub_src, bins, tile_start, W, H, tile_size,
+        tiles.render_tiles(corners, bbox, planes, sub_src, bins, tile_start, W, H, tile_size,
                            tiles_x, n_workers, visibility == "zbuffer", mode, flat.faces, rel_pos,
                            flat.normals, flat.uvs, flat.face_normals, flat.face_material,
                            flat.materials, flat.material_texture, flat.texels, flat.levels,

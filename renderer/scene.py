@@ -109,7 +109,7 @@ def _finite(value, name: str) -> float:
 class Mesh:
     """A triangle mesh in model space.
 
-    vertices (n, 3) float, faces (m, 3) int indexing vertices, optional normals (n, 3) and
+    vertices (n, 3) float (kept as float64), faces (m, 3) int indexing vertices (kept as int32), optional normals (n, 3) and
     uvs (n, 2) (trimesh's convention: (0, 0) is the bottom-left of the texture), and optional
     tangents (n, 4): unit tangent xyz and handedness w = +-1, bitangent = cross(normal, tangent) w
     (glTF's TANGENT); generated from the UVs when a normal or bump map needs them.
@@ -133,10 +133,12 @@ class Mesh:
         if not np.issubdtype(f.dtype, np.integer):
             if not np.all(np.isfinite(f)) or np.any(f != np.round(f)):
                 raise ValueError("faces must hold integer vertex indices")
-        f = f.astype(np.int64)
         if f.size and (f.min() < 0 or f.max() >= len(v)):
             raise ValueError(f"face index out of range: indices must lie in [0, {len(v)}), "
                              f"found {int(f.min())}..{int(f.max())}")
+        # int32, as the kernels index: a 330k-triangle mesh then holds 4 MB of indices, not 8,
+        # and a frame of one mesh reads them without a copy.
+        f = f.astype(np.int32)
         self.vertices = v
         self.faces = f
         self.normals = None

@@ -240,7 +240,11 @@ class Texture:
         """Every level, base first: a list of (h, w, 3) float32 arrays, rows bottom-up. Built on
         the first call, then shared by every Texture of the same image."""
         if self._image.pyramid is None:
-            self._image.pyramid = build_pyramid(self.texels)
+            pyramid = build_pyramid(self.texels)
+            # The base level is a copy of the texels inside the packed pyramid: keep that one
+            # alone, so a mipmapped texture holds its base once.
+            self._image.texels = pyramid[0]
+            self._image.pyramid = pyramid
         return self._image.pyramid
 
     def __repr__(self):

@@ -1,4 +1,5 @@
-"""renderer.buffers: output arrays are recycled only when nobody else holds them."""
+"""renderer.buffers and the flat arrays: output arrays are recycled only when nobody else holds
+them, and a frame does not copy what it can share."""
 import numpy as np
 
 from renderer.buffers import OUTPUT_SETS, output, scratch
@@ -34,3 +35,26 @@ def test_scratch_reuses_and_grows():
     assert t.base is s.base and t.shape == (5, 2)
     u = scratch("t3", (100,), np.int32)
     assert u.size == 100 and u.dtype == np.int32
+    assert u.base.size == 100 + 100 // 8  # a buffer that had to grow gets a margin
+
+
+def test_first_scratch_buffer_is_exact():
+    # A still scene keeps its first buffers for good, so they carry no margin.
+    assert scratch("t4", (1000, 3), np.float64).base.size == 3000
+
+
+def test_one_mesh_frame_uses_the_mesh_arrays_without_copies():
+    """A scene of one mesh at the identity pose: the flat geometry is the mesh's own vertices
+    and (int32) faces, not copies of them (330k triangles would hold both twice)."""
+    import renderer as rd
+    from renderer.flatten import flatten_geometry
+
+    mesh = rd.Mesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], np.array([[0, 1, 2], [1, 3, 2]], np.int64))
+    assert mesh.faces.dtype == np.int32 and mesh.faces.flags.owndata
+    scene = rd.Scene()
+    scene.add(mesh)
+    geo = flatten_geometry(scene)
+    assert geo.positions is mesh.vertices and geo.faces is mesh.faces
+    moved = rd.Scene()
+    moved.add(mesh, pose=np.diag([2.0, 1.0, 1.0, 1.0]))
+    assert np.array_equal(flatten_geometry(moved).positions[:, 0], 2 * mesh.vertices[:, 0])

@@ -43,12 +43,15 @@ def run_setup(clip, faces, width, height, cull_back=False, sub_slot=None, clippe
     if clipped_clip is None:
         clipped_clip = np.zeros((0, 3, 4), np.float32)
         clipped_bary = np.zeros((0, 3, 3), np.float32)
-    edges = np.zeros((k, 3, 3), np.int64)
+    corners = np.zeros((k, 3, 2), np.int32)
     bbox = np.full((k, 4), -99, np.int32)
     planes = np.full((k, 3, 3), np.nan)
     ksetup.setup_triangles(clip, faces, sub_src, np.asarray(sub_slot, np.int32),
                            np.asarray(clipped_clip, np.float32), np.asarray(clipped_bary, np.float32),
-                           width, height, cull_back, margin, edges, bbox, planes)
+                           width, height, cull_back, margin, corners, bbox, planes)
+    # The edge functions exactly as the raster stage derives them from the corners.
+    edges = np.zeros((k, 3, 3), np.int64)
+    ksetup.triangle_edges(corners, edges)
     return edges, bbox, planes
 
 
@@ -197,8 +200,8 @@ def test_bbox_with_a_margin_holds_every_pixel_with_a_covered_sample(margin):
                 shifted = edges[k].copy()
                 shifted[:, 2] += shifted[:, 0] * dx + shifted[:, 1] * dy
                 any_sample |= kernel_coverage(shifted, width, height)
-        if not np.any(edges[k]):
-            continue  # degenerate: never drawn
+        if bbox[k, 0] > bbox[k, 1]:
+            continue  # degenerate, culled or off-screen: never drawn
         ys, xs = np.nonzero(any_sample)
         drawn += len(xs)
         extra += int((any_sample & ~kernel_coverage(edges[k], width, height)).sum())

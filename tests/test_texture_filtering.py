@@ -124,6 +124,24 @@ def test_pyramid_built_only_when_minified_and_only_once():
     assert "pyramid" not in frame.stats and tex.pyramid() is pyramid
 
 
+def test_mipmapped_texture_is_held_once_and_packed_without_a_copy():
+    """Once the pyramid exists the texture's base texels are its level 0 (the decoded image is
+    not kept beside it), and a frame of the one texture reads the pyramid's own array."""
+    from renderer.flatten import flatten_scene
+    from renderer.texture_pyramid import packed_texels
+
+    tex = random_texture(256, seed=8)
+    before = tex.texels.copy()
+    far, camera = screen_quad_scene(tex, 16, 48)
+    rd.render(far, camera, SIZE, SIZE, texture_filter="trilinear")
+    packed = packed_texels(tex.pyramid())
+    assert packed is not None and tex.texels.base is packed
+    assert np.array_equal(tex.texels, before)
+    assert flatten_scene(far, camera.position).texels is packed
+    near, _ = screen_quad_scene(rd.Texture(before), 16, 48)  # no pyramid yet: the base as it is
+    assert np.shares_memory(flatten_scene(near, camera.position).texels, near.meshes[0][0].material.diffuse_texture.texels)
+
+
 def test_untextured_scene_packs_no_texels():
     from renderer.flatten import flatten_scene
 

@@ -15,7 +15,7 @@ import pytest
 import texture_reference as ref
 from renderer.colorspace import linear_to_srgb, srgb_to_linear
 from renderer.texture import Texture
-from renderer.texture_pyramid import build_pyramid, level_count, next_level
+from renderer.texture_pyramid import build_pyramid, level_count, next_level, packed_texels
 
 SIZES = [(1, 1), (1, 7), (7, 1), (5, 3), (3, 5), (6, 6), (13, 8), (8, 13), (256, 256), (2, 9), (31, 17)]
 
@@ -196,3 +196,32 @@ def test_texture_gray_and_alpha():
     tex = Texture(rgba)
     np.testing.assert_allclose(tex.texels, srgb_decode(128 / 255.0), rtol=1e-6)
     np.testing.assert_allclose(tex.alpha, rgba[::-1, :, 3] / 255.0, rtol=1e-6)  # alpha stays linear
+
+
+def test_levels_are_views_of_one_packed_array_in_kernel_order():
+    """build_pyramid packs every level, base first, into one (texels, 3) array, so that a
+    frame drawing one mipmapped texture reads it without a copy."""
+    base = np.random.default_rng(5).random((12, 20, 3)).astype(np.float32)
+    pyr = build_pyramid(base)
+    packed = packed_texels(pyr)
+    assert packed is not None and packed.shape == (sum(l.shape[0] * l.shape[1] for l in pyr), 3)
+    offset = 0
+    for level in pyr:
+        h, w = level.shape[:2]
+        assert np.array_equal(packed[offset:offset + h * w], level.reshape(-1, 3))
+        offset += h * w
+    assert np.array_equal(pyr[0], base)
+    assert packed_texels([np.zeros((2, 2, 3), np.float32)]) is None  # not a packed pyramid
+
+
+def test_row_blocks_give_the_same_levels_as_one_block(monkeypatch):
+    """Averaging a block of rows at a time is bit-identical to averaging the whole level."""
+    import renderer.texture_pyramid as tp
+
+    base = np.random.default_rng(6).random((75, 33, 3)).astype(np.float32)  # odd sides too
+    monkeypatch.setattr(tp, "ROW_BLOCK", 4)
+    blocked = [level.copy() for level in build_pyramid(base)]
+    monkeypatch.setattr(tp, "ROW_BLOCK", 1 << 20)
+    whole = build_pyramid(base)
+    for a, b in zip(blocked, whole):
+        assert np.array_equal(a, b)
