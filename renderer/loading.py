@@ -217,10 +217,12 @@ def load_scene(path, *, default_material: Material | None = None, lights: bool =
             data = fh.read()
     except OSError as exc:
         raise SceneLoadError(f"{path}: cannot read: {exc.strerror or _one_line(exc)}") from None
-    if not data.strip():
+    if not data or data.isspace():  # (not data.strip(): no copy of a big file)
         raise SceneLoadError(f"{path}: file is empty")
     if ext == ".obj":
-        return _load_obj(path, data, default_material)
+        source = [data]
+        del data  # _load_obj takes the bytes out of `source`, so it can drop them when decoded
+        return _load_obj(path, source, default_material)
     return _load_gltf(path, data, default_material, lights, ext == ".glb")
 
 
@@ -726,17 +728,25 @@ def _decode_text(data: bytes) -> str:
         return data.decode("latin-1")
 
 
-def _load_obj(path: str, data: bytes, default_material: Material | None) -> Scene:
+def _load_obj(path: str, source: list, default_material: Material | None) -> Scene:
+    """The scene of the OBJ file at `path`, whose bytes are the one item of `source`. The item
+    is taken out, so that no copy of a big file's text outlives its use: the bytes, the text,
+    its lines and trimesh's parse of a 330k-triangle OBJ would otherwise be alive at once."""
     import trimesh
     from trimesh.resolvers import FilePathResolver
 
+    data = source.pop()
     if b"\x00" in data:
         raise SceneLoadError(f"{path}: binary data, not a text OBJ file")
     text = _decode_text(data)
+    del data
     # the same normalisation trimesh applies, plus stripped lines and tabs -> spaces (trimesh
     # looks for "\nv "), so that trimesh reads exactly the statements checked here
     text = text.replace("\r\n", "\n").replace("\r", "\n").replace("\\\n", "").replace("\t", " ")
-    lines = [ln.strip() for ln in text.split("\n")]
+    lines = text.split("\n")
+    del text
+    for i, line in enumerate(lines):  # in place: a line with nothing to strip stays the same object
+        lines[i] = line.strip()
     info = _scan_obj(lines, path)
     if info.triangles == 0:
         raise SceneLoadError(f"{path}: no triangles found (no 'f' faces)")
@@ -785,14 +795,15 @@ def _load_obj(path: str, data: bytes, default_material: Material | None) -> Scen
     for i, line in enumerate(lines if info.mtllibs else ()):
         if line[:7] == "mtllib ":
             lines[i] = "# (material library)"
-    text = "\n".join(lines)
-    if mtl_defs:
-        text = f"mtllib {combined_name}\n" + text
+    header = f"mtllib {combined_name}\n" if mtl_defs else ""
+    # Bytes, not a StringIO (which holds 4 bytes a character); the lines go before trimesh parses.
+    text = (header + "\n".join(lines)).encode("utf-8")
+    del lines
 
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            tscene = trimesh.load(io.StringIO(text), file_type="obj",
+            tscene = trimesh.load(io.BytesIO(text), file_type="obj",
                                   resolver=_Resolver(path, allow_anywhere=True),
                                   force="scene", process=False, maintain_order=True)
     except (SceneLoadError, SceneFileNotFoundError):

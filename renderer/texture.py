@@ -13,7 +13,7 @@ import struct
 import numpy as np
 
 from .colorspace import srgb_to_linear
-from .texture_pyramid import build_pyramid, level_count
+from .texture_pyramid import build_pyramid, level_count, pyramid_storage
 
 WRAP_MODES = {"repeat": 0, "clamp": 1, "mirror": 2}
 FILTERS = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")
@@ -240,9 +240,7 @@ class Texture:
         """Every level, base first: a list of (h, w, 3) float32 arrays, rows bottom-up. Built on
         the first call, then shared by every Texture of the same image."""
         if self._image.pyramid is None:
-            pyramid = build_pyramid(self.texels)
-            # The base level is a copy of the texels inside the packed pyramid: keep that one
-            # alone, so a mipmapped texture holds its base once.
+            pyramid = build_pyramid(self.texels)  # in place: the texels are its level 0
             self._image.texels = pyramid[0]
             self._image.pyramid = pyramid
         return self._image.pyramid
@@ -255,5 +253,7 @@ class Texture:
 
 def _flip(texels: np.ndarray, alpha):
     """Rows top-down (as images are stored) -> bottom-up (row 0 at v = 0)."""
-    return (np.ascontiguousarray(texels[::-1]),
+    base = pyramid_storage(texels.shape[0], texels.shape[1])
+    base[...] = texels[::-1]
+    return (base,
             None if alpha is None else np.ascontiguousarray(alpha[::-1]))

@@ -78,17 +78,43 @@ def next_level(level: np.ndarray) -> np.ndarray:
     return reduce_into(np.asarray(level, np.float32), out)
 
 
+def pyramid_storage(height: int, width: int) -> np.ndarray:
+    """An uninitialised (height, width, 3) float32 base level at the start of a packed array with
+    room for its whole pyramid. Decoded into it, a texture's pyramid is later built in place: no
+    copy of the base, and no freed base left as a hole in the heap. Until then the pages of the
+    levels above the base are never touched, so they take no memory."""
+    total = sum(h * w for h, w in level_sizes(width, height))
+    return np.empty((total, 3), np.float32)[:height * width].reshape(height, width, 3)
+
+
+def _own_storage(base: np.ndarray):
+    """The packed array of `pyramid_storage` that `base` is the level 0 of, or None."""
+    packed = base.base
+    h, w = base.shape[:2]
+    if (packed is None or packed.ndim != 2 or packed.shape[1] != 3 or packed.dtype != np.float32
+            or base.dtype != np.float32 or not base.flags.c_contiguous
+            or base.__array_interface__["data"][0] != packed.__array_interface__["data"][0]
+            or len(packed) != sum(a * b for a, b in level_sizes(w, h))):
+        return None
+    return packed
+
+
 def build_pyramid(base: np.ndarray) -> list:
     """All levels of the pyramid over `base` ((H, W, 3) float32), base first, down to 1 x 1:
-    (h, w, 3) float32 views into one packed (texels, 3) float32 array (`packed_texels`)."""
+    (h, w, 3) float32 views into one packed (texels, 3) float32 array (`packed_texels`). A base
+    from `pyramid_storage` is level 0 as it is; any other is copied into a new packed array."""
     sizes = level_sizes(base.shape[1], base.shape[0])
-    packed = np.empty((sum(h * w for h, w in sizes), 3), np.float32)
+    packed = _own_storage(base)
+    copy = packed is None
+    if copy:
+        packed = np.empty((sum(h * w for h, w in sizes), 3), np.float32)
     levels = []
     offset = 0
     for h, w in sizes:
         levels.append(packed[offset:offset + h * w].reshape(h, w, 3))
         offset += h * w
-    levels[0][...] = base
+    if copy:
+        levels[0][...] = base
     for below, level in zip(levels, levels[1:]):
         reduce_into(below, level)
     return levels
