@@ -7,6 +7,8 @@ caller has dropped the Frame that held them.
 """
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import sys
 import threading
 
@@ -14,6 +16,33 @@ import numpy as np
 
 _local = threading.local()
 OUTPUT_SETS = 3  # output buffers kept per name
+
+
+TRIM_BYTES = 1 << 20  # a new buffer at least this big first returns the heap's free pages
+
+
+def _load_malloc_trim():
+    """glibc's malloc_trim, or None (another C library, or none found)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        return ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+    except (OSError, AttributeError):
+        return None
+
+
+_malloc_trim = _load_malloc_trim()
+
+
+def _release_free_heap(nbytes: int):
+    """Before allocating a big buffer, hand the malloc heap's free pages back to the OS.
+
+    Freed memory in the middle of glibc's heap stays resident: after building a scene (trimesh
+    frees a few hundred MB of temporaries in pieces) 15-25 MB of it lingers, and a frame's
+    buffers then raise the process's peak on top of it. Buffers are allocated on a scene's
+    first frame and when it grows, not per frame, so the trim (a few ms) is rare."""
+    if _malloc_trim is not None and nbytes >= TRIM_BYTES:
+        _malloc_trim(0)
 
 
 def _pool(kind: str) -> dict:
@@ -36,6 +65,9 @@ def scratch(name: str, shape, dtype) -> np.ndarray:
         # The first buffer fits exactly (a still scene pays nothing extra); a buffer that has to
         # grow gets a margin, so a scene whose triangle count varies does not reallocate often.
         margin = size // 8 if buf is not None and buf.dtype == dtype else 0
+        pool.pop(name, None)  # the old buffer goes first, so its pages can be returned too
+        del buf
+        _release_free_heap((size + margin) * dtype.itemsize)
         buf = np.empty(max(size + margin, 1), dtype)
         pool[name] = buf
     return buf[:size].reshape(shape)
@@ -54,6 +86,7 @@ def output(name: str, shape, dtype) -> np.ndarray:
         # alive and so count too.
         if kept[i].shape == shape and kept[i].dtype == dtype and sys.getrefcount(kept[i]) <= 2:
             return kept[i]
+    _release_free_heap(int(np.prod(shape)) * dtype.itemsize)
     arr = np.empty(shape, dtype)
     kept.append(arr)
     del kept[:-OUTPUT_SETS]

@@ -1,5 +1,8 @@
 """renderer.buffers and the flat arrays: output arrays are recycled only when nobody else holds
 them, and a frame does not copy what it can share."""
+import platform
+import sys
+
 import numpy as np
 
 from renderer.buffers import OUTPUT_SETS, output, scratch
@@ -58,3 +61,22 @@ def test_one_mesh_frame_uses_the_mesh_arrays_without_copies():
     moved = rd.Scene()
     moved.add(mesh, pose=np.diag([2.0, 1.0, 1.0, 1.0]))
     assert np.array_equal(flatten_geometry(moved).positions[:, 0], 2 * mesh.vertices[:, 0])
+
+
+def test_big_new_buffers_first_return_the_free_heap(monkeypatch):
+    """A big buffer that has to be allocated first trims the malloc heap (on glibc); reusing a
+    pooled buffer, or allocating a small one, does not."""
+    from renderer import buffers
+
+    calls = []
+    monkeypatch.setattr(buffers, "_malloc_trim", lambda pad: calls.append(pad))
+    scratch("t5", (buffers.TRIM_BYTES // 8,), np.float64)
+    assert calls == [0]
+    scratch("t5", (buffers.TRIM_BYTES // 8,), np.float64)  # reused
+    scratch("t6", (16,), np.float64)                       # small
+    assert calls == [0]
+    held = output("t7", (buffers.TRIM_BYTES,), np.uint8)
+    assert calls == [0, 0]
+    if sys.platform.startswith("linux") and "glibc" in platform.libc_ver()[0]:
+        assert buffers._load_malloc_trim() is not None
+    del held
