@@ -22,8 +22,10 @@ CASE is one of sphere20k_textured, sphere330k_textured, spot_1080p, spot_700 (de
   largest channel error. References are cached in ~/.cache/renderer-bench, keyed by scene,
   size, REFERENCE_VERSION and a digest of the scene's data.
 - Memory: the peak RSS of a child process that renders the 330k textured sphere at 1080p
-  MEMORY_FRAMES times, with aovs=() and with the default AOVs (and, for scale, of children that
-  stop after the imports and after building the scene).
+  MEMORY_FRAMES times, colour only as the frames above (the target's case) and with the
+  library's default AOVs (for scale, as are children that stop after the imports and after
+  building the scene), and of the CLI rendering Spot at 1080p; each child MEMORY_REPEATS
+  times, since where glibc's heap puts the buffers moves the peak by about 12 MB.
 """
 from __future__ import annotations
 
@@ -35,6 +37,7 @@ import os
 import pathlib
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -67,6 +70,8 @@ RATIO_TARGET = 1.0     # ours / llvmpipe, medians
 SPEEDUP_TARGET = 1.8   # ours, 1 thread / 2 threads, on the 1080p cases
 MEMORY_TARGET_MB = 400  # 10^6 bytes
 MEMORY_SCENE, MEMORY_SIZE, MEMORY_FRAMES = "sphere330k_textured", (1920, 1080), 3
+MEMORY_REPEATS = 3
+MEMORY_CLI = ["-m", "renderer", "render", "scenes/spot/spot.obj", "--size", "1920x1080", "-o"]
 
 MEMORY_CHILD = """
 import sys
@@ -249,6 +254,13 @@ def speedup_of(result) -> float:
     return float(np.median(runs["ours_1t"][0]) / np.median(runs["ours"][0]))
 
 
+def speedup_of_minima(result) -> float:
+    """Ours, 1-thread minimum / 2-thread minimum: the frames least disturbed by the machine's
+    other load, which slows a 2-thread frame (it needs both cores) more than a 1-thread one."""
+    runs = result["runs"]
+    return float(runs["ours_1t"][0].min() / runs["ours"][0].min())
+
+
 def speedup_applies(result) -> bool:
     """The parallel-efficiency target is set for the 1080p cases."""
     return (result["width"], result["height"]) == (1920, 1080)
@@ -286,22 +298,26 @@ print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
 """
 
 
-def peak_rss_kib(code: str) -> tuple[int, int]:
-    """(ru_maxrss, VmHWM) in KiB of `python -c code` run to completion: getrusage(
-    RUSAGE_CHILDREN).ru_maxrss after it exits, taken in MEMORY_WRAPPER, and the child's own
-    high-water mark (/proc/self/status VmHWM, printed as its last line) as a cross-check."""
-    code += "\nprint(open('/proc/self/status').read().split('VmHWM:')[1].split()[0])\n"
-    out = subprocess.run([sys.executable, "-c", MEMORY_WRAPPER, sys.executable, "-c", code],
+def peak_rss_kib(code: str | None, argv: list | None = None) -> tuple[int, int | None]:
+    """(ru_maxrss, VmHWM) in KiB of `python -c code` (or of `python *argv`) run to completion:
+    getrusage(RUSAGE_CHILDREN).ru_maxrss after it exits, taken in MEMORY_WRAPPER, and for code
+    the child's own high-water mark (/proc/self/status VmHWM, printed as its last line) as a
+    cross-check (None for argv)."""
+    if code is not None:
+        code += "\nprint(open('/proc/self/status').read().split('VmHWM:')[1].split()[0])\n"
+        argv = ["-c", code]
+    out = subprocess.run([sys.executable, "-c", MEMORY_WRAPPER, sys.executable, *argv],
                          capture_output=True, text=True, cwd=ROOT)
     if out.returncode != 0:
         raise RuntimeError(f"memory child failed: {out.stderr.strip().splitlines()[-1:]}")
-    hwm, maxrss = (int(v) for v in out.stdout.split()[-2:])
-    return maxrss, hwm
+    values = [int(v) for v in out.stdout.split()]
+    return (values[-1], values[-2]) if code is not None else (values[-1], None)
 
 
 def measure_memory() -> list:
-    """[(label, ru_maxrss MB, VmHWM MB, target applies)] for the render child with aovs=() and with
-    the default AOVs, and, for scale, for children that stop after the imports and after
+    """[(label, [ru_maxrss MB of each repeat], [VmHWM MB or None], target applies)] for the
+    render child with aovs=() (the target's case) and with the default AOVs, for the CLI
+    rendering Spot at 1080p, and, for scale, for children that stop after the imports and after
     building the scene."""
     scene, camera = SCENES[MEMORY_SCENE]()
     width, height = MEMORY_SIZE
@@ -313,22 +329,38 @@ def measure_memory() -> list:
     del scene, camera
     runs = [("import only (renderer, numpy, Numba, trimesh via bench/scenes.py)", None, "", False),
             ("import + build the scene, no frame", 0, "", False),
-            (f"{MEMORY_FRAMES} frames, aovs=() (colour only)", MEMORY_FRAMES, ", aovs=()", True),
-            (f"{MEMORY_FRAMES} frames, default AOVs (colour, depth, normal, triangle_id)",
-             MEMORY_FRAMES, "", True)]
+            (f"{MEMORY_FRAMES} frames, aovs=() (colour only, as the frames above)", MEMORY_FRAMES,
+             ", aovs=()", True),
+            (f"{MEMORY_FRAMES} frames, default AOVs (colour, depth, normal, triangle_id: 42 MB "
+             "more per frame, two frames alive)", MEMORY_FRAMES, "", False),
+            ("CLI: `renderer render scenes/spot/spot.obj --size 1920x1080`", "cli", "", True)]
     rows = []
-    for label, frames, aovs, applies in runs:
-        code = MEMORY_CHILD.format(bench=str(HERE), scene=MEMORY_SCENE, frames=frames or 0,
-                                   width=width, height=height, texture_filter=TEXTURE_FILTER,
-                                   threads=THREADS, aovs=aovs)
-        if frames is None:
-            code = code.split("scene, camera =")[0]  # the imports alone
-        maxrss, hwm = (kib * 1024 / 1e6 for kib in peak_rss_kib(code))
-        rows.append((label, maxrss, hwm, applies))
-        target = (f"target < {MEMORY_TARGET_MB} MB {verdict(maxrss < MEMORY_TARGET_MB)}"
-                  if applies else "(for scale)")
-        print(f"  peak RSS, {label}: {maxrss:.0f} MB (VmHWM {hwm:.0f} MB) {target}", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, frames, aovs, applies in runs:
+            code = MEMORY_CHILD.format(bench=str(HERE), scene=MEMORY_SCENE, frames=frames or 0,
+                                       width=width, height=height, texture_filter=TEXTURE_FILTER,
+                                       threads=THREADS, aovs=aovs)
+            if frames is None:
+                code = code.split("scene, camera =")[0]  # the imports alone
+            rss, hwm = [], []
+            for _ in range(MEMORY_REPEATS):
+                if frames == "cli":
+                    kib = peak_rss_kib(None, MEMORY_CLI + [os.path.join(tmp, "spot.png")])
+                else:
+                    kib = peak_rss_kib(code)
+                rss.append(kib[0] * 1024 / 1e6)
+                hwm.append(None if kib[1] is None else kib[1] * 1024 / 1e6)
+            rows.append((label, rss, hwm, applies))
+            target = (f"target < {MEMORY_TARGET_MB} MB {verdict(max(rss) < MEMORY_TARGET_MB)}"
+                      if applies else "(for scale)")
+            print(f"  peak RSS, {label}: {span(rss)} MB {target}", flush=True)
     return rows
+
+
+def span(values) -> str:
+    """'a-b' (the smallest and the largest, MB) or 'a' when they round alike."""
+    lo, hi = f"{min(values):.0f}", f"{max(values):.0f}"
+    return lo if lo == hi else f"{lo}-{hi}"
 
 
 def stage_table(results) -> list:
@@ -418,14 +450,18 @@ def write_results(args, results, peers, memory, path, loads):
         lines.append("| " + " | ".join(cols) + " |")
 
     lines += ["", "## Parallel efficiency (ours)", "",
+              "Speed-up = 1-thread median / 2-thread median; beside it the ratio of the minima, "
+              "the frames least disturbed by the machine's other load (which slows a 2-thread "
+              "frame, needing both cores, more than a 1-thread one).", "",
               f"| case | 1 thread ms | {THREADS} threads ms | speed-up (target >= {SPEEDUP_TARGET} "
-              "at 1080p) |",
-              "|---|---|---|---|"]
+              "at 1080p) | by the minima |",
+              "|---|---|---|---|---|"]
     for r in results:
         speedup = speedup_of(r)
         ok = speedup >= SPEEDUP_TARGET if speedup_applies(r) else None
         lines.append(f"| {r['case']} | {median_min(r['runs']['ours_1t'][0])} | "
-                     f"{median_min(r['runs']['ours'][0])} | {speedup:.2f}x {verdict(ok)} |")
+                     f"{median_min(r['runs']['ours'][0])} | {speedup:.2f}x {verdict(ok)} | "
+                     f"{speedup_of_minima(r):.2f}x |")
 
     lines += ["", "## Where a frame's time goes (ours, ms per stage of the fastest frame)", "",
               "frame.stats of the fastest timed frame; other = the frame's wall time outside the "
@@ -439,15 +475,19 @@ def write_results(args, results, peers, memory, path, loads):
     else:
         lines += ["Peak RSS of a `python -c` child that imports the renderer, builds the scene and "
                   "renders the frames (the next frame rendered while the last is held, as an "
-                  "application's loop does), Numba cache warm: getrusage(RUSAGE_CHILDREN).ru_maxrss "
-                  "after it exits, read in a small wrapper process (started from the benchmark "
-                  "process itself, the child would report the benchmark's own peak: "
-                  "MEMORY_WRAPPER's comment), and the child's own VmHWM as a check. MB = 10^6 bytes.",
+                  "application's loop does), and of the CLI, Numba cache warm: "
+                  "getrusage(RUSAGE_CHILDREN).ru_maxrss after it exits, read in a small wrapper "
+                  "process (started from the benchmark process itself, the child would report the "
+                  "benchmark's own peak: MEMORY_WRAPPER's comment), and the child's own VmHWM as a "
+                  f"check. Each child {MEMORY_REPEATS} times (smallest-largest; the verdict is on "
+                  "the largest): where glibc's heap happens to put the buffers moves the peak by "
+                  "about 12 MB. MB = 10^6 bytes.",
                   "", f"| run | ru_maxrss MB | VmHWM MB | target < {MEMORY_TARGET_MB} MB |",
                   "|---|---|---|---|"]
-        for label, maxrss, hwm, applies in memory:
-            lines.append(f"| {label} | {maxrss:.0f} | {hwm:.0f} | "
-                         f"{verdict(maxrss < MEMORY_TARGET_MB) if applies else '(for scale)'} |")
+        for label, rss, hwm, applies in memory:
+            hwm_text = "-" if None in hwm else span(hwm)
+            lines.append(f"| {label} | {span(rss)} | {hwm_text} | "
+                         f"{verdict(max(rss) < MEMORY_TARGET_MB) if applies else '(for scale)'} |")
 
     lines += ["", "## Targets", ""]
     lines += [f"- {line}" for line in target_summary(results, memory)]
@@ -470,10 +510,10 @@ def target_summary(results, memory) -> list:
             speedup = speedup_of(r)
             out.append(f"{r['case']}: 2-thread speed-up {speedup:.2f}x (target >= "
                        f"{SPEEDUP_TARGET}): {verdict(speedup >= SPEEDUP_TARGET)}")
-    for label, mb, _, applies in memory or []:
+    for label, rss, _, applies in memory or []:
         if applies:
-            out.append(f"peak RSS, {label}: {mb:.0f} MB (target < {MEMORY_TARGET_MB}): "
-                       f"{verdict(mb < MEMORY_TARGET_MB)}")
+            out.append(f"peak RSS, {label}: {span(rss)} MB (target < {MEMORY_TARGET_MB}): "
+                       f"{verdict(max(rss) < MEMORY_TARGET_MB)}")
     return out
 
 
