@@ -163,12 +163,11 @@ def _pack_textures(textures: list, filters: list):
                 level_rows.append((offset, w, h))
                 chunks.append(level.reshape(-1, 3))
                 offset += w * h
-        if len(textures) == 1:  # one image: its own (packed) texels, not a copy
-            texels = (packed_texels(textures[0].pyramid()) if with_pyramid[0] else None)
-            if texels is None:
-                texels = np.ascontiguousarray(chunks[0]) if len(chunks) == 1 else np.concatenate(chunks)
-        else:
-            texels = np.concatenate(chunks) if chunks else np.zeros((1, 3), np.float32)
+        # One image: its own texels (the pyramid's packed array, or the base), not a copy.
+        texels = packed_texels(textures[0].pyramid()) if with_pyramid == [True] else None
+        if texels is None:
+            texels = (chunks[0] if len(chunks) == 1 else np.concatenate(chunks) if chunks
+                      else np.zeros((1, 3), np.float32))
         levels = np.array(level_rows if level_rows else [(0, 1, 1)], np.int64)
         # The entry holds the images themselves: while it is cached, their ids cannot be
         # reused by new images (which would otherwise be handed these stale texels).

@@ -795,9 +795,10 @@ def _load_obj(path: str, source: list, default_material: Material | None) -> Sce
     for i, line in enumerate(lines if info.mtllibs else ()):
         if line[:7] == "mtllib ":
             lines[i] = "# (material library)"
-    header = f"mtllib {combined_name}\n" if mtl_defs else ""
+    if mtl_defs:
+        lines.insert(0, f"mtllib {combined_name}")
     # Bytes, not a StringIO (which holds 4 bytes a character); the lines go before trimesh parses.
-    text = (header + "\n".join(lines)).encode("utf-8")
+    text = "\n".join(lines).encode("utf-8")
     del lines
 
     try:

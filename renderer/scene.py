@@ -109,8 +109,8 @@ def _finite(value, name: str) -> float:
 class Mesh:
     """A triangle mesh in model space.
 
-    vertices (n, 3) float (kept as float64), faces (m, 3) int indexing vertices (kept as int32), optional normals (n, 3) and
-    uvs (n, 2) (trimesh's convention: (0, 0) is the bottom-left of the texture), and optional
+    vertices (n, 3) float (kept as float64), faces (m, 3) int indexing vertices (kept as
+    int32), optional normals (n, 3) and uvs (n, 2) (trimesh's convention: (0, 0) is the bottom-left of the texture), and optional
     tangents (n, 4): unit tangent xyz and handedness w = +-1, bitangent = cross(normal, tangent) w
     (glTF's TANGENT); generated from the UVs when a normal or bump map needs them.
     Missing normals are computed at render time from the world-space faces with `normal_weighting`

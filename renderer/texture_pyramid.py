@@ -121,16 +121,6 @@ def build_pyramid(base: np.ndarray) -> list:
 
 
 def packed_texels(levels: list):
-    """The packed (texels, 3) float32 array that `levels` (from build_pyramid) are views of, or
-    None when they are not such views."""
-    packed = levels[0].base
-    if packed is None or packed.ndim != 2 or packed.shape[1] != 3 or packed.dtype != np.float32:
-        return None
-    offset = 0
-    for level in levels:
-        h, w = level.shape[:2]
-        if level.base is not packed or level.__array_interface__["data"][0] != (
-                packed.__array_interface__["data"][0] + offset * 12):
-            return None
-        offset += h * w
-    return packed if offset == len(packed) else None
+    """The packed (texels, 3) float32 array that `levels` (from build_pyramid, which lays every
+    level out in order in it) are views of, or None when they are not such views."""
+    return _own_storage(levels[0])
