@@ -54,7 +54,7 @@ void main() {
 }
 """
 
-# Blinn-Phong as kernels/shade.py evaluates it: L = ka Ia + kd tex D + ks S with
+# Blinn-Phong as renderer/kernels/shade.py evaluates it: L = ka Ia + kd tex D + ks S with
 # D = sum I/r² max(0, n.l) and S = sum I/r² max(0, n.h)^p (no r² for directional lights).
 FRAGMENT_SHADER = """
 #version 330

@@ -1,6 +1,6 @@
 """Environment maps: a lat-long map, a sphere map or a cube map (one cross image or six face
 images), decoded once into linear float32 texels, with a box-filtered mip pyramid per image or
-face, and packed into flat arrays for kernels/environment_sample.py.
+face, and packed into flat arrays for renderer/kernels/environment_sample.py.
 
     env = Environment("sky.hdr", format="latlong", rotation=0.0, intensity=1.0)
     env = Environment(["px.png", "nx.png", "py.png", "ny.png", "pz.png", "nz.png"], format="faces")
@@ -16,7 +16,7 @@ Formats and their orientation (DESIGN.md §1; images are described as stored, to
 - "faces": six square images of one size, in the order +X, -X, +Y, -Y, +Z, -Z (GL's
   TEXTURE_CUBE_MAP_POSITIVE_X ...). Each is taken as GL takes a face image handed to
   glTexImage2D top row first: s runs left to right and t top to bottom, with GL's major-axis
-  table (kernels/environment_sample.py) giving (face, s, t) for a direction. For example the
+  table (renderer/kernels/environment_sample.py) giving (face, s, t) for a direction. For example the
   +Z face has +X on its right and +Y at its top; the -Z face has -X on its right and +Y at its
   top; the +Y face has +X on its right and -Z at its top; the -Y face has +X on its right and
   +Z at its top; the +X face has -Z on its right, the -X face +Z, both with +Y at their top.
@@ -54,7 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from kernels import environment_sample as _ks
+from .kernels import environment_sample as _ks
 
 from .hdr_image import HDR_PACKAGE, hdr_kind, read_hdr  # noqa: F401 (HDR_PACKAGE re-exported)
 from .texture import _check_size, _read_image, _to_float
@@ -75,7 +75,7 @@ CROSS_LAYOUTS = {
 }
 
 class PackedEnvironment(NamedTuple):
-    """The arrays that kernels/environment_sample.sample_environment takes (layout in its
+    """The arrays that renderer/kernels/environment_sample.sample_environment takes (layout in its
     module docstring)."""
     texels: np.ndarray  # (T, 3) float32
     levels: np.ndarray  # (L, 3) int64: offset, width, height
@@ -257,7 +257,7 @@ class Environment:
         return params
 
     def packed(self, mipmaps: bool = True) -> PackedEnvironment:
-        """The kernel's arrays (layout: kernels/environment_sample.py). The texels, levels and
+        """The kernel's arrays (layout: renderer/kernels/environment_sample.py). The texels, levels and
         info are built once per `mipmaps` choice (False packs the base level only); params
         follow the current rotation and intensity."""
         mipmaps = bool(mipmaps)

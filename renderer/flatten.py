@@ -17,7 +17,7 @@ from .scene import DirectionalLight, PointLight, Scene
 from .texture import FILTERS, WRAP_MODES
 from .texture_pyramid import packed_texels
 
-from kernels.texture_sample import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
+from .kernels.texture_sample import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
                                     TI_FULL_LEVELS, TI_LEVELS, TI_WRAP_S, TI_WRAP_T)
 
 DEFAULT_FILTER = "trilinear"
@@ -58,7 +58,7 @@ class FlatScene:
     map_tex: np.ndarray          # (q, 2) int32 normal and bump map texture per material, -1 = none
     map_scale: np.ndarray        # (q, 3) float32 normal scale, bump scale, reflectivity
     tangents: np.ndarray         # (n, 4) float32 world tangent xyz, handedness; zeros where unused
-    env_texels: np.ndarray       # the environment, packed as kernels/environment_sample.py says
+    env_texels: np.ndarray       # the environment, packed as renderer/kernels/environment_sample.py says
     env_levels: np.ndarray
     env_info: np.ndarray
     env_params: np.ndarray

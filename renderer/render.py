@@ -11,7 +11,7 @@ import time
 import numba
 import numpy as np
 
-from kernels import binning, clip, resolve, setup, shade, tiles, vertex
+from .kernels import binning, clip, resolve, setup, shade, tiles, vertex
 
 from .buffers import output, scratch
 from .camera import Camera
@@ -44,7 +44,7 @@ REFERENCE_SEED = 20261213  # the strata's jitter: the same reference every time
 AOVS = {"depth": tiles.AOV_DEPTH, "normal": tiles.AOV_NORMAL, "triangle_id": tiles.AOV_ID}
 # The fixed-point bound: the guard band (2^20 pixels beyond the screen centre) plus half a side
 # of at most MAX_SIDE keeps |screen coordinates| < 2^21 pixels = 2^29 sub-pixel units, so edge
-# function products stay below 2^61 in int64 (kernels/setup.py).
+# function products stay below 2^61 in int64 (renderer/kernels/setup.py).
 GUARD_BAND_PIXELS = 1 << 20
 MAX_SIDE = 1 << 15
 MAX_PIXELS = 1 << 28

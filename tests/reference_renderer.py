@@ -1,6 +1,6 @@
 """An independent reference renderer: plain numpy, float64, ray casting.
 
-It shares no code with `kernels/` or `renderer/flatten.py` / `renderer/render.py`; it only reads
+It shares no code with `renderer/kernels/` or `renderer/flatten.py` / `renderer/render.py`; it only reads
 the public attributes of the scene objects (duck typing: anything with the same attributes works):
 
     scene.meshes      list of (mesh, pose 4x4)      mesh.vertices, .faces, .normals, .uvs, .material

@@ -5,7 +5,7 @@ counting through the public API (vertex-colouring groups), an exact emulation of
 sub-pixel snapping (so that a float64 ray caster can be pointed at the very triangles the
 rasteriser draws), and float64 edge distances used to exclude genuine ties.
 
-Nothing here imports kernels/ or the renderer's internals: scenes go through rd.render only.
+Nothing here imports renderer/kernels/ or the renderer's internals: scenes go through rd.render only.
 """
 from __future__ import annotations
 
@@ -302,8 +302,8 @@ def height_field(cells, half, amplitude, rng, frequency=(0.1, 0.6)):
 def kernel_snapped_screen(world: np.ndarray, camera, width: int, height: int):
     """The snapped screen positions the rasteriser computes for world points (n, 3), emulated
     bit for bit: camera-relative in float64, clip = float32(VP @ p) in the same operation order,
-    then x / w in float64 and floor(s * 256 + 0.5) (renderer/render.py, kernels/vertex.py,
-    kernels/setup.py). Returns (X, Y) int64 in 1/256 pixel and w (float32 clip w)."""
+    then x / w in float64 and floor(s * 256 + 0.5) (renderer/render.py, renderer/kernels/vertex.py,
+    renderer/kernels/setup.py). Returns (X, Y) int64 in 1/256 pixel and w (float32 clip w)."""
     view = np.eye(4)
     view[:3, :3] = camera.pose[:3, :3].T
     m = camera.projection_matrix(width / height) @ view

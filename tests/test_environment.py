@@ -1,4 +1,4 @@
-"""Environment maps (renderer.environment, kernels/environment_sample.py) against independent
+"""Environment maps (renderer.environment, renderer/kernels/environment_sample.py) against independent
 float64 numpy references written here:
 
 - the cube face table is written out below as face frames (S, T, M) with sc = S·d, tc = T·d,
@@ -24,7 +24,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from kernels import environment_sample as ks
+from renderer.kernels import environment_sample as ks
 from renderer.environment import Environment
 
 N = 8

@@ -5,7 +5,7 @@ order) whatever the number of chunks.
 import numpy as np
 import pytest
 
-from kernels import binning
+from renderer.kernels import binning
 
 
 def run_binning(bbox, tile_size, width, height, n_chunks):

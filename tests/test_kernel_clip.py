@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import gl_matrices
-from kernels import clip as kclip
+from renderer.kernels import clip as kclip
 
 ZNEAR = 0.1
 ZFAR = 100.0

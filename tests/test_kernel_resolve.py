@@ -4,7 +4,7 @@ averaged), the same sample for all three, and the centre one when k is odd."""
 import numpy as np
 import pytest
 
-from kernels import resolve
+from renderer.kernels import resolve
 
 
 def run(color_hi, depth_hi, normal_hi, id_hi, k):

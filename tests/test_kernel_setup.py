@@ -11,7 +11,7 @@ float -> fixed-point conversion is exact and the expected snapped positions are 
 import numpy as np
 import pytest
 
-from kernels import setup as ksetup
+from renderer.kernels import setup as ksetup
 
 SUB = 256
 

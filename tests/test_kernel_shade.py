@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from kernels import shade
+from renderer.kernels import shade
 
 POINT, DIRECTIONAL = 0, 1
 

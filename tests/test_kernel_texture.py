@@ -6,7 +6,7 @@ rho = max(|d(uv)/dx|, |d(uv)/dy|) in texels, lambda = clamp(log2 rho + bias, min
 anisotropic: N = min(ceil(Pmax / Pmin), max_aniso) probes along the major axis at
 lambda = log2(Pmax / N); EWA: the Gaussian of the kernel's docstring.
 
-Packed layout (kernels/texture_sample.py): texels (T, 3) float32, levels (L, 3) int64
+Packed layout (renderer/kernels/texture_sample.py): texels (T, 3) float32, levels (L, 3) int64
 (offset, width, height), tex_info (t, 6) int64 (first, levels, full levels, wrap_s, wrap_t,
 filter), tex_lod (t, 3) float64 (bias, min, max). The tests pack textures themselves.
 """
@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import texture_reference as ref
-from kernels import texture_sample as ts
+from renderer.kernels import texture_sample as ts
 from renderer.texture_pyramid import build_pyramid
 from texture_reference import (ANISOTROPIC, BICUBIC, BILINEAR, CLAMP, EWA, MIRROR, NEAREST,
                                REPEAT, TRILINEAR, WRAPS)
@@ -816,7 +816,7 @@ import sys
 import numpy as np
 sys.path.insert(0, "tests")
 import texture_reference as ref
-from kernels import texture_sample as ts
+from renderer.kernels import texture_sample as ts
 from renderer.texture_pyramid import build_pyramid
 base = np.random.default_rng(1).uniform(0, 1, size=(16, 16, 3)).astype(np.float32)
 pyr = build_pyramid(base)

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 from gl_matrices import perspective
-from kernels import vertex
+from renderer.kernels import vertex
 
 EPS32 = float(np.finfo(np.float32).eps)
 

@@ -6,7 +6,7 @@ drawn in both orders (near first, near second) with znear = 0.01 and zfar = None
 1e5. "Correct" means every pixel shows the near quad in both orders. Correctness is monotone in
 s (rounding is monotone), so the smallest correct s is found by bisection, to 0.1 %.
 
-The bound: the buffer holds 1/w in float32 (README, "Depth precision"; kernels/tiles.py), w the
+The bound: the buffer holds 1/w in float32 (README, "Depth precision"; renderer/kernels/tiles.py), w the
 float32 clip w. The far plane is told apart once float32(1/w_far) < float32(1/w_near). The
 float32 spacing of 1/w is at most 2^-23 (1/d) relative, so w_far - w_near >= 2^-23 d (to first
 order) always separates them; w_near = float32(d) and w_far = float32(d + s) are each within half

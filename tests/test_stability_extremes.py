@@ -18,7 +18,7 @@ from stability_scenes import assert_finite, frame_arrays, icosphere, unlit
 from test_accuracy import assert_matches, compare, kernel_render
 
 SHADINGS = ["flat", "gouraud", "phong"]
-MIN_R2 = 1e-20    # kernels/shade.py: a light on the surface gives I / r^2 <= I / MIN_R2
+MIN_R2 = 1e-20    # renderer/kernels/shade.py: a light on the surface gives I / r^2 <= I / MIN_R2
 
 
 def lit(rgb=(0.6, 0.5, 0.4), ks=0.3, shininess=20.0, **kw):

@@ -3,7 +3,7 @@
 The whole scene -- meshes (through their poses and through their vertex coordinates), point
 lights and the camera -- is translated by an offset; the image must not change. Positions are
 float64 in the scene layer and the eye is subtracted before anything is rounded to float32
-(renderer/flatten.py, kernels/vertex.py), so the only differences left are float64 rounding of
+(renderer/flatten.py, renderer/kernels/vertex.py), so the only differences left are float64 rounding of
 the translated coordinates (|offset| * 2^-53 ~ 1e-10 at 1e6): a single float32 rounding flip of
 a camera-relative coordinate now and then. A renderer that cast world positions to float32
 first would quantise them to 1/16 unit at 1e6 (float32 spacing there) and fail every bound here.

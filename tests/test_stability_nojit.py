@@ -15,9 +15,9 @@ the same order as the interpreter; only libm calls (pow, exp in environment look
 differ, by an ulp of float64, which a float32 output shows only when it sits on a rounding
 boundary. (Measured: identical on every entry of every scene but one.)
 
-kernels/resolve.py starts its sums as np.float64(0.0), so the interpreter sums in float64 as
+renderer/kernels/resolve.py starts its sums as np.float64(0.0), so the interpreter sums in float64 as
 Numba does (a bare 0.0 would follow NumPy 2's scalar promotion and sum float32 samples in
-float32), and kernels/work_queue.py gives a plain-Python counter when the JIT is disabled (its
+float32), and renderer/kernels/work_queue.py gives a plain-Python counter when the JIT is disabled (its
 atomic fetch-and-add is an intrinsic, which pure Python cannot run; prange runs sequentially
 there).
 """
@@ -44,9 +44,9 @@ out = sys.argv[1]
 import numba
 import numpy as np
 import renderer as rd
-import kernels.tiles
+import renderer.kernels.tiles
 from stability_scenes import nojit_cases
-assert numba.config.DISABLE_JIT and not hasattr(kernels.tiles.render_tiles, "signatures")  # plain Python
+assert numba.config.DISABLE_JIT and not hasattr(renderer.kernels.tiles.render_tiles, "signatures")  # plain Python
 for k, (name, build) in enumerate(nojit_cases()):
     scene, cam, w, h, kw = build()
     frame = rd.render(scene, cam, width=w, height=h, **kw)

@@ -1,6 +1,6 @@
 """Independent float64 numpy references for texture sampling, written from the specifications
 (DESIGN.md §1, the GL 4.6 spec §8.14, EXT_texture_filter_anisotropic, VK_EXT_filter_cubic and
-the EWA docstring of kernels/texture_sample.py), not from the kernel's code.
+the EWA docstring of renderer/kernels/texture_sample.py), not from the kernel's code.
 
 Coordinates are turned into texel space in exact rational arithmetic (fractions.Fraction of the
 float64 u, times the integer size), so that the taps and weights of a sample at u = 1e4 + 0.3 are
@@ -23,7 +23,7 @@ TEX_INFO_FIELDS = 6  # first level, packed levels, full levels, wrap_s, wrap_t, 
 
 
 # ---------------------------------------------------------------------------------------------
-# packing (the layout documented in kernels/texture_sample.py)
+# packing (the layout documented in renderer/kernels/texture_sample.py)
 
 def pack(textures):
     """textures: list of dicts with keys
@@ -145,7 +145,7 @@ def trilinear_at(pyr, ws, wt, u, v, lam):
     bilinear on the base; beyond the top level the top level; otherwise levels floor(lambda)
     and the next blended with weight 2^(lambda - d) - 1: linear in the footprint rho = 2^lambda
     between the levels' box widths 2^d and 2^(d + 1) (this renderer's choice, not GL's
-    lambda - d; see kernels/texture_sample.trilinear)."""
+    lambda - d; see renderer/kernels/texture_sample.trilinear)."""
     top = len(pyr) - 1
     if lam <= 0.0:
         return bilinear(pyr[0], ws, wt, u, v)
@@ -186,7 +186,7 @@ def anisotropic(pyr, ws, wt, u, v, dudx, dvdx, dudy, dvdy, max_aniso, lod=(0.0, 
     return acc / n
 
 
-# EWA constants, as kernels/texture_sample.py's docstring defines the filter: the box pixel's
+# EWA constants, as renderer/kernels/texture_sample.py's docstring defines the filter: the box pixel's
 # variance (1/12 per axis) mapped by the Jacobian, plus the reconstruction filter's variance per
 # axis -- the bilinear tent's 1/6 (the docstring's first version used the texel box's 1/12) --
 # and a 3-sigma cutoff (squared Mahalanobis radius 9).

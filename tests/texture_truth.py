@@ -1,5 +1,5 @@
 """Ground truth for texture filtering: the box filter of each pixel's footprint, computed by
-supersampling in float64 (independent of kernels/ and renderer/flatten.py).
+supersampling in float64 (independent of renderer/kernels/ and renderer/flatten.py).
 
 Each pixel's k x k stratified sub-samples are cast as rays onto a textured plane, mapped to
 uv by the plane's affine uv map, sampled bilinearly at the texture's base level

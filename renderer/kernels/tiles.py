@@ -201,7 +201,7 @@ def render_tiles(corners, bbox, planes, sub_src, bins, tile_start, width, height
     kernels.texture_sample, max_aniso float64 (anisotropic and EWA filters); tangents (n, 4)
     float32 (xyz, handedness; zeros where no map needs them), map_tex (q, 2) int32 normal and
     bump map texture of each material (-1: none), map_scale (q, 2) float32 their scales
-    (kernels.surface_detail); the environment packed as kernels/environment_sample.py says,
+    (kernels.surface_detail); the environment packed as renderer/kernels/environment_sample.py says,
     env_mode 0 (none), 1 (background) or 2 (background and reflections), env_camera (3, 3)
     float64 rows: the camera's right and up axes scaled by the half extents of the image plane
     at distance 1, and its forward axis (world space), giving each pixel's view direction;

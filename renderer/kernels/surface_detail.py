@@ -3,7 +3,7 @@
 Both perturb the interpolated shading normal N in the tangent frame (T, B, N): T the vertex
 tangent interpolated and made orthogonal to N, B = cross(N, T) * w with w = +-1 the tangent's
 handedness (glTF's convention). The maps are textures in the packed layout of
-kernels/texture_sample.py, sampled with their own filter; normal and height maps hold linear
+renderer/kernels/texture_sample.py, sampled with their own filter; normal and height maps hold linear
 data.
 
 - Normal map: c in [0, 1]^3 -> t = 2 c - 1, t.x and t.y scaled by the material's normal scale

@@ -13,7 +13,7 @@ Texel k spans [k, k + 1) in texel units, its centre at k + 0.5 (GL). Coordinates
 float64 so that large repeat counts (u ~ 1e4) stay exact to well below a texel.
 
 Level of detail follows DESIGN.md §1 from the screen-space derivatives of u and v, which the
-raster stage computes analytically from the triangle's plane equations (kernels/tiles.py).
+raster stage computes analytically from the triangle's plane equations (renderer/kernels/tiles.py).
 """
 import math
 

@@ -16,7 +16,7 @@ Packed layout (built by renderer.environment.Environment.packed):
 Row order. Packed row j of a level covers [j / h, (j + 1) / h) of the format's vertical
 coordinate:
 - lat-long and sphere map: v (resp. GL's t), which grows UP the picture, so packed row 0 is the
-  image's bottom row (as kernels/texture_sample.py stores textures);
+  image's bottom row (as renderer/kernels/texture_sample.py stores textures);
 - cube faces: GL's t, which grows DOWN the face picture (a face image stored top row first is
   handed to glTexImage2D as it is: its first row is t = 0), so packed row 0 is the face's top
   row. s grows to the right in every format.
