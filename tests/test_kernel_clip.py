@@ -13,7 +13,9 @@ from renderer.kernels import clip as kclip
 
 ZNEAR = 0.1
 ZFAR = 100.0
-F32_ULP = float(np.finfo(np.float32).eps)
+# Clip space is float64 at every quality (renderer/render.py), so these tests run the kernels on
+# float64 arrays, and tolerances are a few float64 ulps.
+F64_ULP = float(np.finfo(np.float64).eps)
 
 
 def perspective(yfov=math.radians(90), aspect=1.0, znear=ZNEAR, zfar=ZFAR):
@@ -23,12 +25,12 @@ def perspective(yfov=math.radians(90), aspect=1.0, znear=ZNEAR, zfar=ZFAR):
 def to_clip(eye_points, **kw):
     eye = np.asarray(eye_points, np.float64).reshape(-1, 3)
     h = np.concatenate([eye, np.ones((len(eye), 1))], axis=1) @ perspective(**kw).T
-    return h.astype(np.float32)
+    return h
 
 
 def run_clip(clip, faces, order=None, cull_back=False, znear=ZNEAR, zfar=ZFAR, gx=1e4, gy=1e4,
              n_chunks=1):
-    clip = np.ascontiguousarray(clip, np.float32)
+    clip = np.ascontiguousarray(clip, np.float64)
     faces = np.ascontiguousarray(np.asarray(faces).reshape(-1, 3), np.int32)
     m = len(faces)
     order = np.arange(m, dtype=np.int32) if order is None else np.asarray(order, np.int32)
@@ -49,8 +51,8 @@ def run_clip(clip, faces, order=None, cull_back=False, znear=ZNEAR, zfar=ZFAR, g
     c = int(clipped_offset[-1])
     sub_src = np.full(k, -7, np.int32)
     sub_slot = np.full(k, -7, np.int32)
-    clipped_clip = np.full((c, 3, 4), np.nan, np.float32)
-    clipped_bary = np.full((c, 3, 3), np.nan, np.float32)
+    clipped_clip = np.full((c, 3, 4), np.nan, np.float64)
+    clipped_bary = np.full((c, 3, 3), np.nan, np.float64)
     kclip.fill_subtriangles(clip, faces, order, np.float64(znear), np.float64(zfar),
                             np.float64(gx), np.float64(gy), n_chunks, sub_count, clipped_count,
                             sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip,
@@ -143,11 +145,11 @@ def check_barycentrics(res, clip, faces):
             continue
         src_v = clip[faces[src]].astype(np.float64)       # (3, 4)
         b = res["clipped_bary"][slot].astype(np.float64)  # (3 vertices, 3 weights)
-        assert np.all(b >= -1e-6) and np.all(b <= 1 + 1e-6)
-        np.testing.assert_allclose(b.sum(axis=1), 1.0, atol=1e-6)
+        assert np.all(b >= -4 * F64_ULP) and np.all(b <= 1 + 4 * F64_ULP)
+        np.testing.assert_allclose(b.sum(axis=1), 1.0, rtol=0, atol=4 * F64_ULP)
         rebuilt = b @ src_v
         scale = np.abs(src_v).max()
-        np.testing.assert_allclose(res["clipped_clip"][slot], rebuilt, rtol=0, atol=4e-7 * scale)
+        np.testing.assert_allclose(res["clipped_clip"][slot], rebuilt, rtol=0, atol=8 * F64_ULP * scale)
 
 
 # ----------------------------------------------------------------------------- analytic cases
@@ -178,11 +180,11 @@ def _check_near_split(eye, expected_subs):
     assert res["sub_src"].tolist() == [0] * expected_subs
     assert sorted(res["sub_slot"].tolist()) == list(range(expected_subs))
     w = res["clipped_clip"][:, :, 3].astype(np.float64)
-    assert np.all(w >= ZNEAR * (1 - 2 * F32_ULP))
+    assert np.all(w >= ZNEAR * (1 - 16 * F64_ULP))
     # Vertices are either original in-front ones or new ones exactly on the near plane.
     src_w = clip[:, 3].astype(np.float64)
-    on_near = np.abs(w - ZNEAR) <= 2 * F32_ULP * ZNEAR
-    original = np.isclose(w[..., None], src_w[src_w > ZNEAR][None, None, :], rtol=1e-7).any(axis=-1)
+    on_near = np.abs(w - ZNEAR) <= 16 * F64_ULP * ZNEAR
+    original = (w[..., None] == src_w[src_w > ZNEAR][None, None, :]).any(axis=-1)  # copied
     assert np.all(on_near | original)
     new_vertices = {tuple(v) for v in res["clipped_clip"][on_near].tolist()}
     assert len(new_vertices) == 2  # the two edge / plane intersections
@@ -192,8 +194,8 @@ def _check_near_split(eye, expected_subs):
     areas = [tri_area(t) for t in subs]
     ref = shoelace(visible_polygon_ndc(clip[faces[0]]))
     assert abs(ref) > 0.01
-    np.testing.assert_allclose(sum(areas), ref, rtol=1e-5)
-    np.testing.assert_allclose(sum(abs(a) for a in areas), abs(ref), rtol=1e-5)
+    np.testing.assert_allclose(sum(areas), ref, rtol=1e-12)
+    np.testing.assert_allclose(sum(abs(a) for a in areas), abs(ref), rtol=1e-12)
     return res, clip
 
 
@@ -204,7 +206,7 @@ def test_one_vertex_behind_near_gives_two():
     b = res["clipped_bary"].reshape(-1, 3)
     w = res["clipped_clip"][:, :, 3].reshape(-1)
     new = b[np.abs(w - ZNEAR) < 1e-6]
-    assert np.all(np.min(new[:, :2], axis=1) <= 1e-7)
+    assert np.all(np.min(new[:, :2], axis=1) == 0)  # 0 + s * (0 - 0)
     assert np.all(new[:, 2] > 0)
 
 
@@ -222,8 +224,8 @@ def test_far_plane_clipping():
     res = run_clip(clip, faces)
     assert res["sub_count"].tolist() == [2]
     w = res["clipped_clip"][:, :, 3]
-    assert np.all(w <= ZFAR * (1 + 2 * F32_ULP))
-    assert np.sum(np.abs(w - ZFAR) <= 2 * F32_ULP * ZFAR) >= 2
+    assert np.all(w <= ZFAR * (1 + 16 * F64_ULP))
+    assert np.sum(np.abs(w - ZFAR) <= 16 * F64_ULP * ZFAR) >= 2
     check_barycentrics(res, clip, faces)
     # An infinite far plane (zfar <= 0) does not clip.
     res_inf = run_clip(clip, faces, zfar=-1.0)
@@ -273,9 +275,9 @@ def test_huge_triangle_enclosing_the_guard_band():
     res = run_clip(clip, faces, gx=gx, gy=gy)
     subs = sub_triangles_ndc(res, clip, faces)
     assert len(subs) >= 2
-    np.testing.assert_allclose(sum(tri_area(t) for t in subs), 4 * gx * gy, rtol=1e-6)
-    assert np.all(np.abs(subs[..., 0]) <= gx * (1 + 1e-6))
-    assert np.all(np.abs(subs[..., 1]) <= gy * (1 + 1e-6))
+    np.testing.assert_allclose(sum(tri_area(t) for t in subs), 4 * gx * gy, rtol=1e-13)
+    assert np.all(np.abs(subs[..., 0]) <= gx * (1 + 1e-13))
+    assert np.all(np.abs(subs[..., 1]) <= gy * (1 + 1e-13))
     check_barycentrics(res, clip, faces)
 
 
@@ -349,8 +351,8 @@ def test_union_of_subtriangles_is_the_clipped_polygon(spread, zrange, gx, gy):
     res = run_clip(clip, faces, gx=gx, gy=gy)
     check_barycentrics(res, clip, faces)
     subs = sub_triangles_ndc(res, clip, faces)
-    assert np.all(np.abs(subs[..., 0]) <= gx * (1 + 1e-5))
-    assert np.all(np.abs(subs[..., 1]) <= gy * (1 + 1e-5))
+    assert np.all(np.abs(subs[..., 0]) <= gx * (1 + 1e-13))
+    assert np.all(np.abs(subs[..., 1]) <= gy * (1 + 1e-13))
     offsets = np.concatenate([[0], np.cumsum(res["sub_count"])])
     n_clipped = n_rejected = 0
     for t in range(len(faces)):
@@ -367,8 +369,8 @@ def test_union_of_subtriangles_is_the_clipped_polygon(spread, zrange, gx, gy):
             continue
         areas = np.array([tri_area(s) for s in mine])
         # Same area, every sub-triangle with the orientation of the source (no overlapping folds).
-        np.testing.assert_allclose(areas.sum(), ref, rtol=2e-5, atol=1e-7)
-        np.testing.assert_allclose(np.abs(areas).sum(), abs(ref), rtol=2e-5, atol=1e-7)
+        np.testing.assert_allclose(areas.sum(), ref, rtol=1e-11, atol=1e-14)
+        np.testing.assert_allclose(np.abs(areas).sum(), abs(ref), rtol=1e-11, atol=1e-14)
         n_clipped += res["clipped_count"][t] > 0
         # Point membership: every sample point inside the reference polygon lies in exactly one
         # sub-triangle, every point outside in none (a margin keeps away from the boundaries).

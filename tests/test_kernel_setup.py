@@ -19,20 +19,21 @@ SUB = 256
 # ----------------------------------------------------------------------------- building inputs
 
 def clip_from_screen(X, Y, w, width, height):
-    """Clip coordinates (float32) of vertices at snapped screen positions X, Y (1/256 pixel,
-    y down) with the given w. Exact when w is a power of two and the sizes are too."""
+    """Clip coordinates (float64, as production clips at every quality) of vertices at snapped
+    screen positions X, Y (1/256 pixel, y down) with the given w. Exact when w is a power of two
+    and the sizes are too."""
     X = np.asarray(X, np.float64)
     Y = np.asarray(Y, np.float64)
     w = np.broadcast_to(np.asarray(w, np.float64), X.shape)
     ndc_x = 2.0 * (X / SUB) / width - 1.0
     ndc_y = 1.0 - 2.0 * (Y / SUB) / height
-    clip = np.stack([ndc_x * w, ndc_y * w, np.zeros_like(w), w], axis=1).astype(np.float32)
+    clip = np.stack([ndc_x * w, ndc_y * w, np.zeros_like(w), w], axis=1)
     return clip
 
 
 def run_setup(clip, faces, width, height, cull_back=False, sub_slot=None, clipped_clip=None,
               clipped_bary=None, sub_src=None, margin=0):
-    clip = np.ascontiguousarray(clip, np.float32)
+    clip = np.ascontiguousarray(clip, np.float64)
     faces = np.ascontiguousarray(np.asarray(faces).reshape(-1, 3), np.int32)
     if sub_src is None:
         sub_src = np.arange(len(faces), dtype=np.int32)
@@ -41,13 +42,13 @@ def run_setup(clip, faces, width, height, cull_back=False, sub_slot=None, clippe
     if sub_slot is None:
         sub_slot = np.full(k, -1, np.int32)
     if clipped_clip is None:
-        clipped_clip = np.zeros((0, 3, 4), np.float32)
-        clipped_bary = np.zeros((0, 3, 3), np.float32)
+        clipped_clip = np.zeros((0, 3, 4), np.float64)
+        clipped_bary = np.zeros((0, 3, 3), np.float64)
     corners = np.zeros((k, 3, 2), np.int32)
     bbox = np.full((k, 4), -99, np.int32)
     planes = np.full((k, 3, 3), np.nan)
     ksetup.setup_triangles(clip, faces, sub_src, np.asarray(sub_slot, np.int32),
-                           np.asarray(clipped_clip, np.float32), np.asarray(clipped_bary, np.float32),
+                           np.asarray(clipped_clip, np.float64), np.asarray(clipped_bary, np.float64),
                            width, height, cull_back, margin, corners, bbox, planes)
     # The edge functions exactly as the raster stage derives them from the corners.
     edges = np.zeros((k, 3, 3), np.int64)
@@ -155,7 +156,7 @@ def test_random_small_triangles_match_the_top_left_rule(step):
 
 def test_snapping_rounds_to_nearest_from_arbitrary_floats():
     # Off-grid positions, non-power-of-two sizes and w: the expected snapped positions are the
-    # nearest multiples of 1/256 pixel of the float64 screen position of the float32 clip vertex.
+    # nearest multiples of 1/256 pixel of the float64 screen position of the clip vertex.
     rng = np.random.default_rng(7)
     width, height = 40, 24
     n = 400
@@ -164,8 +165,8 @@ def test_snapping_rounds_to_nearest_from_arbitrary_floats():
     w = rng.uniform(0.3, 7.0, size=(n, 3))
     ndc = np.stack([2 * sx / width - 1, 1 - 2 * sy / height], axis=-1)
     clip = np.concatenate([ndc * w[..., None], np.zeros((n, 3, 1)), w[..., None]], axis=-1)
-    clip = clip.reshape(-1, 4).astype(np.float32)
-    c64 = clip.astype(np.float64)
+    clip = clip.reshape(-1, 4)
+    c64 = clip
     ref_sx = (c64[:, 0] / c64[:, 3] + 1.0) * 0.5 * width
     ref_sy = (1.0 - c64[:, 1] / c64[:, 3]) * 0.5 * height
     X = np.floor(ref_sx * SUB + 0.5).astype(np.int64).reshape(n, 3)
@@ -361,8 +362,8 @@ def test_planes_at_the_snapped_vertices(seed):
     w = rng.uniform(0.2, 50.0, size=(n, 3))
     ndc = np.stack([2 * sx / width - 1, 1 - 2 * sy / height], axis=-1)
     clip = np.concatenate([ndc * w[..., None], np.zeros((n, 3, 1)), w[..., None]], axis=-1)
-    clip = clip.reshape(-1, 4).astype(np.float32)
-    c64 = clip.astype(np.float64).reshape(n, 3, 4)
+    clip = clip.reshape(-1, 4)
+    c64 = clip.reshape(n, 3, 4)
     X = np.floor((c64[..., 0] / c64[..., 3] + 1) * 0.5 * width * SUB + 0.5)
     Y = np.floor((1 - c64[..., 1] / c64[..., 3]) * 0.5 * height * SUB + 0.5)
     edges, bbox, planes = run_setup(clip, np.arange(3 * n).reshape(-1, 3), width, height)
@@ -397,8 +398,8 @@ def test_planes_of_clipped_subtriangles_use_the_stored_barycentrics():
     Vs = np.array([(1000.0, 1200.0), (6000.0, 2000.0), (3000.0, 7000.0)])
     w = np.array([0.5, 2.0, 8.0])
     cc = clip_from_screen(Vs[:, 0], Vs[:, 1], w, width, height)[None]  # (1, 3, 4)
-    bary = np.array([[[0.2, 0.3, 0.5], [0.0, 0.9, 0.1], [0.6, 0.0, 0.4]]], np.float32)
-    dummy_clip = np.zeros((3, 4), np.float32)
+    bary = np.array([[[0.2, 0.3, 0.5], [0.0, 0.9, 0.1], [0.6, 0.0, 0.4]]], np.float64)
+    dummy_clip = np.zeros((3, 4), np.float64)
     for order in ((0, 1, 2), (0, 2, 1)):  # both windings
         cco = cc[:, list(order)]
         bo = bary[:, list(order)]
@@ -409,8 +410,8 @@ def test_planes_of_clipped_subtriangles_use_the_stored_barycentrics():
             x, y = Vs[j] / SUB
             iw = 1.0 / w[j]
             np.testing.assert_allclose(_eval(planes[0, 0], x, y), iw, rtol=1e-12)
-            np.testing.assert_allclose(_eval(planes[0, 1], x, y), bary[0, j, 1] * iw, rtol=1e-6, atol=1e-12)
-            np.testing.assert_allclose(_eval(planes[0, 2], x, y), bary[0, j, 2] * iw, rtol=1e-6, atol=1e-12)
+            np.testing.assert_allclose(_eval(planes[0, 1], x, y), bary[0, j, 1] * iw, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(_eval(planes[0, 2], x, y), bary[0, j, 2] * iw, rtol=1e-12, atol=1e-15)
         # Coverage is the sub-triangle's own.
         ref = reference_coverage(Vs.astype(np.int64), width, height)
         assert np.array_equal(kernel_mask(edges, bbox, 0, width, height), ref)

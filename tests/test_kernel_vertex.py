@@ -1,18 +1,21 @@
-"""kernels.vertex.project_vertices against a float64 numpy matrix product.
+"""kernels.vertex.project_vertices against a float64 numpy matrix product, on the dtypes
+renderer/render.py passes: float64 world positions, eye and matrix, camera-relative positions in
+the frame's precision (float32, or float64 for quality="reference"), and float64 clip space.
 
-The kernel computes in float32; each output is a sum of four float32 products, so its error
-against the exact float64 product of the same float32 inputs is bounded by a few float32 ulps of
-sum_k |m_rk x_k| (plus |m_r3|).
+The eye is subtracted in float64 and clip space is computed from that float64 difference, so the
+kernel and numpy differ only by the order of a four-term float64 sum: a few float64 ulps of
+sum_k |m_rk x_k| (plus |m_r3|). Projecting the float32-rounded positions instead would be off
+by ~1e-7 relative, far outside that.
 """
 import math
 
 import numpy as np
+import pytest
 from gl_matrices import perspective
 from renderer.kernels import vertex
 
-EPS32 = float(np.finfo(np.float32).eps)
-
-
+EPS64 = float(np.finfo(np.float64).eps)
+EYE = np.array([1024.3, -512.7, 256.1])
 
 
 def rotation(rng):
@@ -23,42 +26,55 @@ def rotation(rng):
     return q
 
 
-def run(rel, m):
-    """Project float32 camera-relative points: the kernel takes float64 world positions and the
-    eye; here world = rel + eye with an eye that makes the subtraction exact."""
-    rel = np.ascontiguousarray(rel, dtype=np.float32)
-    m = np.ascontiguousarray(m, dtype=np.float32).astype(np.float64)
-    eye = np.array([1024.0, -512.0, 256.0])
-    world = rel.astype(np.float64) + eye
-    out = np.full((len(rel), 4), np.nan, np.float32)
-    rel_out = np.full((len(rel), 3), np.nan, np.float32)
-    vertex.project_vertices(world, eye, m, rel_out, out)
-    np.testing.assert_array_equal(rel_out, (world - eye).astype(np.float32))
+def run(world, m, rel_dtype=np.float32, eye=EYE):
+    world = np.ascontiguousarray(world, dtype=np.float64)
+    m = np.ascontiguousarray(m, dtype=np.float64)
+    out = np.full((len(world), 4), np.nan, np.float64)
+    rel_out = np.full((len(world), 3), np.nan, rel_dtype)
+    vertex.project_vertices(world, np.asarray(eye, np.float64), m, rel_out, out)
+    np.testing.assert_array_equal(rel_out, (world - eye).astype(rel_dtype))
     return out
 
 
-def reference(rel32, m32):
-    """Exact (float64) product of the float32 inputs, and the bound on float32 rounding."""
-    x = np.concatenate([rel32.astype(np.float64), np.ones((len(rel32), 1))], axis=1)
-    m = m32.astype(np.float64)
+def reference(world, m, eye=EYE):
+    """float64 product of the float64 camera-relative points, and the bound on the difference
+    between two float64 evaluations of it."""
+    rel = np.asarray(world, np.float64) - eye
+    x = np.concatenate([rel, np.ones((len(rel), 1))], axis=1)
     exact = x @ m.T
     scale = np.abs(x) @ np.abs(m).T
-    return exact, 4 * EPS32 * scale + 1e-30
+    return exact, 8 * EPS64 * scale + 1e-300
 
 
-def test_general_matrix_matches_float64_product():
+@pytest.mark.parametrize("rel_dtype", [np.float32, np.float64])
+def test_general_matrix_matches_float64_product(rel_dtype):
     # A dense matrix with a non-zero translation column and a non-trivial last row, so that a
     # transposed matrix, a dropped 4th column or a wrong output row order are all caught.
     rng = np.random.default_rng(1)
-    m32 = rng.normal(size=(4, 4)).astype(np.float32)
-    rel32 = (rng.normal(size=(1000, 3)) * 10.0 ** rng.uniform(-3, 3, size=(1000, 1))).astype(np.float32)
-    got = run(rel32, m32)
-    exact, tol = reference(rel32, m32)
-    assert got.dtype == np.float32
+    m = rng.normal(size=(4, 4))
+    world = EYE + rng.normal(size=(1000, 3)) * 10.0 ** rng.uniform(-3, 3, size=(1000, 1))
+    got = run(world, m, rel_dtype)
+    exact, tol = reference(world, m)
+    assert got.dtype == np.float64
     assert np.all(np.abs(got - exact) <= tol)
+    # Projecting the float32-rounded relative positions would not be within the bound.
+    rel32 = (world - EYE).astype(np.float32).astype(np.float64)
+    rounded, _ = reference(rel32 + EYE, m)
+    assert np.mean(np.abs(rounded - exact) > tol) > 0.5
     # Not symmetric: the transposed matrix must give a clearly different answer.
-    wrong, _ = reference(rel32, m32.T.copy())
+    wrong, _ = reference(world, m.T.copy())
     assert np.max(np.abs(wrong - exact)) > 1.0
+
+
+def test_far_from_the_origin_keeps_float64_precision():
+    # 1e7 from the origin, 1e-3 apart: the difference survives in clip space to float64 accuracy.
+    rng = np.random.default_rng(4)
+    eye = np.array([1.0e7, -3.0e7, 2.0e7]) + rng.uniform(-1, 1, 3)
+    world = eye + rng.uniform(-1e-3, 1e-3, size=(200, 3)) + np.array([0.0, 0.0, -2.0])
+    m = perspective(math.radians(60), 1.0, 0.1, 100.0)
+    got = run(world, m, eye=eye)
+    exact, tol = reference(world, m, eye=eye)
+    assert np.all(np.abs(got - exact) <= tol)
 
 
 def test_view_projection_gives_w_equal_minus_z_eye():
@@ -66,32 +82,32 @@ def test_view_projection_gives_w_equal_minus_z_eye():
     rot = rotation(rng)  # world-to-camera rotation
     proj = perspective(math.radians(50), 1.5, 0.1, 100.0)
     vp = proj @ np.block([[rot, np.zeros((3, 1))], [np.zeros((1, 3)), np.ones((1, 1))]])
-    rel64 = rng.uniform(-20, 20, size=(500, 3))
-    rel32 = rel64.astype(np.float32)
-    got = run(rel32, vp)
-    exact, tol = reference(rel32, vp.astype(np.float32))
+    world = EYE + rng.uniform(-20, 20, size=(500, 3))
+    got = run(world, vp)
+    exact, tol = reference(world, vp)
     assert np.all(np.abs(got - exact) <= tol)
     # Semantics: w = -z_eye, and NDC z is the OpenGL depth mapping of -z_eye.
-    eye = rel32.astype(np.float64) @ rot.T
-    np.testing.assert_allclose(got[:, 3], -eye[:, 2], rtol=1e-6, atol=1e-5)
+    eye = (world - EYE) @ rot.T
+    np.testing.assert_allclose(got[:, 3], -eye[:, 2], rtol=1e-13, atol=1e-13)
     d = -eye[:, 2]
     front = d > 1.0
-    ndc_z = got[front, 2].astype(np.float64) / got[front, 3]
+    ndc_z = got[front, 2] / got[front, 3]
     expected_z = (100.0 + 0.1) / (100.0 - 0.1) - 2.0 * 100.0 * 0.1 / ((100.0 - 0.1) * d[front])
-    np.testing.assert_allclose(ndc_z, expected_z, atol=1e-5)
+    np.testing.assert_allclose(ndc_z, expected_z, rtol=0, atol=1e-12)
 
 
 def test_every_vertex_written_with_parallel_loop():
     # More vertices than threads times any small chunk: every row must be written (the output
     # starts as NaN).
     rng = np.random.default_rng(3)
-    rel32 = rng.uniform(-1, 1, size=(10007, 3)).astype(np.float32)
-    m32 = np.eye(4, dtype=np.float32)
-    m32[:3, 3] = (1.0, 2.0, 3.0)
-    got = run(rel32, m32)
+    world = EYE + rng.uniform(-1, 1, size=(10007, 3))
+    m = np.eye(4)
+    m[:3, 3] = (1.0, 2.0, 3.0)
+    got = run(world, m)
     assert np.all(np.isfinite(got))
-    np.testing.assert_array_equal(got[:, :3], rel32 + np.float32([1.0, 2.0, 3.0]))
-    np.testing.assert_array_equal(got[:, 3], np.ones(len(rel32), np.float32))
+    # 1 * x + 0 * y + 0 * z + t rounds once, as numpy's x + t does.
+    np.testing.assert_array_equal(got[:, :3], (world - EYE) + np.array([1.0, 2.0, 3.0]))
+    np.testing.assert_array_equal(got[:, 3], np.ones(len(world)))
 
 
 def test_empty_input():
