@@ -1,7 +1,9 @@
 """render(msaa=S): S coverage and depth samples per pixel at the standard D3D / Vulkan
 positions, one shading per pixel per triangle at the centroid of the samples it covers, the
 shading weighted by the triangle's share of the samples. Checked against the sample positions
-counted in numpy, against msaa=1 where pixels are wholly covered, and for watertightness.
+counted in numpy, against a shading that varies linearly across partly covered pixels (so the
+point it is taken at shows), against msaa=1 where pixels are wholly covered, and for
+watertightness.
 """
 import math
 
@@ -9,7 +11,14 @@ import numpy as np
 import pytest
 
 import renderer as rd
-from renderer.render import MSAA_PATTERNS
+
+# The standard D3D / Vulkan sample positions, typed here rather than read from the renderer, in
+# 1/16 pixel from the pixel's centre (x right, y down).
+MSAA_PATTERNS = {
+    2: ((4, 4), (-4, -4)),
+    4: ((-2, -6), (6, -2), (-6, 2), (2, 6)),
+    8: ((1, -3), (-1, 3), (5, 1), (-3, -5), (-5, 5), (-7, -1), (3, 7), (7, -7)),
+}
 
 FOV90 = math.radians(90.0)
 W = H = 32
@@ -63,6 +72,67 @@ def test_coverage_is_the_share_of_samples_inside(samples):
     # The AOVs are the most covering triangle's: background only where no sample is covered.
     np.testing.assert_array_equal(frame.triangle_id, np.where(share > 0, 0, -1))
     np.testing.assert_array_equal(frame.depth > 0, share > 0)
+
+
+# The texture's value at UV (u, v), per channel: c0 + cu u + cv v. Bilinear filtering reproduces
+# a linear function exactly between texel centres, and on a plane facing the camera the UVs are
+# affine in screen position, so the shading is linear in the point it is taken at.
+RAMP = np.array([[0.10, 0.60, 0.30],    # c0, cu, cv of red
+                 [0.85, -0.55, 0.10],   # green
+                 [0.20, 0.15, 0.60]])   # blue
+
+
+def ramp_at(u, v):
+    return RAMP[:, 0] + RAMP[:, 1] * np.asarray(u)[..., None] + RAMP[:, 2] * np.asarray(v)[..., None]
+
+
+def ramp_scene(bg):
+    """TRIANGLE_PX on z = -1 with u = x / W, v = 1 - y / H (x, y in pixels, y down), textured by
+    RAMP on a W x H texture (one texel per pixel) and lit head-on by a unit directional light,
+    with a diffuse-only white material: the colour is the texture's value at the shading point."""
+    # Texel (row r from the top, column c) has its centre at u = (c + 0.5) / W, v = 1 - (r + 0.5) / H.
+    u = (np.arange(W) + 0.5) / W
+    v = 1.0 - (np.arange(H) + 0.5) / H
+    img = ramp_at(u[None, :], v[:, None]).astype(np.float32)
+    tex = rd.Texture(img, colorspace="linear", wrap="clamp")
+    mat = rd.Material(ambient=(0, 0, 0), diffuse=(1, 1, 1), specular=(0, 0, 0), shininess=1.0,
+                      diffuse_texture=tex)
+    uvs = [(x / W, 1.0 - y / H) for x, y in TRIANGLE_PX]
+    scene = rd.Scene(ambient=(0, 0, 0), background=bg)
+    scene.add(rd.Mesh(to_world(TRIANGLE_PX), [(0, 1, 2)], normals=[(0, 0, 1)] * 3, uvs=uvs,
+                      material=mat))
+    scene.add(rd.DirectionalLight(direction=(0, 0, -1), intensity=(1, 1, 1)))
+    return scene
+
+
+@pytest.mark.parametrize("samples", [2, 4, 8])
+def test_partly_covered_pixels_are_shaded_at_the_centroid_of_their_covered_samples(samples):
+    """colour = share * value(centroid of the covered samples) + (1 - share) * background, the
+    centroid computed here from the pattern above. Shading at the pixel's centre, or at a sample
+    that is not covered, moves the value by the ramp's slope times the distance (at least 1/8
+    pixel, >= 1e-3 here), far beyond float32 rounding."""
+    bg = np.array([0.05, 0.10, 0.15])
+    frame = rd.render(ramp_scene(tuple(bg)), camera(), W, H, msaa=samples,
+                      texture_filter="bilinear")
+    inside, margin = sample_inside(TRIANGLE_PX, MSAA_PATTERNS[samples])
+    assert margin.min() > 1e-4  # no sample on an edge: no top-left ties
+    off = np.asarray(MSAA_PATTERNS[samples], np.float64) / 16.0
+    count = inside.sum(axis=2)
+    covered = count > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cx = np.arange(W)[None, :] + 0.5 + (inside * off[:, 0]).sum(axis=2) / count
+        cy = np.arange(H)[:, None] + 0.5 + (inside * off[:, 1]).sum(axis=2) / count
+    share = (count / samples)[..., None]
+    value = ramp_at(cx / W, 1.0 - cy / H)
+    expected = np.where(covered[..., None], share * value + (1 - share) * bg, bg)
+    partial = covered & (count < samples)
+    assert partial.sum() > 30
+    # The test discriminates: at the pixel centre the partly covered pixels would be off by more
+    # than 1e-3 on most of them.
+    at_centre = share * ramp_at((np.arange(W)[None, :] + 0.5) / W,
+                                1.0 - (np.arange(H)[:, None] + 0.5) / H) + (1 - share) * bg
+    assert np.mean(np.abs(at_centre - expected).max(axis=2)[partial] > 1e-3) > 0.9
+    np.testing.assert_allclose(frame.color, expected, rtol=0, atol=5e-7)
 
 
 def lit_pair():
