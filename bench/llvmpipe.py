@@ -1,8 +1,10 @@
-"""The benchmark peer (DESIGN.md §6): our scenes drawn by Mesa's llvmpipe through moderngl.
+"""The benchmark peer (docs/conventions.md#tests-and-benchmarks): our scenes drawn by Mesa's
+llvmpipe through moderngl.
 
 llvmpipe is a JIT-compiled, tile-based CPU OpenGL driver, so it is the like-for-like peer for
 this renderer. `GLPeer` uploads a `renderer.Scene` once and draws it with a GLSL port of our
-Blinn-Phong (DESIGN.md §2) at Phong frequency, into a linear RGBA32F colour buffer.
+Blinn-Phong (docs/conventions.md#blinn-phong-shading) at Phong frequency, into a linear RGBA32F
+colour buffer.
 
 Threads: llvmpipe reads LP_NUM_THREADS once per process, when the first context creates its
 screen and rasterizer threads; later contexts in the same process share that screen, whatever
@@ -260,7 +262,7 @@ class GLPeer:
         if rgba8 is not None:
             # 8-bit storage, as a GL application would upload the PNG; GL decodes sRGB before
             # filtering, and glGenerateMipmap averages in linear (checked: the level-1 texel of
-            # codes 0 and 255 reads 0.496), as DESIGN.md §1 asks.
+            # codes 0 and 255 reads 0.496), as docs/conventions.md#colour-spaces asks.
             srgb = texture.colorspace == "srgb"
             kind = "srgb8" if srgb else "rgba8"
             gltex = self.ctx.texture((w, h), 4, rgba8.tobytes(), dtype="f1",

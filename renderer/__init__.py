@@ -1,6 +1,6 @@
 """A JIT-compiled, tile-based CPU renderer: Blinn-Phong shading of OBJ and glTF scenes.
 
-The public names are those of DESIGN.md §3.
+The public names are those of docs/conventions.md#public-api.
 """
 from .camera import Camera
 from .environment import Environment

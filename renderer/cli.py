@@ -34,7 +34,7 @@ import warnings
 
 PROG = "renderer"
 SHADINGS = ("flat", "gouraud", "phong")
-# The names of DESIGN.md §3; the renderer refuses, with a clear message, those it does not have yet.
+# The names of docs/conventions.md#public-api; the renderer refuses, with a clear message, those it does not have yet.
 TEXTURE_FILTERS = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")
 VISIBILITIES = ("zbuffer", "painter")
 CULLS = ("none", "back")

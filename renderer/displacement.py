@@ -84,8 +84,8 @@ The returned Mesh keeps the UVs, the name, the normal weighting and the same Mat
 tangents (the renderer regenerates them from the displaced geometry).
 
 Height sampling is bilinear on the base level of the map's first channel, with the map's wrap
-modes and DESIGN.md §1's texel addressing (texel k spans [k, k + 1); the taps are
-floor(u W - 0.5) and the next).
+modes and the texel addressing of docs/conventions.md#texture-coordinates-and-texels (texel k
+spans [k, k + 1); the taps are floor(u W - 0.5) and the next).
 
 Caching
 -------
@@ -138,9 +138,10 @@ def _wrap(i: np.ndarray, n: int, mode: str) -> np.ndarray:
 def sample_height(texture, uv: np.ndarray) -> np.ndarray:
     """Bilinear samples (n,) float64 of the first channel of `texture` at uv (n, 2).
 
-    DESIGN.md §1: texel k spans [k, k + 1); the taps are floor(u W - 0.5) and the next, wrapped
-    with the texture's wrap_s (u) and wrap_t (v); row 0 of `texels` is v = 0. Coordinates of
-    magnitude 1e15 or more sample at 0, as the render kernels do."""
+    Texel addressing as docs/conventions.md#texture-coordinates-and-texels: texel k spans
+    [k, k + 1); the taps are floor(u W - 0.5) and the next, wrapped with the texture's wrap_s
+    (u) and wrap_t (v); row 0 of `texels` is v = 0. Coordinates of magnitude 1e15 or more
+    sample at 0, as the render kernels do."""
     height = np.asarray(texture.texels[:, :, 0], dtype=np.float64)
     rows, cols = height.shape
     uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)

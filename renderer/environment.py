@@ -5,7 +5,8 @@ face, and packed into flat arrays for renderer/kernels/environment_sample.py.
     env = Environment("sky.hdr", format="latlong", rotation=0.0, intensity=1.0)
     env = Environment(["px.png", "nx.png", "py.png", "ny.png", "pz.png", "nz.png"], format="faces")
 
-Formats and their orientation (DESIGN.md §1; images are described as stored, top row first):
+Formats and their orientation (docs/conventions.md#environment-maps; images are described as
+stored, top row first):
 
 - "latlong": an equirectangular map. Column u = 0.5 + atan2(d.x, -d.z) / 2π, so the image centre
   looks down -Z, +X is three quarters of the way across and -X one quarter; the top row is

@@ -37,7 +37,8 @@ def _pose(pose, name: str = "pose") -> np.ndarray:
 
 
 class Material:
-    """Blinn-Phong coefficients (DESIGN.md §2): ka, kd, ks as linear RGB, shininess p.
+    """Blinn-Phong coefficients (docs/conventions.md#blinn-phong-shading): ka, kd, ks as linear
+    RGB, shininess p.
 
     `diffuse_texture` (a `Texture`) multiplies kd where the mesh has UVs. Surface detail, applied
     in Phong shading where the mesh has UVs: `normal_texture` (a tangent-space normal map, read

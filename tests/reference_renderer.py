@@ -10,7 +10,7 @@ the public attributes of the scene objects (duck typing: anything with the same 
     texture           .texels (H, W, 3) linear, row 0 at v = 0; .wrap "repeat" | "clamp" | "mirror"
     camera            .pose (camera-to-world), .yfov, .znear, .zfar (None = infinite)
 
-Conventions (DESIGN.md §1, §2): the ray of pixel (i, j) goes through its centre, NDC
+Conventions (docs/conventions.md): the ray of pixel (i, j) goes through its centre, NDC
 x = 2(i + 0.5)/W - 1, y = 1 - 2(j + 0.5)/H, row 0 at the top; the camera looks down its local -Z.
 A hit counts when its eye depth (-z_eye) lies in [znear, zfar]; the nearest hit wins, and on an
 exact tie the lower triangle index. Ray-triangle barycentrics are the true 3-D (perspective-correct)
@@ -118,9 +118,9 @@ def pixel_rays(camera, width: int, height: int) -> np.ndarray:
 
 
 def snap_triangles(tris_eye: np.ndarray, camera, width: int, height: int, bits: int) -> np.ndarray:
-    """Emulate a rasteriser's sub-pixel snapping (DESIGN.md §1: 8 bits): move every vertex of the
-    triangles that lie wholly beyond znear, within its eye-depth plane, so that its screen position
-    falls on the 1/2^bits pixel grid. Casting rays at the moved triangle then gives exactly the
+    """Emulate a rasteriser's sub-pixel snapping (docs/conventions.md#coverage-and-the-fill-rule:
+    8 bits): move every vertex of the triangles that lie wholly beyond znear, within its
+    eye-depth plane, so that its screen position falls on the 1/2^bits pixel grid. Casting rays at the moved triangle then gives exactly the
     coverage, perspective-correct barycentrics and depth of a rasteriser working from the snapped
     screen positions. Triangles that reach znear (which a rasteriser clips first) are left alone."""
     out = tris_eye.copy()

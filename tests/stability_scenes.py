@@ -16,7 +16,7 @@ import numpy as np
 import renderer as rd
 from reference_renderer import cast
 
-SUBPIXEL = 256                      # DESIGN.md §1: 8 sub-pixel bits
+SUBPIXEL = 256                      # 8 sub-pixel bits: docs/conventions.md#coverage-and-the-fill-rule
 SNAP = 1.0 / 512.0                  # the largest vertex displacement of snapping, per axis
 
 

@@ -5,7 +5,8 @@ float64 numpy references written here:
   |ma| = M·d (OpenGL 4.6 §8.13, table 8.19); seamless bilinear is checked against faces padded
   with a one-texel border obtained by FOLDING the unfolded cube along its edges (the kernel
   instead projects each tap's direction from the centre), corners as the mean of three;
-- lat-long and sphere-map coordinates are the formulas of DESIGN.md §1 evaluated here;
+- lat-long and sphere-map coordinates are the formulas of docs/conventions.md#environment-maps,
+  evaluated here;
 - levels of detail are checked against finite differences of those coordinates;
 - cross layouts are checked to be nets of the cube under the face table, independently of the
   loader, and the loader against them;

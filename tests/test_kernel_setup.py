@@ -1,6 +1,6 @@
 """kernels.setup.setup_triangles against an independent integer implementation of the coverage
-rule of DESIGN.md §1 (8-bit sub-pixel snapping, top-left rule in y-down screen space), and
-against analytic values of the 1/w and b_i/w plane equations.
+rule of docs/conventions.md#coverage-and-the-fill-rule (8-bit sub-pixel snapping, top-left rule in
+y-down screen space), and against analytic values of the 1/w and b_i/w plane equations.
 
 Coverage of the kernel is evaluated exactly as the raster stage does: E = A*(256 i + 128) +
 B*(256 j + 128) + C >= 0 for all three edges.

@@ -1,5 +1,5 @@
 """kernels.shade (light_sums, shade_vertices, shade_faces) against a float64 numpy Blinn-Phong
-written from DESIGN.md §2:
+written from docs/conventions.md#blinn-phong-shading:
 
     D = sum I/r² max(0, n·l),   S = sum I/r² max(0, n·h)^p,   L = ka Ia + kd D + ks S
 

@@ -1,5 +1,5 @@
 """kernels.texture_sample.sample_texture against the independent float64 references of
-tests/texture_reference.py, written from DESIGN.md §1 and the GL / EXT / VK specifications:
+tests/texture_reference.py, written from docs/conventions.md and the GL / EXT / VK specifications:
 texel k spans [k, k + 1) in texel units, its centre at k + 0.5; bilinear taps floor(u W - 0.5)
 and the next; rows are stored bottom-up (row 0 at v = 0); mirror is GL's MIRRORED_REPEAT;
 rho = max(|d(uv)/dx|, |d(uv)/dy|) in texels, lambda = clamp(log2 rho + bias, min, max);

@@ -1,6 +1,6 @@
-"""Render options through the public API (renderer.render, DESIGN.md §3), each against an analytic
-expectation: visibility ("zbuffer" / "painter"), cull, ssaa, tile_size, threads, precision far
-from the origin, depth-buffer semantics and triangle-id numbering.
+"""Render options through the public API (renderer.render, docs/conventions.md#public-api), each
+against an analytic expectation: visibility ("zbuffer" / "painter"), cull, ssaa, tile_size,
+threads, precision far from the origin, depth-buffer semantics and triangle-id numbering.
 
 Most scenes use unlit materials (ambient only, Ia = 1), so a pixel's colour is its material's ka
 and the triangle id tells which surface won.
@@ -32,7 +32,7 @@ def camera_at_origin(znear=0.1, zfar=100.0):
 
 
 def pixel_ndc(width, height):
-    """(H, W) NDC x and y of every pixel centre (DESIGN.md §1)."""
+    """(H, W) NDC x and y of every pixel centre (docs/conventions.md#pixels-and-pixel-centres)."""
     i = np.arange(width)
     j = np.arange(height)
     x = 2.0 * (i + 0.5) / width - 1.0
@@ -64,8 +64,8 @@ SNAP = 1.0 / 512.0  # the largest vertex displacement of 8-bit sub-pixel snappin
 def depth_tolerance(depth):
     """Relative depth tolerance at every pixel: 1e-5 plus what snapping the vertices explains.
     1/depth of a plane is linear in screen space; moving each vertex by at most 1/512 pixel moves
-    1/depth at a pixel by at most (|d/dx| + |d/dy|)(1/depth) / 512 (DESIGN.md §1; the same bound
-    as tests/test_accuracy.py)."""
+    1/depth at a pixel by at most (|d/dx| + |d/dy|)(1/depth) / 512
+    (docs/conventions.md#coverage-and-the-fill-rule; the same bound as tests/test_accuracy.py)."""
     inv = 1.0 / depth
     gy, gx = np.gradient(inv)  # per pixel; exact for a linear function
     return 1e-5 + 1.01 * depth * (np.abs(gx) + np.abs(gy)) * SNAP

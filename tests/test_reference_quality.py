@@ -75,7 +75,8 @@ def test_edge_is_exactly_box_filtered(k, slope):
 
 
 def blinn_phong(points, normals, eye, lights, ka, kd, ks, p, ia):
-    """DESIGN.md section 2 in float64: (n, 3) points and unit normals -> (n, 3) colour."""
+    """Blinn-Phong as docs/conventions.md#blinn-phong-shading gives it, in float64: (n, 3) points
+    and unit normals -> (n, 3) colour."""
     out = np.tile(np.asarray(ka) * ia, (len(points), 1))
     v = eye - points
     v /= np.linalg.norm(v, axis=1, keepdims=True)

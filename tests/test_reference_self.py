@@ -88,7 +88,7 @@ def plane_hit(cam, W, H, i, j, point, normal):
 
 
 def blinn_phong(P, n, eye, lights, ka, kd, ks, p, Ia, tex=1.0):
-    """The closed form of DESIGN.md §2, written out for one point."""
+    """The closed form of docs/conventions.md#blinn-phong-shading, written out for one point."""
     L = np.asarray(ka) * np.asarray(Ia)
     v = (eye - P) / np.linalg.norm(eye - P)
     for light in lights:

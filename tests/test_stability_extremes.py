@@ -29,7 +29,8 @@ def lit(rgb=(0.6, 0.5, 0.4), ks=0.3, shininess=20.0, **kw):
 # yfov = 90 degrees, W = H = 32 and an eye depth of 4: a vertex at pixel position (sx, sy) is the
 # world point ((sx/16 - 1) * 4, (1 - sy/16) * 4, -4); every step from there to the snapped
 # 1/256-pixel position is exact in float32 and float64 (tests/test_pipeline_options.py relies on
-# the same), so the expected coverage can be computed exactly from the DESIGN.md rule.
+# the same), so the expected coverage can be computed exactly from the fill rule
+# (docs/conventions.md#coverage-and-the-fill-rule).
 
 EXACT_W = EXACT_H = 32
 EXACT_DEPTH = 4.0
@@ -46,9 +47,9 @@ def pixel_to_world(sx, sy):
 
 
 def expected_owner(screen_tris, width, height):
-    """The DESIGN.md §1 coverage rule in exact integer arithmetic (half-pixel units): a centre is
-    inside when every edge function is > 0, or = 0 on a top edge (horizontal, interior below) or a
-    left edge (interior to the right). Returns (owner (H, W) of the unique covering triangle or -1,
+    """The coverage rule of docs/conventions.md#coverage-and-the-fill-rule in exact integer
+    arithmetic (half-pixel units): a centre is inside when every edge function is > 0, or = 0 on
+    a top edge (horizontal, interior below) or a left edge (interior to the right). Returns (owner (H, W) of the unique covering triangle or -1,
     count (H, W) of covering triangles)."""
     P = np.stack(np.meshgrid(2 * np.arange(width) + 1, 2 * np.arange(height) + 1), axis=-1).astype(np.int64)
     count = np.zeros((height, width), np.int64)

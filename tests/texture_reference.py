@@ -1,6 +1,6 @@
 """Independent float64 numpy references for texture sampling, written from the specifications
-(DESIGN.md §1, the GL 4.6 spec §8.14, EXT_texture_filter_anisotropic, VK_EXT_filter_cubic and
-the EWA docstring of renderer/kernels/texture_sample.py), not from the kernel's code.
+(docs/conventions.md, the GL 4.6 spec §8.14, EXT_texture_filter_anisotropic, VK_EXT_filter_cubic
+and the EWA docstring of renderer/kernels/texture_sample.py), not from the kernel's code.
 
 Coordinates are turned into texel space in exact rational arithmetic (fractions.Fraction of the
 float64 u, times the integer size), so that the taps and weights of a sample at u = 1e4 + 0.3 are
@@ -129,7 +129,8 @@ def bicubic(img, ws, wt, u, v):
 # level of detail and the mipmapped filters
 
 def footprint(W, H, dudx, dvdx, dudy, dvdy):
-    """The two screen axes' footprint lengths in base-level texels (DESIGN.md §1)."""
+    """The two screen axes' footprint lengths in base-level texels
+    (docs/conventions.md#level-of-detail)."""
     px = math.hypot(dudx * W, dvdx * H)
     py = math.hypot(dudy * W, dvdy * H)
     return px, py
