@@ -15,7 +15,6 @@ three, so that a noisy machine affects both alike.
 from __future__ import annotations
 
 import argparse
-import importlib
 import math
 import os
 import pathlib
@@ -35,7 +34,6 @@ from surface_detail import (RIVETS, SKY, cube_from_latlong,  # noqa: E402
 
 WIDTH, HEIGHT = 1920, 1080
 TURN = 3
-render_module = importlib.import_module("renderer.render")  # the module (rd.render is the function)
 
 
 def spot_with_normal_map():
@@ -103,12 +101,6 @@ def layers(n_layers=24, cells=32):
     return scene, camera
 
 
-def _hiz(on):
-    def setter():
-        render_module.HIERARCHICAL_Z = on
-    return setter
-
-
 # (row, what is skipped when off, (label, scene factory, render kwargs, before-frame hook) x 2)
 ROWS = [
     ("textures", "no texture lookups or derivatives",
@@ -139,8 +131,8 @@ ROWS = [
      ("20k sphere + 330k sphere behind the camera", lambda: with_big_sphere(False), {}, None),
      ("20k sphere + 330k sphere in view", lambda: with_big_sphere(True), {}, None)),
     ("hierarchical z", "triangles hidden behind a covered tile's depth bound skipped whole",
-     ("hi-z on", layers, {}, _hiz(True)),
-     ("hi-z off", layers, {}, _hiz(False))),
+     ("hi-z on", layers, {"hierarchical_z": True}, None),
+     ("hi-z off", layers, {"hierarchical_z": False}, None)),
 ]
 
 
@@ -166,7 +158,6 @@ def time_pair(sides, frames, threads):
                 if times[-1] == min(times):
                     best[label] = frame.stats
                 del frame
-    render_module.HIERARCHICAL_Z = True
     return [(label, statistics.median(t) * 1e3, min(t) * 1e3, best[label])
             for label, _, _, _, _, t in built]
 

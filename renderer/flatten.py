@@ -146,11 +146,11 @@ def _pack_textures(textures: list, filters: list):
     """Pack every texture's levels: (T, 3) float32 texels, (L, 3) int64 levels (offset, width,
     height), (t, TEX_INFO_FIELDS) int64 tex_info and (t, 3) float64 tex_lod (kernels.texture_sample).
 
-    A texture drawn with a mipmapped filter brings its pyramid once the pyramid exists (the
-    driver builds it when a frame first minifies the texture); otherwise only the base level
-    is packed. The texel array is cached while the packed images stay the same.
+    A texture drawn with a mipmapped filter brings its pyramid (built on its first such use,
+    then kept by the texture); otherwise only the base level is packed. The texel array is
+    cached while the packed images stay the same.
     """
-    with_pyramid = [f >= FIRST_MIP_FILTER and t.has_pyramid for t, f in zip(textures, filters)]
+    with_pyramid = [f >= FIRST_MIP_FILTER for f in filters]
     key = tuple((id(t._image), p) for t, p in zip(textures, with_pyramid))
     hit = _pack_textures.cache.get(key)
     if hit is None:

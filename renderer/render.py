@@ -11,16 +11,21 @@ import time
 import numba
 import numpy as np
 
-from .kernels import binning, clip, resolve, setup, shade, tiles, vertex
-
 from .buffers import output, scratch
 from .camera import Camera
-from .displacement import displace
 from .flatten import TEXTURE_FILTER_CODES, flatten_scene
 from .frame import Frame
+from .kernel_calls import CompileLog
+from .kernels import binning, clip, resolve, setup, shade, vertex
+from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, M_KS, SHADE_FLAT, SHADE_GOURAUD,
+                             SHADE_PHONG, Bins, Environment, Geometry, Grid, Lights, Materials,
+                             Target, Textures)
+from .kernels.texture_sample import TI_FILTER
+from .kernels.variants import Features, tile_kernel
 from .scene import Scene
+from .tile_threads import run_workers
 
-SHADINGS = {"flat": tiles.SHADE_FLAT, "gouraud": tiles.SHADE_GOURAUD, "phong": tiles.SHADE_PHONG}
+SHADINGS = {"flat": SHADE_FLAT, "gouraud": SHADE_GOURAUD, "phong": SHADE_PHONG}
 TEXTURE_FILTERS = TEXTURE_FILTER_CODES  # name -> kernels.texture_sample FILTER_* code
 MAX_ANISOTROPY = 64
 VISIBILITIES = ("zbuffer", "painter")
@@ -35,13 +40,10 @@ MSAA_PATTERNS = {
     8: ((1, -3), (-1, 3), (5, 1), (-3, -5), (-5, 5), (-7, -1), (3, 7), (7, -7)),
 }
 SSAA_FILTERS = ("box", "tent")
-# Skip triangles hidden behind a tile's depth bound (the image is the same either way; the
-# switch is for benchmarks and tests).
-HIERARCHICAL_Z = True
 REFERENCE_SAMPLES = 8  # k of the reference's k x k strata when ssaa is left at 1
 REFERENCE_SEED = 20261213  # the strata's jitter: the same reference every time
 # The buffers a frame can carry beside colour, and their kernel bits.
-AOVS = {"depth": tiles.AOV_DEPTH, "normal": tiles.AOV_NORMAL, "triangle_id": tiles.AOV_ID}
+AOVS = {"depth": AOV_DEPTH, "normal": AOV_NORMAL, "triangle_id": AOV_ID}
 # The fixed-point bound: the guard band (2^20 pixels beyond the screen centre) plus half a side
 # of at most MAX_SIDE keeps |screen coordinates| < 2^21 pixels = 2^29 sub-pixel units, so edge
 # function products stay below 2^61 in int64 (renderer/kernels/setup.py).
@@ -86,7 +88,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
            texture_filter: str | None = None, anisotropy: float = 16, ssaa: int = 1,
            visibility: str = "zbuffer", cull: str = "none", threads: int | None = None,
            tile_size: int = 64, aovs=tuple(AOVS), quality: str = "fast",
-           ssaa_filter: str = "box", msaa: int = 1) -> Frame:
+           ssaa_filter: str = "box", msaa: int = 1, hierarchical_z: bool = True) -> Frame:
     """Render `scene` seen by `camera` into a width x height Frame.
 
     shading: "flat" | "gouraud" | "phong". texture_filter: "nearest" | "bilinear" | "bicubic"
@@ -104,6 +106,8 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     worker threads (default: all); tile_size: the side of a screen tile in pixels; aovs: the
     buffers to fill beside colour, any of "depth", "normal", "triangle_id" (default all three);
     the Frame's others are None, and a frame that needs none of them does not pay for them.
+    hierarchical_z: skip triangles hidden behind a tile's depth bound (the image is the same
+    either way; off is for benchmarks and tests).
 
     quality="reference" renders the truth that errors are measured against: float64 geometry,
     depth and colour, k x k stratified samples per pixel (k = ssaa, or 8 when ssaa is 1), each
@@ -126,12 +130,13 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
 
         def draw():
             return _render_reference(scene, camera, width, height, shading, k, visibility, cull,
-                                     tile_size, aov_bits)
+                                     tile_size, aov_bits, bool(hierarchical_z))
     else:
         def draw():
             return _render(scene, camera, width, height, shading, texture_filter,
                            float(anisotropy), ssaa, visibility, cull, tile_size, aov_bits,
-                           ssaa_filter=ssaa_filter, msaa=msaa)
+                           ssaa_filter=ssaa_filter, msaa=msaa,
+                           hierarchical_z=bool(hierarchical_z))
     if threads is None:
         return draw()
     # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
@@ -144,7 +149,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
 
 
 def _render_reference(scene, camera, width, height, shading, k, visibility, cull, tile_size,
-                      aov_bits) -> Frame:
+                      aov_bits, hierarchical_z) -> Frame:
     """quality="reference": the mean of k x k float64 passes, pass (i, j) shifted by a jittered
     sub-pixel offset in stratum (i, j) of every pixel (render's docstring)."""
     rng = np.random.default_rng(REFERENCE_SEED)
@@ -159,7 +164,7 @@ def _render_reference(scene, camera, width, height, shading, k, visibility, cull
             bits = aov_bits if (sx, sy) == aov_pass else 0
             frame = _render(scene, camera, width, height, shading, "ewa", float(MAX_ANISOTROPY),
                             1, visibility, cull, tile_size, bits, precision=np.float64,
-                            offset=offset, footprint=1.0 / k)
+                            offset=offset, footprint=1.0 / k, hierarchical_z=hierarchical_z)
             total += frame.color
             if bits:
                 aov_frame = frame
@@ -199,9 +204,25 @@ def _aov_bits(aovs) -> int:
     return bits
 
 
+def _features(flat, mode, aov_bits, msaa, visibility, hierarchical_z, precision) -> Features:
+    """The feature signature of one frame's tile kernel (renderer/kernels/variants.py)."""
+    n_textures = len(flat.textures)
+    filters = 0
+    for code in flat.tex_info[:n_textures, TI_FILTER]:
+        filters |= 1 << int(code)
+    return Features(
+        shading=mode, filters=filters,
+        diffuse_texture=bool((flat.material_texture >= 0).any()),
+        normal_map=bool((flat.map_tex[:, 0] >= 0).any()),
+        bump_map=bool((flat.map_tex[:, 1] >= 0).any()),
+        environment=int(flat.env_mode), msaa=msaa > 1, aovs=int(aov_bits),
+        depth_test=visibility == "zbuffer", hierarchical_z=bool(hierarchical_z),
+        precision=np.dtype(precision).name)
+
+
 def _render(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa, visibility,
             cull, tile_size, aov_bits, precision=np.float32, offset=(0.0, 0.0),
-            footprint=1.0, ssaa_filter="box", msaa=1) -> Frame:
+            footprint=1.0, ssaa_filter="box", msaa=1, hierarchical_z=True) -> Frame:
     """The stages of one frame, in order (arguments checked by `render`). precision: the dtype
     of positions, attributes, depth and colour in the kernels; offset: (x, y) in pixels (y
     down) of the point each pixel samples, from its centre; footprint: the texture footprint
@@ -209,20 +230,29 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     n_threads = numba.get_num_threads()
     stats = {}
     clock = time.perf_counter()
+    kernels = None
+    prepared = 0.0  # seconds of compiling and loading kernels so far
 
     def lap(name):
-        nonlocal clock
+        # Compiling and loading kernels is timed apart from the stage it happened in.
+        nonlocal clock, prepared
         now = time.perf_counter()
-        stats[name] = now - clock
+        spent = kernels.compile_s + kernels.load_s if kernels is not None else 0.0
+        stats[name] = now - clock - (spent - prepared)
+        prepared = spent
         clock = now
 
     W, H = width * ssaa, height * ssaa
-    for mesh, _ in scene.meshes:
-        displace(mesh)  # tessellate and displace (once per mesh and parameters; timed apart)
-    lap("displace")
     filter_code = None if texture_filter is None else TEXTURE_FILTERS[texture_filter]
+    # Flatten displaces the meshes that have a displacement map (once per mesh and parameters)
+    # and packs the mip pyramid of every texture read with a mipmapped filter.
     flat = _in_precision(flatten_scene(scene, camera.position, filter_code), precision)
     lap("flatten")
+    mode = SHADINGS[shading]
+    features = _features(flat, mode, aov_bits, msaa, visibility, hierarchical_z, precision)
+    n_kernels = 6 + (mode != SHADE_PHONG) + (ssaa > 1) + (ssaa > 1 and ssaa_filter == "tent")
+    kernels = CompileLog(features.describe(), n_kernels)
+    call = kernels.call
 
     # Vertex stage: world -> camera-relative (float64, then float32) -> clip space.
     view = np.eye(4)
@@ -237,7 +267,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     # Clip space is float64 at every quality: a vertex 1e7 away keeps its place to 1e-9, where
     # float32 would move a huge triangle's plane (and its depth and barycentrics) visibly.
     clip_pos = scratch("clip_pos", (n_vertices, 4), np.float64)
-    vertex.project_vertices(flat.positions, camera.position, view_projection, rel_pos, clip_pos)
+    call(vertex.project_vertices, "vertex", flat.positions, camera.position, view_projection,
+         rel_pos, clip_pos)
     lap("vertex")
 
     # Clip & cull.
@@ -257,8 +288,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     n_chunks = max(1, min(MAX_CHUNKS, m // MIN_CHUNK))
     sub_count = scratch("sub_count", (m,), np.int32)
     clipped_count = scratch("clipped_count", (m,), np.int32)
-    clip.count_subtriangles(clip_pos, flat.faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
-                            sub_count, clipped_count)
+    call(clip.count_subtriangles, "clip (count)", clip_pos, flat.faces, order, cull_back, znear,
+         zfar, gx, gy, n_chunks, sub_count, clipped_count)
     sub_offset = scratch("sub_offset", (m + 1,), np.int64)
     sub_offset[0] = 0
     np.cumsum(sub_count, out=sub_offset[1:])
@@ -273,9 +304,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     sub_slot = scratch("sub_slot", (k,), np.int32)
     clipped_clip = scratch("clipped_clip", (c, 3, 4), np.float64)
     clipped_bary = scratch("clipped_bary", (c, 3, 3), np.float64)
-    clip.fill_subtriangles(clip_pos, flat.faces, order, znear, zfar, gx, gy, n_chunks, sub_count,
-                           clipped_count, sub_offset, clipped_offset, sub_src, sub_slot,
-                           clipped_clip, clipped_bary)
+    call(clip.fill_subtriangles, "clip (fill)", clip_pos, flat.faces, order, znear, zfar, gx, gy,
+         n_chunks, sub_count, clipped_count, sub_offset, clipped_offset, sub_src, sub_slot,
+         clipped_clip, clipped_bary)
     lap("clip")
 
     # Setup.
@@ -283,8 +314,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     bbox = scratch("bbox", (k, 4), np.int32)
     planes = scratch("planes", (k, 3, 3), np.float64)
     sample_offsets = np.array(MSAA_PATTERNS[msaa], np.int64) * (setup.SUBPIXEL // 16)
-    setup.setup_triangles(clip_pos, flat.faces, sub_src, sub_slot, clipped_clip, clipped_bary, W, H,
-                          cull_back, int(np.abs(sample_offsets).max()), corners, bbox, planes)
+    call(setup.setup_triangles, "setup", clip_pos, flat.faces, sub_src, sub_slot, clipped_clip,
+         clipped_bary, W, H, cull_back, int(np.abs(sample_offsets).max()), corners, bbox, planes)
     lap("setup")
 
     # Bin.
@@ -293,27 +324,27 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     n_tiles = tiles_x * tiles_y
     bin_chunks = max(1, min(MAX_CHUNKS, k // MIN_CHUNK))
     counts = np.zeros((bin_chunks, n_tiles), np.int32)
-    binning.count_tiles(bbox, tile_size, tiles_x, bin_chunks, counts)
+    call(binning.count_tiles, "bin (count)", bbox, tile_size, tiles_x, bin_chunks, counts)
     per_tile = counts.sum(axis=0, dtype=np.int64)
     tile_start = np.zeros(n_tiles + 1, np.int64)
     np.cumsum(per_tile, out=tile_start[1:])
     offsets = tile_start[:-1][None, :] + np.cumsum(counts, axis=0, dtype=np.int64) - counts
     bins = scratch("bins", (int(tile_start[-1]),), np.int32)
-    binning.fill_tiles(bbox, tile_size, tiles_x, bin_chunks, offsets, bins)
+    call(binning.fill_tiles, "bin (fill)", bbox, tile_size, tiles_x, bin_chunks, offsets, bins)
     lap("bin")
 
     # Lighting that flat and Gouraud shading evaluate before rasterisation.
-    mode = SHADINGS[shading]
     vertex_light = np.zeros((1, 6), precision)
     face_light = np.zeros((1, 6), precision)
-    if mode == tiles.SHADE_GOURAUD:
+    if mode == SHADE_GOURAUD:
         vertex_light = scratch("vertex_light", (n_vertices, 6), precision)
-        shade.shade_vertices(rel_pos, flat.normals, flat.vertex_material, flat.materials,
-                             flat.light_vec, flat.light_rgb, flat.light_kind, vertex_light)
-    elif mode == tiles.SHADE_FLAT:
+        call(shade.shade_vertices, "Gouraud lighting", rel_pos, flat.normals, flat.vertex_material,
+             flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind, vertex_light)
+    elif mode == SHADE_FLAT:
         face_light = scratch("face_light", (m, 6), precision)
-        shade.shade_faces(rel_pos, flat.faces, flat.face_normals, flat.face_material,
-                          flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind, face_light)
+        call(shade.shade_faces, "flat lighting", rel_pos, flat.faces, flat.face_normals,
+             flat.face_material, flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind,
+             face_light)
     lap("light")
 
     # With supersampling the full-size buffers are internal; the resolved ones are the output.
@@ -324,66 +355,60 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         return take(name, shape, dtype) if aov_bits & bit else np.zeros((1,) * len(shape), dtype)
 
     color = take("color", (H, W, 3), precision)
-    depth = aov(take, "depth", (H, W), np.float32, tiles.AOV_DEPTH)
-    normal = aov(take, "normal", (H, W, 3), np.float32, tiles.AOV_NORMAL)
-    triangle_id = aov(take, "triangle_id", (H, W), np.int32, tiles.AOV_ID)
+    depth = aov(take, "depth", (H, W), np.float32, AOV_DEPTH)
+    normal = aov(take, "normal", (H, W, 3), np.float32, AOV_NORMAL)
+    triangle_id = aov(take, "triangle_id", (H, W), np.int32, AOV_ID)
     n_workers = min(n_threads, n_tiles)
     # The view direction of NDC (x, y) is forward + x * right + y * up (world space).
     half_h = np.tan(camera.yfov / 2.0)
     env_camera = np.stack([camera.pose[:3, 0] * half_h * (W / H), camera.pose[:3, 1] * half_h,
                            -camera.pose[:3, 2]]).astype(np.float64)
     env_camera[2] += (2.0 * offset[0] / W) * env_camera[0] - (2.0 * offset[1] / H) * env_camera[1]
-
     hidden = np.zeros(n_workers, np.int64)
-
-    def raster_shade(flat):
-        wants = np.zeros((n_workers, len(flat.tex_info)), np.int32)
-        hidden[:] = 0
-        tiles.render_tiles(corners, bbox, planes, sub_src, bins, tile_start, W, H, tile_size,
-                           tiles_x, n_workers, visibility == "zbuffer", mode, flat.faces, rel_pos,
-                           flat.normals, flat.uvs, flat.face_normals, flat.face_material,
-                           flat.materials, flat.material_texture, flat.texels, flat.levels,
-                           flat.tex_info, flat.tex_lod, anisotropy, flat.tangents, flat.map_tex,
-                           flat.map_scale, flat.env_texels, flat.env_levels, flat.env_info,
-                           flat.env_params, flat.env_mode, env_camera, flat.light_vec,
-                           flat.light_rgb, flat.light_kind, flat.ambient, flat.background,
-                           vertex_light, face_light, color, depth, normal, triangle_id, aov_bits,
-                           float(footprint), sample_offsets, HIERARCHICAL_Z, hidden, wants)
-        return np.flatnonzero(wants.any(axis=0))
-
-    minified = raster_shade(flat)
+    args = (Bins(corners, bbox, planes, sub_src, bins, tile_start),
+            Grid(W, H, tile_size, tiles_x, n_workers, float(footprint), sample_offsets),
+            Geometry(flat.faces, rel_pos, flat.normals, flat.uvs, flat.face_normals,
+                     flat.face_material, flat.tangents, vertex_light, face_light),
+            Materials(flat.materials, flat.material_texture, flat.map_tex, flat.map_scale),
+            Textures(flat.texels, flat.levels, flat.tex_info, flat.tex_lod, float(anisotropy)),
+            Environment(flat.env_texels, flat.env_levels, flat.env_info, flat.env_params,
+                        env_camera),
+            Lights(flat.light_vec, flat.light_rgb, flat.light_kind, flat.ambient, flat.background),
+            Target(color, depth, normal, triangle_id, hidden))
+    specular = bool((flat.materials[:, M_KS:M_KS + 3] != 0).any())
+    worker_args = (specular,) + args
+    tiles = tile_kernel(features)
+    # Compiled (or loaded) here, before the threads start, with worker 0's arguments.
+    kernels.prepare(tiles, "raster and shade", (0, np.zeros(1, np.int64)) + worker_args)
+    run_workers(tiles, n_workers, *worker_args)
     lap("raster_shade")
-    if len(minified):
-        # The first frame that minifies a texture builds its pyramid (once per image) and
-        # renders again with it; a texture that is only ever magnified never builds one.
-        for t in minified:
-            flat.textures[t].pyramid()
-        flat = _in_precision(flatten_scene(scene, camera.position, filter_code), precision)
-        lap("pyramid")
-        raster_shade(flat)
-        lap("raster_shade_mipmapped")
 
     if ssaa > 1:
         out_color = output("color", (height, width, 3), np.float32)
-        out_depth = aov(output, "depth", (height, width), np.float32, tiles.AOV_DEPTH)
-        out_normal = aov(output, "normal", (height, width, 3), np.float32, tiles.AOV_NORMAL)
-        out_id = aov(output, "triangle_id", (height, width), np.int32, tiles.AOV_ID)
-        resolve.resolve_box(color, depth, normal, triangle_id, ssaa, out_color, out_depth,
-                            out_normal, out_id, bool(aov_bits & tiles.AOV_DEPTH),
-                            bool(aov_bits & tiles.AOV_NORMAL), bool(aov_bits & tiles.AOV_ID))
+        out_depth = aov(output, "depth", (height, width), np.float32, AOV_DEPTH)
+        out_normal = aov(output, "normal", (height, width, 3), np.float32, AOV_NORMAL)
+        out_id = aov(output, "triangle_id", (height, width), np.int32, AOV_ID)
+        call(resolve.resolve_box, "resolve", color, depth, normal, triangle_id, ssaa, out_color,
+             out_depth, out_normal, out_id, bool(aov_bits & AOV_DEPTH),
+             bool(aov_bits & AOV_NORMAL), bool(aov_bits & AOV_ID))
         if ssaa_filter == "tent":  # colour again, over the neighbours' samples too
-            resolve.resolve_tent(color, ssaa, resolve.tent_weights(ssaa), out_color)
+            call(resolve.resolve_tent, "tent resolve", color, ssaa, resolve.tent_weights(ssaa),
+                 out_color)
         color, depth, normal, triangle_id = out_color, out_depth, out_normal, out_id
         lap("resolve")
-    if not aov_bits & tiles.AOV_DEPTH:
+    kernels.close()
+    if not aov_bits & AOV_DEPTH:
         depth = None
-    if not aov_bits & tiles.AOV_NORMAL:
+    if not aov_bits & AOV_NORMAL:
         normal = None
-    if not aov_bits & tiles.AOV_ID:
+    if not aov_bits & AOV_ID:
         triangle_id = None
     stats["triangles"] = m
     stats["subtriangles"] = k
     stats["clipped"] = c
     stats["binned"] = int(tile_start[-1])
     stats["hidden_by_hiz"] = int(hidden.sum())  # (triangle, tile) pairs skipped whole
+    stats["variant"] = features.describe()
+    stats["compile"] = kernels.compile_s
+    stats["cache_load"] = kernels.load_s
     return Frame(color, depth, normal, triangle_id, stats)

@@ -577,17 +577,13 @@ def _layers(n_layers, nearest_first, cells=6):
 
 @pytest.mark.parametrize("nearest_first", [True, False])
 @pytest.mark.parametrize("msaa", [1, 4])
-def test_hierarchical_z_skips_hidden_triangles_without_changing_the_image(monkeypatch,
-                                                                           nearest_first, msaa):
-    import importlib
-
-    render_module = importlib.import_module("renderer.render")  # the module, not the function
+def test_hierarchical_z_skips_hidden_triangles_without_changing_the_image(nearest_first, msaa):
     scene = _layers(8, nearest_first)
     cam = camera_at_origin(zfar=100.0)
     frames = {}
     for hiz in (False, True):
-        monkeypatch.setattr(render_module, "HIERARCHICAL_Z", hiz)
-        frames[hiz] = rd.render(scene, cam, width=96, height=80, tile_size=16, msaa=msaa)
+        frames[hiz] = rd.render(scene, cam, width=96, height=80, tile_size=16, msaa=msaa,
+                                hierarchical_z=hiz)
     for name in ("color", "depth", "normal", "triangle_id"):
         np.testing.assert_array_equal(getattr(frames[True], name), getattr(frames[False], name))
     assert frames[False].stats["hidden_by_hiz"] == 0

@@ -44,9 +44,9 @@ out = sys.argv[1]
 import numba
 import numpy as np
 import renderer as rd
-import renderer.kernels.tiles
+import renderer.kernels.clip
 from stability_scenes import nojit_cases
-assert numba.config.DISABLE_JIT and not hasattr(renderer.kernels.tiles.render_tiles, "signatures")  # plain Python
+assert numba.config.DISABLE_JIT and not hasattr(renderer.kernels.clip.count_subtriangles, "signatures")  # plain Python
 for k, (name, build) in enumerate(nojit_cases()):
     scene, cam, w, h, kw = build()
     frame = rd.render(scene, cam, width=w, height=h, **kw)

@@ -11,9 +11,10 @@ import numba as nb
 import numpy as np
 
 from .work_queue import next_unit
+from .jit import kernel
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def count_tiles(bbox, tile_size, tiles_x, n_chunks, counts):
     """bbox (k, 4) int32 from setup; counts (n_chunks, n_tiles) int32, zeroed, output."""
     k = bbox.shape[0]
@@ -31,7 +32,7 @@ def count_tiles(bbox, tile_size, tiles_x, n_chunks, counts):
                         counts[chunk, ty * tiles_x + tx] += 1
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def fill_tiles(bbox, tile_size, tiles_x, n_chunks, offsets, bins):
     """offsets (n_chunks, n_tiles) int64: where chunk c starts writing in tile t's range of
     bins (an exclusive prefix sum of counts, tile-major). bins (total,) int32 output: sub-triangle

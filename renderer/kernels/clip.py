@@ -15,12 +15,14 @@ import numba as nb
 import numpy as np
 
 from .work_queue import next_unit
+from .jit import kernel
+from .layout import CLIP_DROPPED, CLIP_INSIDE, CLIP_NEEDED
 
 MAX_POLY = 12  # 3 vertices + at most one more per clipping plane (6 planes)
 N_PLANES = 6
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _plane_distance(k, x, y, w, znear, zfar, gx, gy):
     if k == 0:
         return w - znear
@@ -35,7 +37,7 @@ def _plane_distance(k, x, y, w, znear, zfar, gx, gy):
     return gy * w + y
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _outcode(x, y, w, znear, zfar, gx, gy):
     """Bits 0-5: outside the view frustum's planes; bit 6: outside a clipping plane."""
     code = 0
@@ -56,10 +58,10 @@ def _outcode(x, y, w, znear, zfar, gx, gy):
     return code
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _classify(clip, faces, t, cull_back, znear, zfar, gx, gy):
-    """0: dropped (outside the frustum, back-facing or edge-on), 1: inside every clipping plane,
-    2: must be clipped."""
+    """CLIP_DROPPED (outside the frustum, back-facing or edge-on), CLIP_INSIDE (inside every
+    clipping plane) or CLIP_NEEDED."""
     i0 = faces[t, 0]
     i1 = faces[t, 1]
     i2 = faces[t, 2]
@@ -71,16 +73,16 @@ def _classify(clip, faces, t, cull_back, znear, zfar, gx, gy):
     c2 = _outcode(x2, y2, w2, znear, zfar, gx, gy)
     # All three outside one frustum plane -> invisible.
     if (c0 & c1 & c2 & 63) != 0:
-        return 0
+        return CLIP_DROPPED
     # Orientation from the homogeneous determinant det[x y w]: it has the sign of the projected
     # triangle's NDC area on every visible (w > 0) part, even when some vertices lie behind the eye.
     det = x0 * (y1 * w2 - w1 * y2) - y0 * (x1 * w2 - w1 * x2) + w0 * (x1 * y2 - y1 * x2)
     if det == 0.0 or (cull_back and det < 0.0):
-        return 0
-    return 2 if ((c0 | c1 | c2) & 64) != 0 else 1
+        return CLIP_DROPPED
+    return CLIP_NEEDED if ((c0 | c1 | c2) & 64) != 0 else CLIP_INSIDE
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
     """Clip triangle t against every plane. poly/tmp: (MAX_POLY, 7) float64 scratch holding
     x, y, z, w, b0, b1, b2. Returns the vertex count of the clipped polygon, left in poly."""
@@ -122,7 +124,7 @@ def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
     return n
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
                        sub_count, clipped_count):
     """Pass 1. clip (n, 4) float64; faces (m, 3) int32; order (m,) int32, the drawing order.
@@ -141,17 +143,17 @@ def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chu
             for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
                 t = order[i]
                 kind = _classify(clip, faces, t, cull_back, znear, zfar, gx, gy)
-                if kind == 2:
+                if kind == CLIP_NEEDED:
                     n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
                     c = n - 2 if n >= 3 else 0
                     sub_count[i] = c
                     clipped_count[i] = c
                 else:
-                    sub_count[i] = kind
+                    sub_count[i] = 1 if kind == CLIP_INSIDE else 0
                     clipped_count[i] = -1
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def fill_subtriangles(clip, faces, order, znear, zfar, gx, gy, n_chunks, sub_count,
                       clipped_count, sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip,
                       clipped_bary):

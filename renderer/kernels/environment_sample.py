@@ -60,6 +60,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .jit import kernel
 from .texture_sample import (WRAP_CLAMP, WRAP_REPEAT, bilinear_level, nearest_level,
                              trilinear)
 
@@ -96,7 +97,7 @@ TINY = 1e-300
 
 # --- cube maps -----------------------------------------------------------------------------
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def cube_face(dx, dy, dz):
     """The GL face (0 +X, 1 -X, 2 +Y, 3 -Y, 4 +Z, 5 -Z) of direction d: the axis of largest
     magnitude, ties going z over y over x."""
@@ -110,7 +111,7 @@ def cube_face(dx, dy, dz):
     return FACE_POS_X if dx >= 0.0 else FACE_NEG_X
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def face_coords(face, x, y, z):
     """(sc, tc, |ma|) of vector (x, y, z) by `face`'s row of the GL table. Linear in (x, y, z)
     for a fixed face (|ma| is the face axis' component with the face's sign), so it also maps
@@ -128,7 +129,7 @@ def face_coords(face, x, y, z):
     return -x, -y, -z
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def cube_direction(face, sc, tc):
     """The direction with |ma| = 1 whose (sc, tc) on `face` are the given ones: the inverse of
     face_coords (sc, tc may lie outside [-1, 1], beyond the face's edges)."""
@@ -145,7 +146,7 @@ def cube_direction(face, sc, tc):
     return -sc, -tc, -1.0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def cube_face_uv(dx, dy, dz):
     """(face, s, t) of direction d by the GL table: s = (sc / |ma| + 1) / 2 grows to the right
     of the face picture and t = (tc / |ma| + 1) / 2 grows down it (t = 0 is the top row)."""
@@ -154,12 +155,12 @@ def cube_face_uv(dx, dy, dz):
     return face, 0.5 * (sc / ma + 1.0), 0.5 * (tc / ma + 1.0)
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _texel(texels, p):
     return np.float64(texels[p, 0]), np.float64(texels[p, 1]), np.float64(texels[p, 2])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def _cube_edge_tap(texels, levels, n_levels, lv, face, i, j, n):
     """Texel (i, j) of `face` at level lv where at most one of i, j lies outside [0, n): the
     texel of the face across that edge whose area holds the tap's texel centre."""
@@ -173,7 +174,7 @@ def _cube_edge_tap(texels, levels, n_levels, lv, face, i, j, n):
     return _texel(texels, levels[f2 * n_levels + lv, 0] + j2 * n + i2)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def _cube_tap(texels, levels, n_levels, lv, face, i, j, n):
     """Texel (i, j) of `face` at level lv, for i, j in [-1, n]: off one edge it comes from the
     neighbouring face; off two (a corner) it is the mean of the three texels at the corner."""
@@ -192,7 +193,7 @@ def _cube_tap(texels, levels, n_levels, lv, face, i, j, n):
     return (r0 + r1 + r2) * third, (g0 + g1 + g2) * third, (b0 + b1 + b2) * third
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def cube_nearest(texels, levels, n_levels, lv, face, s, t):
     """GL NEAREST on level lv of `face`: the texel containing (s, t), clamped to the face."""
     n = levels[face * n_levels + lv, 1]
@@ -201,7 +202,7 @@ def cube_nearest(texels, levels, n_levels, lv, face, s, t):
     return _texel(texels, levels[face * n_levels + lv, 0] + j * n + i)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def cube_bilinear(texels, levels, n_levels, lv, face, s, t):
     """Seamless GL LINEAR on level lv of `face` at (s, t) in [0, 1]: taps floor(s n - 0.5) and
     the next in each axis, those off the face fetched across its edges."""
@@ -237,7 +238,7 @@ def cube_bilinear(texels, levels, n_levels, lv, face, s, t):
             w00 * b00 + w10 * b10 + w01 * b01 + w11 * b11)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def cube_trilinear(texels, levels, n_levels, face, s, t, lam):
     """Mipmapped seamless trilinear on `face` at level of detail lam: bilinear on levels
     floor(lam) and the next, blended with weight 2^(lam - d) - 1 (texture_sample.trilinear)."""
@@ -255,7 +256,7 @@ def cube_trilinear(texels, levels, n_levels, face, s, t, lam):
     return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _lambda(ux, vx, uy, vy):
     """log2 of rho = max(|(ux, vx)|, |(uy, vy)|) (derivatives in texels): -inf for no footprint,
     +inf for a huge, infinite or NaN one."""
@@ -267,7 +268,7 @@ def _lambda(ux, vx, uy, vy):
     return -math.inf
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def cube_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, size):
     """Level of detail lambda of a cube lookup along d with screen derivatives dd/dx, dd/dy, on
     faces `size` texels wide at the base: GL 4.6 §8.14.1's derivatives of s and t on the face
@@ -287,7 +288,7 @@ def cube_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, size):
 
 # --- lat-long maps -------------------------------------------------------------------------
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def latlong_uv(dx, dy, dz):
     """(u, v) of direction d: u = 0.5 + atan2(dx, -dz) / 2π, v = 0.5 + asin(dy / |d|) / π."""
     length = math.sqrt(dx * dx + dy * dy + dz * dz)
@@ -295,14 +296,14 @@ def latlong_uv(dx, dy, dz):
     return 0.5 + math.atan2(dx, -dz) / TWO_PI, 0.5 + math.asin(sy) / math.pi
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _unit_derivative(nx, ny, nz, length, ax, ay, az):
     """Derivative of d / |d| for a derivative (ax, ay, az) of d, with n = d / |d|."""
     dot = nx * ax + ny * ay + nz * az
     return (ax - nx * dot) / length, (ay - ny * dot) / length, (az - nz * dot) / length
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def latlong_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height):
     """Level of detail lambda of a lat-long lookup on a width x height base level: with n the
     unit direction, du = (-nz dnx + nx dnz) / (2π (nx² + nz²)) (angle over 2π cos(latitude))
@@ -322,7 +323,7 @@ def latlong_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height):
 
 # --- sphere maps ---------------------------------------------------------------------------
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def spheremap_uv(dx, dy, dz):
     """(s, t) of direction d by GL's sphere-map formula for the unit reflection vector r = d / |d|:
     m = 2 sqrt(rx² + ry² + (rz + 1)²), s = rx / m + 1/2, t = ry / m + 1/2 (t grows up)."""
@@ -336,7 +337,7 @@ def spheremap_uv(dx, dy, dz):
     return rx / m + 0.5, ry / m + 0.5
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def spheremap_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height):
     """Level of detail lambda of a sphere-map lookup: the Jacobian of (s, t) with respect to the
     unit direction, ds = dr_x / m - r_x dm / m², dm = 4 (r · dr + dr_z) / m, in texels."""
@@ -356,7 +357,7 @@ def spheremap_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height)
 
 # --- dispatch ------------------------------------------------------------------------------
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def sample_environment(texels, levels, info, params, dx, dy, dz,
                        dxdx, dydx, dzdx, dxdy, dydy, dzdy, filter_mode):
     """Linear RGB (float64) of the environment along world direction d, times its intensity.
@@ -415,7 +416,7 @@ def sample_environment(texels, levels, info, params, dx, dy, dz,
     return r * k, g * k, b * k
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def sample_environment_many(texels, levels, info, params, dirs, ddx, ddy, filter_mode, out):
     """sample_environment for each row of dirs (n, 3) with derivatives ddx, ddy (n, 3) (may be
     zeros), written to out (n, 3) float32 or float64. For background passes and tests."""

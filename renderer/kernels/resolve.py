@@ -2,9 +2,10 @@
 centre sample for depth, normal and triangle id, which must not be averaged)."""
 import numba as nb
 import numpy as np
+from .jit import kernel
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, triangle_id,
                 aov_depth, aov_normal, aov_id):
     """color_hi (kH, kW, 3) float32 etc. -> color (H, W, 3) float32, depth (H, W) float32,
@@ -43,7 +44,7 @@ def tent_weights(k):
     return np.maximum(0.0, 1.0 - np.abs(t))
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def resolve_tent(color_hi, k, weights, color):
     """color_hi (kH, kW, 3) -> color (H, W, 3) float32: each output pixel the tent-weighted mean
     (separable, radius one output pixel, weights from tent_weights(k)) of the samples around it;

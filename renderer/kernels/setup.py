@@ -18,6 +18,7 @@ import numba as nb
 import numpy as np
 
 from .work_queue import next_unit
+from .jit import kernel
 
 SUBPIXEL_BITS = 8
 SUBPIXEL = 1 << SUBPIXEL_BITS
@@ -25,12 +26,12 @@ HALF = SUBPIXEL // 2
 SETUP_CHUNK = 2048  # sub-triangles per work unit
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _floor_div(a, b):
     return a // b  # Python semantics: floor, also for negative a
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, j, width, height):
     """Snapped screen position (X, Y) and 1/w, b1/w, b2/w of vertex j of a sub-triangle."""
     if s < 0:
@@ -54,7 +55,7 @@ def _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, j, width, height
     return X, Y, inv, b1 * inv, b2 * inv
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def edge(corners, k, e):
     """(A, B, C) int64 of edge e (corner e -> corner e + 1) of sub-triangle k, from its
     positively oriented corners ((k, 3, 2) int32, as setup_triangles writes them): E(X, Y) =
@@ -72,7 +73,7 @@ def edge(corners, k, e):
     return A, B, C
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def triangle_edges(corners, edges):
     """edges (k, 3, 3) int64: (A, B, C) of every edge of every sub-triangle, from corners
     (k, 3, 2) int32 -- the edge functions the raster stage evaluates, for tests and tools."""
@@ -81,7 +82,7 @@ def triangle_edges(corners, edges):
             edges[k, e, 0], edges[k, e, 1], edges[k, e, 2] = edge(corners, k, e)
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, inv_det):
     ga = ((f1 - f0) * dy2 - (f2 - f0) * dy1) * inv_det
     gb = (dx1 * (f2 - f0) - dx2 * (f1 - f0)) * inv_det
@@ -90,7 +91,7 @@ def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, inv_det):
     planes[k, p, 2] = f0 - ga * x0 - gb * y0
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, width, height,
                     cull_back, margin, corners, bbox, planes):
     """For every sub-triangle k (see kernels.clip), with samples at most `margin` sub-pixel

@@ -15,13 +15,13 @@ import numba as nb
 import numpy as np
 
 from .shade_pow import pow_unit
+from .jit import kernel
 
-LIGHT_POINT = 0
-LIGHT_DIRECTIONAL = 1
+from .layout import LIGHT_DIRECTIONAL, LIGHT_POINT, M_SHININESS  # noqa: F401
 MIN_R2 = 1e-20  # a light on the surface gives a huge but finite I/r²
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_kind):
     """(Dr, Dg, Db, Sr, Sg, Sb) at camera-relative point p with unit normal n (float64 scalars)."""
     dr = 0.0; dg = 0.0; db = 0.0
@@ -57,13 +57,13 @@ def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_ki
     return dr, dg, db, sr, sg, sb
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def shade_vertices(rel_pos, normals, vertex_material, materials, light_vec, light_rgb, light_kind,
                    out):
     """Gouraud: light sums at every vertex. rel_pos, normals (n, 3) float32; vertex_material (n,)
     int32; materials (k, 10) float32 (ka, kd, ks, shininess); out (n, 6) float32 (D, S)."""
     for i in nb.prange(rel_pos.shape[0]):
-        p = materials[vertex_material[i], 9]
+        p = materials[vertex_material[i], M_SHININESS]
         d = light_sums(np.float64(rel_pos[i, 0]), np.float64(rel_pos[i, 1]), np.float64(rel_pos[i, 2]),
                        np.float64(normals[i, 0]), np.float64(normals[i, 1]), np.float64(normals[i, 2]),
                        np.float64(p), light_vec, light_rgb, light_kind)
@@ -71,7 +71,7 @@ def shade_vertices(rel_pos, normals, vertex_material, materials, light_vec, ligh
             out[i, c] = d[c]
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def shade_faces(rel_pos, faces, face_normals, face_material, materials, light_vec, light_rgb,
                 light_kind, out):
     """Flat: light sums once per triangle, at its centroid with its face normal.
@@ -81,7 +81,7 @@ def shade_faces(rel_pos, faces, face_normals, face_material, materials, light_ve
         cx = (np.float64(rel_pos[i0, 0]) + rel_pos[i1, 0] + rel_pos[i2, 0]) / 3.0
         cy = (np.float64(rel_pos[i0, 1]) + rel_pos[i1, 1] + rel_pos[i2, 1]) / 3.0
         cz = (np.float64(rel_pos[i0, 2]) + rel_pos[i1, 2] + rel_pos[i2, 2]) / 3.0
-        p = materials[face_material[t], 9]
+        p = materials[face_material[t], M_SHININESS]
         d = light_sums(cx, cy, cz, np.float64(face_normals[t, 0]), np.float64(face_normals[t, 1]),
                        np.float64(face_normals[t, 2]), np.float64(p), light_vec, light_rgb, light_kind)
         for c in range(6):
@@ -99,7 +99,7 @@ F_ER, F_EG, F_EB = 23, 24, 25  # the environment's reflection, already weighted
 N_FIELDS = 26
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i, specular):
     """Light sums D and S (F rows F_DR..F_SB) for the n surface points in F (rows F_PX..F_SHIN),
     the same model as light_sums, in loops without branches or calls so that they vectorise.

@@ -12,6 +12,7 @@ The relative error is below 1e-12 for |p log2 x| < 1000 and grows as 1e-15 |p lo
 """
 import numba as nb
 import numpy as np
+from .jit import kernel
 
 LN2 = 0.6931471805599453
 INV_LN2_X2 = 2.0 / LN2
@@ -20,7 +21,7 @@ MANTISSA = 0x000FFFFFFFFFFFFF
 ONE_BITS = 0x3FF0000000000000
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def pow_unit(x, p, out, n, scratch_i, scratch_f):
     """out[i] = x[i] ** p[i] for i < n, with x in [0, 1] and p >= 0 (float64 arrays);
     0 ** 0 = 1 as in math.pow. scratch_i (int64) and scratch_f (float64) hold n entries each."""

@@ -18,12 +18,13 @@ import math
 import numba as nb
 
 from .texture_sample import TI_FIRST, sample_texture
+from .jit import kernel
 
 MAP_NORMAL = 0  # columns of the per-material map table
 MAP_BUMP = 1
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def tangent_frame(nx, ny, nz, tx, ty, tz, handedness):
     """(T, B) for the unit normal N and an interpolated tangent: T made orthogonal to N by
     Gram-Schmidt and normalised, B = cross(N, T) * sign(handedness). A tangent parallel to N
@@ -51,7 +52,7 @@ def tangent_frame(nx, ny, nz, tx, ty, tz, handedness):
     return tx, ty, tz, bx, by, bz
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _to_world(lx, ly, lz, tx, ty, tz, bx, by, bz, nx, ny, nz):
     """normalize(T lx + B ly + N lz); N itself when that is degenerate."""
     wx = tx * lx + bx * ly + nx * lz
@@ -64,40 +65,48 @@ def _to_world(lx, ly, lz, tx, ty, tz, bx, by, bz, nx, ny, nz):
     return wx * inv, wy * inv, wz * inv
 
 
-@nb.njit(cache=True, error_model="numpy")
-def perturb_normal(nx, ny, nz, tx, ty, tz, handedness, u, v, dudx, dvdx, dudy, dvdy,
-                   normal_tex, normal_scale, bump_tex, bump_scale, texels, levels, tex_info,
-                   tex_lod, max_aniso, wants_pyramid):
-    """The shading normal after the material's normal map (normal_tex >= 0) and bump map
-    (bump_tex >= 0), in that order, as (nx, ny, nz) float64. N is the unit interpolated normal,
-    (tx, ty, tz, handedness) the interpolated vertex tangent, u, v and their screen-space
-    derivatives the perspective-correct texture coordinates. wants_pyramid (t,) int32 is set
-    where a map asked for its mip pyramid (kernels.texture_sample.sample_texture)."""
-    tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
-    if normal_tex >= 0:
-        r, g, b, wants = sample_texture(texels, levels, tex_info, tex_lod, normal_tex, u, v,
-                                        dudx, dvdx, dudy, dvdy, max_aniso)
-        if wants:
-            wants_pyramid[normal_tex] = 1
-        lx = (2.0 * r - 1.0) * normal_scale
-        ly = (2.0 * g - 1.0) * normal_scale
-        lz = 2.0 * b - 1.0
-        nx, ny, nz = _to_world(lx, ly, lz, tx, ty, tz, bx, by, bz, nx, ny, nz)
-        if bump_tex >= 0:  # the bump map then perturbs the mapped normal in its own frame
-            tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
-    if bump_tex >= 0:
-        first = tex_info[bump_tex, TI_FIRST]
-        du = 1.0 / levels[first, 1]  # one texel of the base level
-        dv = 1.0 / levels[first, 2]
-        h, _, _, wants = sample_texture(texels, levels, tex_info, tex_lod, bump_tex, u, v,
-                                        dudx, dvdx, dudy, dvdy, max_aniso)
-        hu, _, _, _ = sample_texture(texels, levels, tex_info, tex_lod, bump_tex, u + du, v,
-                                     dudx, dvdx, dudy, dvdy, max_aniso)
-        hv, _, _, _ = sample_texture(texels, levels, tex_info, tex_lod, bump_tex, u, v + dv,
-                                     dudx, dvdx, dudy, dvdy, max_aniso)
-        if wants:
-            wants_pyramid[bump_tex] = 1
-        dpdu = bump_scale * (hu - h)
-        dpdv = bump_scale * (hv - h)
-        nx, ny, nz = _to_world(-dpdu, -dpdv, 1.0, tx, ty, tz, bx, by, bz, nx, ny, nz)
-    return nx, ny, nz
+def make_perturb_normal(normal_map: bool, bump_map: bool, sample):
+    """perturb_normal compiled for normal maps and/or bump maps only, reading them with
+    `sample` (a kernels.texture_sample.make_sample_texture kernel)."""
+    NORMAL_MAP = normal_map
+    BUMP_MAP = bump_map
+
+    @kernel
+    def perturb_normal(nx, ny, nz, tx, ty, tz, handedness, u, v, dudx, dvdx, dudy, dvdy,
+                       normal_tex, normal_scale, bump_tex, bump_scale, textures):
+        """The shading normal after the material's normal map (normal_tex >= 0) and bump map
+        (bump_tex >= 0), in that order, as (nx, ny, nz) float64. N is the unit interpolated normal,
+        (tx, ty, tz, handedness) the interpolated vertex tangent, u, v and their screen-space
+        derivatives the perspective-correct texture coordinates; textures the packed textures
+        (a layout.Textures bundle)."""
+        texels = textures.texels; levels = textures.levels; tex_info = textures.info
+        tex_lod = textures.lod; max_aniso = textures.max_aniso
+        tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
+        if NORMAL_MAP and normal_tex >= 0:
+            r, g, b, _ = sample(texels, levels, tex_info, tex_lod, normal_tex, u, v,
+                                dudx, dvdx, dudy, dvdy, max_aniso)
+            lx = (2.0 * r - 1.0) * normal_scale
+            ly = (2.0 * g - 1.0) * normal_scale
+            lz = 2.0 * b - 1.0
+            nx, ny, nz = _to_world(lx, ly, lz, tx, ty, tz, bx, by, bz, nx, ny, nz)
+            if BUMP_MAP and bump_tex >= 0:  # the bump map then perturbs the mapped normal
+                tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
+        if BUMP_MAP and bump_tex >= 0:
+            first = tex_info[bump_tex, TI_FIRST]
+            du = 1.0 / levels[first, 1]  # one texel of the base level
+            dv = 1.0 / levels[first, 2]
+            h, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u, v,
+                                dudx, dvdx, dudy, dvdy, max_aniso)
+            hu, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u + du, v,
+                                 dudx, dvdx, dudy, dvdy, max_aniso)
+            hv, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u, v + dv,
+                                 dudx, dvdx, dudy, dvdy, max_aniso)
+            dpdu = bump_scale * (hu - h)
+            dpdv = bump_scale * (hv - h)
+            nx, ny, nz = _to_world(-dpdu, -dpdv, 1.0, tx, ty, tz, bx, by, bz, nx, ny, nz)
+        return nx, ny, nz
+
+    return perturb_normal
+
+
+perturb_normal = make_perturb_normal(True, True, sample_texture)  # both maps: for tests

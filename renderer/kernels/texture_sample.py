@@ -20,6 +20,8 @@ import math
 import numba as nb
 import numpy as np
 
+from .jit import kernel
+
 WRAP_REPEAT = 0
 WRAP_CLAMP = 1
 WRAP_MIRROR = 2
@@ -31,6 +33,7 @@ FILTER_TRILINEAR = 3
 FILTER_ANISOTROPIC = 4
 FILTER_EWA = 5
 FIRST_MIP_FILTER = FILTER_TRILINEAR  # filters from here on read the pyramid
+FILTER_NAMES = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")  # by code
 
 TI_FIRST = 0
 TI_LEVELS = 1
@@ -55,7 +58,7 @@ EWA_CUTOFF = 9.0  # squared Mahalanobis radius
 HUGE_FOOTPRINT = 1e15
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def wrap_index(i, n, mode):
     """Integer texel index i wrapped into [0, n)."""
     if mode == WRAP_REPEAT:
@@ -66,7 +69,7 @@ def wrap_index(i, n, mode):
     return m if m < n else 2 * n - 1 - m
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _reduce(t, mode):
     """A texture coordinate (u or v) brought into one period of its wrap mode before it is
     scaled to texels: [0, 1) for repeat, [0, 2) for mirror, [-1, 2] for clamp (beyond which
@@ -83,7 +86,7 @@ def _reduce(t, mode):
     return min(max(t, -1.0), 2.0)
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _wrap_near(i, n, mode):
     """wrap_index for the tap indices of a reduced coordinate (within a few n of [0, n))."""
     if mode == WRAP_REPEAT:
@@ -101,7 +104,7 @@ def _wrap_near(i, n, mode):
     return i if i < n else 2 * n - 1 - i
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def nearest_level(texels, levels, lv, ws, wt, u, v):
     """GL NEAREST on packed level lv: the texel containing (u, v)."""
     offset = levels[lv, 0]
@@ -113,7 +116,7 @@ def nearest_level(texels, levels, lv, ws, wt, u, v):
     return np.float64(texels[p, 0]), np.float64(texels[p, 1]), np.float64(texels[p, 2])
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def bilinear_level(texels, levels, lv, ws, wt, u, v):
     """GL LINEAR on packed level lv: taps floor(u w - 0.5) and the next, in each axis."""
     offset = levels[lv, 0]
@@ -145,7 +148,7 @@ def bilinear_level(texels, levels, lv, ws, wt, u, v):
     return r, g, b
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _catmull_rom(t):
     """Catmull-Rom weights (B = 0, C = 1/2, as VK_EXT_filter_cubic) of the taps at -1, 0, 1, 2
     for a sample t in [0, 1) past tap 0."""
@@ -155,7 +158,7 @@ def _catmull_rom(t):
             0.5 * t + 2.0 * t2 - 1.5 * t3, -0.5 * t2 + 0.5 * t3)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def bicubic_level(texels, levels, lv, ws, wt, u, v):
     """Catmull-Rom on packed level lv: the 4 x 4 taps floor(u w - 0.5) - 1 ... + 2."""
     offset = levels[lv, 0]
@@ -185,7 +188,7 @@ def bicubic_level(texels, levels, lv, ws, wt, u, v):
     return r, g, b
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def clamp_lod(tex_lod, tex, lam):
     """GL's lambda' = clamp(lambda + bias, min lod, max lod); NaN (no footprint) counts as -inf."""
     lam = lam + tex_lod[tex, TL_BIAS]
@@ -196,7 +199,7 @@ def clamp_lod(tex_lod, tex, lam):
     return lam
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
     """Mipmapped trilinear filtering at level of detail lam (already clamped): bilinear on
     levels d = floor(lam) and d + 1, blended linearly; lam <= 0 magnifies with bilinear at the
@@ -222,7 +225,7 @@ def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
     return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@kernel
 def ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy, max_aniso, tex_lod, tex):
     """Elliptical weighted average (Heckbert; Greene and Heckbert): a Gaussian over the pixel's
     elliptical footprint in texture space. ux = du/dx * width etc. are the derivatives in
@@ -332,84 +335,110 @@ def ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy, max_aniso
     return r, g, bl, wanted
 
 
-@nb.njit(cache=True, error_model="numpy")
-def sample_texture(texels, levels, tex_info, tex_lod, tex, u, v, dudx, dvdx, dudy, dvdy,
-                   max_aniso):
-    """Filtered linear RGB of texture `tex` at (u, v) with the filter in its tex_info row.
+ALL_FILTERS = (1 << FILTER_NEAREST | 1 << FILTER_BILINEAR | 1 << FILTER_BICUBIC
+               | 1 << FILTER_TRILINEAR | 1 << FILTER_ANISOTROPIC | 1 << FILTER_EWA)
 
-    u, v and their screen-space derivatives (per pixel) are float64 in texture space.
-    Returns (r, g, b, wants_pyramid): the last is True when a mipmapped filter asked for a
-    level above 0 while only the base level is packed (the driver then builds the pyramid
-    and renders again; the colour returned meanwhile is the base level's).
-    """
-    first = tex_info[tex, TI_FIRST]
-    n_levels = tex_info[tex, TI_LEVELS]
-    ws = tex_info[tex, TI_WRAP_S]
-    wt = tex_info[tex, TI_WRAP_T]
-    mode = tex_info[tex, TI_FILTER]
-    if mode == FILTER_NEAREST:
-        r, g, b = nearest_level(texels, levels, first, ws, wt, u, v)
-        return r, g, b, False
-    if mode == FILTER_BILINEAR:
-        r, g, b = bilinear_level(texels, levels, first, ws, wt, u, v)
-        return r, g, b, False
-    if mode == FILTER_BICUBIC:
-        r, g, b = bicubic_level(texels, levels, first, ws, wt, u, v)
-        return r, g, b, False
-    W0 = np.float64(levels[first, 1])
-    H0 = np.float64(levels[first, 2])
-    ux = dudx * W0
-    vx = dvdx * H0
-    uy = dudy * W0
-    vy = dvdy * H0
-    px = math.sqrt(ux * ux + vx * vx)
-    py = math.sqrt(uy * uy + vy * vy)
-    pmax = max(px, py)
-    if mode == FILTER_EWA:
-        # EWA is a minification filter: a footprint within one texel whose GL lambda is <= 0
-        # takes the magnification filter, bilinear, as trilinear does.
-        if pmax <= 1.0 and clamp_lod(
-                tex_lod, tex, math.log2(pmax) if pmax > 0.0 else -math.inf) <= 0.0:
+
+def make_sample_texture(filters: int):
+    """sample_texture compiled for the filters in the bit set `filters` (bit 1 << FILTER_*)
+    only: a frame pays, in compile time and in branches, for the filters its textures use.
+    A texture whose filter is not in the set is read with trilinear (the default filter)."""
+    HAS_NEAREST = bool(filters & (1 << FILTER_NEAREST))
+    HAS_BILINEAR = bool(filters & (1 << FILTER_BILINEAR))
+    HAS_BICUBIC = bool(filters & (1 << FILTER_BICUBIC))
+    HAS_ANISOTROPIC = bool(filters & (1 << FILTER_ANISOTROPIC))
+    HAS_EWA = bool(filters & (1 << FILTER_EWA))
+    # Branch conditions must be plain captured constants for Numba to prune them before typing.
+    TRILINEAR_ONLY = not HAS_ANISOTROPIC
+    MAGNIFY_ONLY = not (filters >> FIRST_MIP_FILTER)
+
+    @kernel
+    def sample_texture(texels, levels, tex_info, tex_lod, tex, u, v, dudx, dvdx, dudy, dvdy,
+                       max_aniso):
+        """Filtered linear RGB of texture `tex` at (u, v) with the filter in its tex_info row.
+
+        u, v and their screen-space derivatives (per pixel) are float64 in texture space.
+        Returns (r, g, b, wants_pyramid): the last is True when a mipmapped filter asked for a
+        level above 0 while only the base level is packed (the colour is then the base
+        level's). Frames never see it: flatten packs the pyramid of every texture drawn with a
+        mipmapped filter.
+        """
+        first = tex_info[tex, TI_FIRST]
+        n_levels = tex_info[tex, TI_LEVELS]
+        ws = tex_info[tex, TI_WRAP_S]
+        wt = tex_info[tex, TI_WRAP_T]
+        mode = tex_info[tex, TI_FILTER]
+        if HAS_NEAREST and mode == FILTER_NEAREST:
+            r, g, b = nearest_level(texels, levels, first, ws, wt, u, v)
+            return r, g, b, False
+        if HAS_BILINEAR and mode == FILTER_BILINEAR:
             r, g, b = bilinear_level(texels, levels, first, ws, wt, u, v)
             return r, g, b, False
-        r, g, b, lam = ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy,
-                           max_aniso, tex_lod, tex)
-        return r, g, b, n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
-    if not (pmax < HUGE_FOOTPRINT):  # huge, inf or NaN derivatives: no probes, one lookup
-        lam = clamp_lod(tex_lod, tex, math.log2(pmax) if pmax < math.inf else math.inf)
+        if HAS_BICUBIC and mode == FILTER_BICUBIC:
+            r, g, b = bicubic_level(texels, levels, first, ws, wt, u, v)
+            return r, g, b, False
+        if MAGNIFY_ONLY:  # a filter outside the set: the base level, bilinear
+            r, g, b = bilinear_level(texels, levels, first, ws, wt, u, v)
+            return r, g, b, False
+        W0 = np.float64(levels[first, 1])
+        H0 = np.float64(levels[first, 2])
+        ux = dudx * W0
+        vx = dvdx * H0
+        uy = dudy * W0
+        vy = dvdy * H0
+        px = math.sqrt(ux * ux + vx * vx)
+        py = math.sqrt(uy * uy + vy * vy)
+        pmax = max(px, py)
+        if HAS_EWA and mode == FILTER_EWA:
+            # EWA is a minification filter: a footprint within one texel whose GL lambda is <= 0
+            # takes the magnification filter, bilinear, as trilinear does.
+            if pmax <= 1.0 and clamp_lod(
+                    tex_lod, tex, math.log2(pmax) if pmax > 0.0 else -math.inf) <= 0.0:
+                r, g, b = bilinear_level(texels, levels, first, ws, wt, u, v)
+                return r, g, b, False
+            r, g, b, lam = ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy,
+                               max_aniso, tex_lod, tex)
+            return r, g, b, n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
+        if not (pmax < HUGE_FOOTPRINT):  # huge, inf or NaN derivatives: no probes, one lookup
+            lam = clamp_lod(tex_lod, tex, math.log2(pmax) if pmax < math.inf else math.inf)
+            wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
+            r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, min(lam, n_levels - 1.0))
+            return r, g, b, wants
+        if TRILINEAR_ONLY or mode == FILTER_TRILINEAR:
+            lam = clamp_lod(tex_lod, tex, math.log2(pmax) if pmax > 0.0 else -math.inf)
+            wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
+            r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, min(lam, n_levels - 1.0))
+            return r, g, b, wants
+        # Anisotropic (EXT_texture_filter_anisotropic): N probes along the major axis, each a
+        # trilinear lookup at the level of the footprint's extent divided by N.
+        pmin = min(px, py)
+        ratio = pmax / pmin if pmin > 0.0 else np.float64(max_aniso)
+        n_probes = int(min(math.ceil(ratio), max_aniso)) if ratio > 1.0 else 1
+        lam = clamp_lod(tex_lod, tex, math.log2(pmax / n_probes) if pmax > 0.0 else -math.inf)
         wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
-        r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, min(lam, n_levels - 1.0))
-        return r, g, b, wants
-    if mode == FILTER_TRILINEAR:
-        lam = clamp_lod(tex_lod, tex, math.log2(pmax) if pmax > 0.0 else -math.inf)
-        wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
-        r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, min(lam, n_levels - 1.0))
-        return r, g, b, wants
-    # Anisotropic (EXT_texture_filter_anisotropic): N probes along the major axis, each a
-    # trilinear lookup at the level of the footprint's extent divided by N.
-    pmin = min(px, py)
-    ratio = pmax / pmin if pmin > 0.0 else np.float64(max_aniso)
-    n_probes = int(min(math.ceil(ratio), max_aniso)) if ratio > 1.0 else 1
-    lam = clamp_lod(tex_lod, tex, math.log2(pmax / n_probes) if pmax > 0.0 else -math.inf)
-    wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
-    lam = min(lam, n_levels - 1.0)
-    if n_probes == 1:
-        r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam)
-        return r, g, b, wants
-    if px >= py:
-        au = dudx
-        av = dvdx
-    else:
-        au = dudy
-        av = dvdy
-    r = 0.0
-    g = 0.0
-    b = 0.0
-    for k in range(n_probes):
-        t = (k + 0.5) / n_probes - 0.5
-        sr, sg, sb = trilinear(texels, levels, first, n_levels, ws, wt, u + t * au, v + t * av, lam)
-        r += sr
-        g += sg
-        b += sb
-    inv = 1.0 / n_probes
-    return r * inv, g * inv, b * inv, wants
+        lam = min(lam, n_levels - 1.0)
+        if n_probes == 1:
+            r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam)
+            return r, g, b, wants
+        if px >= py:
+            au = dudx
+            av = dvdx
+        else:
+            au = dudy
+            av = dvdy
+        r = 0.0
+        g = 0.0
+        b = 0.0
+        for k in range(n_probes):
+            t = (k + 0.5) / n_probes - 0.5
+            sr, sg, sb = trilinear(texels, levels, first, n_levels, ws, wt, u + t * au, v + t * av, lam)
+            r += sr
+            g += sg
+            b += sb
+        inv = 1.0 / n_probes
+        return r * inv, g * inv, b * inv, wants
+
+    return sample_texture
+
+
+sample_texture = make_sample_texture(ALL_FILTERS)  # every filter: for tests and tools

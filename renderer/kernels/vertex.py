@@ -5,9 +5,10 @@ does not depend on how far the scene lies from the world origin.
 """
 import numba as nb
 import numpy as np
+from .jit import kernel
 
 
-@nb.njit(parallel=True, cache=True, error_model="numpy")
+@kernel(parallel=True)
 def project_vertices(world_positions, eye, view_projection, rel_positions, clip):
     """Transform points to camera-relative and clip space.
 

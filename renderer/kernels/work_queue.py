@@ -12,6 +12,7 @@ queue empty. (Asking numba.get_num_threads() inside a kernel would keep it out o
 import numba as nb
 from numba.core import cgutils, types
 from numba.extending import intrinsic
+from .jit import kernel
 
 
 @intrinsic
@@ -31,7 +32,7 @@ def _fetch_add(typingctx, counter, value):
     return sig, codegen
 
 
-@nb.njit(cache=True, inline="always")
+@kernel(inline=True)
 def next_unit(counter):
     """The next unclaimed work unit: 0, 1, 2, ... across all threads (counter: (1,) int64, 0 at
     the start). A worker stops when it gets one past the last unit."""

@@ -1,0 +1,93 @@
+"""Calling kernels from the driver: each is compiled, or loaded from the on-disk cache, before its
+first call in a process, timed apart from the stage it runs, with a notice on stderr while it
+compiles (which happens once per feature signature and installation).
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+from .kernels.jit import is_ready
+
+_loaded: set = set()  # (kernel, signature) pairs ready in this process
+QUIET = os.environ.get("RENDERER_QUIET", "") not in ("", "0")
+
+
+class CompileLog:
+    """Per-frame record of the time spent compiling and loading kernels, and the notice shown
+    while they compile."""
+
+    def __init__(self, variant: str, n_kernels: int):
+        self.variant = variant
+        self.n_kernels = n_kernels  # kernels this frame calls, for the progress bar
+        self.done = 0
+        self.compile_s = 0.0
+        self.load_s = 0.0
+        self.compiled: list[tuple[str, float]] = []
+        self._bar = None
+
+    def call(self, kernel, label: str, *args):
+        """kernel(*args), compiling or loading it first when this process has not yet."""
+        self.prepare(kernel, label, args)
+        return kernel(*args)
+
+    def prepare(self, kernel, label: str, args) -> None:
+        """Compile or load `kernel` for the types of `args` unless this process holds it."""
+        self.done += 1
+        if not hasattr(kernel, "typeof_pyval"):  # the JIT is disabled
+            return
+        try:
+            sig = tuple(kernel.typeof_pyval(a) for a in args)
+        except Exception:
+            return  # let the call itself report the bad argument
+        key = (id(kernel), sig)
+        if key in _loaded or sig in kernel.overloads:
+            _loaded.add(key)
+            return
+        cached = is_ready(kernel, args)
+        start = time.perf_counter()
+        if not cached:
+            self._notice(label)
+        kernel.compile(sig)
+        seconds = time.perf_counter() - start
+        _loaded.add(key)
+        if cached:
+            self.load_s += seconds
+        else:
+            self.compile_s += seconds
+            self.compiled.append((label, seconds))
+            self._finished(label, seconds)
+
+    def _notice(self, label: str) -> None:
+        if QUIET:
+            return
+        if sys.stderr.isatty():
+            if self._bar is None:
+                from tqdm import tqdm
+
+                self._bar = tqdm(total=self.n_kernels, initial=self.done - 1, file=sys.stderr,
+                                 desc=f"renderer: compiling kernels for {self.variant} "
+                                      "(once; cached afterwards)",
+                                 bar_format="{desc}: {bar} {n_fmt}/{total_fmt} {postfix}",
+                                 leave=False)
+            self._bar.n = self.done - 1
+            self._bar.set_postfix_str(label)
+        else:
+            print(f"renderer: compiling {label} for {self.variant} "
+                  "(once; cached afterwards) ...", file=sys.stderr, flush=True)
+
+    def _finished(self, label: str, seconds: float) -> None:
+        if QUIET:
+            return
+        if self._bar is not None:
+            self._bar.n = self.done
+            self._bar.refresh()
+        else:
+            print(f"renderer: compiled {label} in {seconds:.1f} s", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        """Remove the progress bar, if one was shown."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None

@@ -1,0 +1,326 @@
+"""Gather pass of the tile kernel: per visible pixel of a row, the perspective-correct attributes,
+the texture and map lookups and the environment's reflection, into structure-of-arrays scratch
+that the lighting pass (renderer/kernels/shade.py, light_sums_span) then reads in vectorised
+loops. Empty pixels get the background (a colour or the environment).
+
+`make_gather_row` compiles it for one feature signature (renderer/kernels/variants.py): the
+branches of features the frame does not use are pruned before typing, so they cost neither
+compile time nor run time.
+"""
+import math
+
+import numpy as np
+
+from .environment_sample import ENV_FILTER_TRILINEAR, sample_environment
+from .jit import kernel
+from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, M_KD, M_SHININESS,
+                     MAP_BUMP, MAP_NORMAL, MAP_REFLECTIVITY, SHADE_FLAT, SHADE_GOURAUD,
+                     SHADE_PHONG)
+from .shade import F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ, F_SHIN
+from .surface_detail import make_perturb_normal
+from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, make_sample_texture
+
+
+@kernel(inline=True)
+def _unit_and_derivatives(x, y, z, ax, ay, az, bx, by, bz):
+    """u = d / |d| and its derivatives du = (dd - u (u . dd)) / |d| for two derivatives a, b
+    of d; zeros for a zero d."""
+    length = math.sqrt(x * x + y * y + z * z)
+    if not (length > 0.0):
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    inv = 1.0 / length
+    x *= inv; y *= inv; z *= inv
+    da = x * ax + y * ay + z * az
+    db = x * bx + y * by + z * bz
+    return (x, y, z, (ax - x * da) * inv, (ay - y * da) * inv, (az - z * da) * inv,
+            (bx - x * db) * inv, (by - y * db) * inv, (bz - z * db) * inv)
+
+
+@kernel
+def environment_row(y, x_begin, x_end, grid, environment, color):
+    """The environment seen through pixels [x_begin, x_end) of row y (the skybox), mip-filtered
+    with the exact derivatives of the view direction across the pixel, times grid.footprint.
+    grid, environment: layout.Grid and layout.Environment bundles; color (H, W, 3)."""
+    width = grid.width; height = grid.height; footprint = grid.footprint
+    cam = environment.camera
+    ndc_y = 1.0 - 2.0 * (y + 0.5) / height
+    sx = 2.0 * footprint / width  # d(ndc x) per pixel
+    sy = -2.0 * footprint / height
+    rx = cam[0, 0]; ry = cam[0, 1]; rz = cam[0, 2]
+    ux = cam[1, 0]; uy = cam[1, 1]; uz = cam[1, 2]
+    fx = cam[2, 0] + ndc_y * ux; fy = cam[2, 1] + ndc_y * uy; fz = cam[2, 2] + ndc_y * uz
+    for r in range(x_begin, x_end):
+        ndc_x = 2.0 * (r + 0.5) / width - 1.0
+        dx, dy, dz, ax, ay, az, bx, by, bz = _unit_and_derivatives(
+            fx + ndc_x * rx, fy + ndc_x * ry, fz + ndc_x * rz,
+            rx * sx, ry * sx, rz * sx, ux * sy, uy * sy, uz * sy)
+        er, eg, eb = sample_environment(environment.texels, environment.levels, environment.info,
+                                        environment.params, dx, dy, dz, ax, ay, az, bx, by, bz,
+                                        ENV_FILTER_TRILINEAR)
+        color[y, r, 0] = er
+        color[y, r, 1] = eg
+        color[y, r, 2] = eb
+
+
+@kernel
+def reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, i0, i1, i2, geometry,
+               environment):
+    """The environment along the mirror reflection r = 2 (n . v) n - v of the view vector v
+    (unit, towards the eye) about the shading normal n, mip-filtered with the screen-space
+    derivatives of r: those of v from the interpolated camera-relative position (the eye is at
+    the origin) and those of n from the interpolated vertex normals (smooth = 1; 0 for a constant
+    normal). b0..b2 are the pixel's barycentrics in the triangle of vertices i0..i2, d1x..d2y
+    the derivatives of b1 and b2 across the pixel. A normal or bump map's own variation is not
+    in the derivatives. Returns linear RGB, float64."""
+    P = geometry.rel_pos
+    N = geometry.normals
+    p0x = np.float64(P[i0, 0]); p0y = np.float64(P[i0, 1]); p0z = np.float64(P[i0, 2])
+    p1x = np.float64(P[i1, 0]); p1y = np.float64(P[i1, 1]); p1z = np.float64(P[i1, 2])
+    p2x = np.float64(P[i2, 0]); p2y = np.float64(P[i2, 1]); p2z = np.float64(P[i2, 2])
+    n0x = np.float64(N[i0, 0]); n0y = np.float64(N[i0, 1]); n0z = np.float64(N[i0, 2])
+    n1x = np.float64(N[i1, 0]); n1y = np.float64(N[i1, 1]); n1z = np.float64(N[i1, 2])
+    n2x = np.float64(N[i2, 0]); n2y = np.float64(N[i2, 1]); n2z = np.float64(N[i2, 2])
+    # v = -P / |P| and its derivatives.
+    px = b0 * p0x + b1 * p1x + b2 * p2x
+    py = b0 * p0y + b1 * p1y + b2 * p2y
+    pz = b0 * p0z + b1 * p1z + b2 * p2z
+    vx, vy, vz, vax, vay, vaz, vbx, vby, vbz = _unit_and_derivatives(
+        -px, -py, -pz,
+        -((p1x - p0x) * d1x + (p2x - p0x) * d2x), -((p1y - p0y) * d1x + (p2y - p0y) * d2x),
+        -((p1z - p0z) * d1x + (p2z - p0z) * d2x),
+        -((p1x - p0x) * d1y + (p2x - p0x) * d2y), -((p1y - p0y) * d1y + (p2y - p0y) * d2y),
+        -((p1z - p0z) * d1y + (p2z - p0z) * d2y))
+    # Derivatives of the unit normal from the interpolated (unnormalised) one.
+    mx = b0 * n0x + b1 * n1x + b2 * n2x
+    my = b0 * n0y + b1 * n1y + b2 * n2y
+    mz = b0 * n0z + b1 * n1z + b2 * n2z
+    _, _, _, nax, nay, naz, nbx, nby, nbz = _unit_and_derivatives(
+        mx, my, mz,
+        (n1x - n0x) * d1x + (n2x - n0x) * d2x, (n1y - n0y) * d1x + (n2y - n0y) * d2x,
+        (n1z - n0z) * d1x + (n2z - n0z) * d2x,
+        (n1x - n0x) * d1y + (n2x - n0x) * d2y, (n1y - n0y) * d1y + (n2y - n0y) * d2y,
+        (n1z - n0z) * d1y + (n2z - n0z) * d2y)
+    nax *= smooth; nay *= smooth; naz *= smooth
+    nbx *= smooth; nby *= smooth; nbz *= smooth
+    nv = nx * vx + ny * vy + nz * vz
+    rx = 2.0 * nv * nx - vx
+    ry = 2.0 * nv * ny - vy
+    rz = 2.0 * nv * nz - vz
+    # dr = 2 [(dn . v + n . dv) n + (n . v) dn] - dv
+    ka = 2.0 * (nax * vx + nay * vy + naz * vz + nx * vax + ny * vay + nz * vaz)
+    kb = 2.0 * (nbx * vx + nby * vy + nbz * vz + nx * vbx + ny * vby + nz * vbz)
+    rax = ka * nx + 2.0 * nv * nax - vax
+    ray = ka * ny + 2.0 * nv * nay - vay
+    raz = ka * nz + 2.0 * nv * naz - vaz
+    rbx = kb * nx + 2.0 * nv * nbx - vbx
+    rby = kb * ny + 2.0 * nv * nby - vby
+    rbz = kb * nz + 2.0 * nv * nbz - vbz
+    return sample_environment(environment.texels, environment.levels, environment.info,
+                              environment.params, rx, ry, rz, rax, ray, raz, rbx, rby, rbz,
+                              ENV_FILTER_TRILINEAR)
+
+
+def make_gather_row(features):
+    """gather_row compiled for `features` (a variants.Features)."""
+    FLAT = features.shading == SHADE_FLAT
+    GOURAUD = features.shading == SHADE_GOURAUD
+    PHONG = features.shading == SHADE_PHONG
+    TEXTURED = features.diffuse_texture
+    DETAIL = features.detail
+    UVS = TEXTURED or DETAIL
+    DERIVATIVES = features.derivatives
+    ENVIRONMENT = features.environment != ENV_NONE
+    REFLECTED = features.environment == ENV_REFLECTED
+    MSAA = features.msaa
+    AOV_D = bool(features.aovs & AOV_DEPTH)
+    AOV_N = bool(features.aovs & AOV_NORMAL)
+    AOV_I = bool(features.aovs & AOV_ID)
+    sample = make_sample_texture(features.filters)
+    perturb = make_perturb_normal(features.normal_map, features.bump_map, sample) if DETAIL else None
+
+    @kernel(inline=True)
+    def gather_row(y, x_begin, x_end, zbuf, sid, sid_base, first, shade_dx, shade_dy, bins,
+                   grid, geometry, materials, textures, environment, lights, target, F, xs, mats):
+        """Write the background and the AOVs of row y in [x_begin, x_end), and gather the
+        visible pixels' shading inputs into F / xs / mats, clearing zbuf / sid behind it for the
+        next unit. Returns how many were gathered.
+
+        zbuf, sid: the span buffers (pixel x at sid_base + x); first: the first (or only) pass
+        over the row, which writes the AOVs and the empty pixels; shade_dx, shade_dy: with MSAA,
+        where each pixel's triangle is shaded, from the pixel centre (indexed like sid); the
+        bundles as renderer/kernels/layout.py describes them; F (N_FIELDS, chunk) float64, xs,
+        mats (chunk,) int64 scratch.
+        """
+        planes = bins.planes; sub_src = bins.sub_src
+        faces = geometry.faces; rel_pos = geometry.rel_pos; normals = geometry.normals
+        uvs = geometry.uvs; face_normals = geometry.face_normals
+        tangents = geometry.tangents
+        table = materials.table
+        color = target.color
+        background = lights.background
+        py = y + 0.5
+        n = 0
+        x = x_begin
+        while x < x_end:
+            s = sid[sid_base + x]
+            if s < 0:
+                # A run of background: plain fills, which LLVM turns into wide stores.
+                run_end = x + 1
+                while run_end < x_end and sid[sid_base + run_end] < 0:
+                    run_end += 1
+                if not first:  # a later MSAA pass: nothing more to draw here
+                    x = run_end
+                    continue
+                if ENVIRONMENT:
+                    environment_row(y, x, run_end, grid, environment, color)
+                else:
+                    for r in range(x, run_end):
+                        color[y, r, 0] = background[0]
+                        color[y, r, 1] = background[1]
+                        color[y, r, 2] = background[2]
+                if AOV_N:
+                    for r in range(x, run_end):
+                        target.normal[y, r, 0] = 0.0
+                        target.normal[y, r, 1] = 0.0
+                        target.normal[y, r, 2] = 0.0
+                if AOV_D:
+                    for r in range(x, run_end):
+                        target.depth[y, r] = 0.0
+                if AOV_I:
+                    for r in range(x, run_end):
+                        target.triangle_id[y, r] = -1
+                x = run_end
+                continue
+            # A run of pixels of one sub-triangle: its data is loaded once for the run.
+            run_end = x + 1
+            while run_end < x_end and sid[sid_base + run_end] == s:
+                run_end += 1
+            t = sub_src[s]
+            pa0 = planes[s, 0, 0]; pb0 = planes[s, 0, 1]; pc0 = planes[s, 0, 2] + planes[s, 0, 1] * py
+            pa1 = planes[s, 1, 0]; pb1 = planes[s, 1, 1]; pc1 = planes[s, 1, 2] + pb1 * py
+            pa2 = planes[s, 2, 0]; pb2 = planes[s, 2, 1]; pc2 = planes[s, 2, 2] + pb2 * py
+            i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
+            mat = geometry.face_material[t]
+            kr0 = np.float64(table[mat, M_KD]); kg0 = np.float64(table[mat, M_KD + 1])
+            kb0 = np.float64(table[mat, M_KD + 2])
+            shin = table[mat, M_SHININESS]
+            tex = materials.texture[mat] if TEXTURED else -1
+            normal_tex = -1
+            bump_tex = -1
+            if DETAIL:
+                normal_tex = materials.map_tex[mat, MAP_NORMAL]
+                bump_tex = materials.map_tex[mat, MAP_BUMP]
+            detail = DETAIL and (normal_tex >= 0 or bump_tex >= 0)
+            reflectivity = materials.map_scale[mat, MAP_REFLECTIVITY] if REFLECTED else 0.0
+            mipmapped = detail or reflectivity > 0.0
+            if TEXTURED and tex >= 0 and textures.info[tex, TI_FILTER] >= FIRST_MIP_FILTER:
+                mipmapped = True
+            u0 = 0.0; u1 = 0.0; u2 = 0.0; v0 = 0.0; v1 = 0.0; v2 = 0.0
+            if UVS and (tex >= 0 or detail):
+                u0 = np.float64(uvs[i0, 0]); u1 = np.float64(uvs[i1, 0]); u2 = np.float64(uvs[i2, 0])
+                v0 = np.float64(uvs[i0, 1]); v1 = np.float64(uvs[i1, 1]); v2 = np.float64(uvs[i2, 1])
+            fnx = np.float64(face_normals[t, 0]); fny = np.float64(face_normals[t, 1]); fnz = np.float64(face_normals[t, 2])
+            # Vertex attributes in locals: the stores below could alias them as far as LLVM knows.
+            n0x = np.float64(normals[i0, 0]); n0y = np.float64(normals[i0, 1]); n0z = np.float64(normals[i0, 2])
+            n1x = np.float64(normals[i1, 0]); n1y = np.float64(normals[i1, 1]); n1z = np.float64(normals[i1, 2])
+            n2x = np.float64(normals[i2, 0]); n2y = np.float64(normals[i2, 1]); n2z = np.float64(normals[i2, 2])
+            p0x = np.float64(rel_pos[i0, 0]); p0y = np.float64(rel_pos[i0, 1]); p0z = np.float64(rel_pos[i0, 2])
+            p1x = np.float64(rel_pos[i1, 0]); p1y = np.float64(rel_pos[i1, 1]); p1z = np.float64(rel_pos[i1, 2])
+            p2x = np.float64(rel_pos[i2, 0]); p2y = np.float64(rel_pos[i2, 1]); p2z = np.float64(rel_pos[i2, 2])
+            for xr in range(x, run_end):
+                sid[sid_base + xr] = -1
+                zbuf[sid_base + xr] = 0.0
+                px = xr + 0.5
+                q0 = pc0; q1 = pc1; q2 = pc2
+                if MSAA:  # shaded at the centroid of the samples it covers
+                    px += shade_dx[sid_base + xr]
+                    dy = shade_dy[sid_base + xr]
+                    q0 += pb0 * dy; q1 += pb1 * dy; q2 += pb2 * dy
+                w = 1.0 / (pa0 * px + q0)
+                # Perspective-correct barycentrics in the source triangle: b_i = (b_i / w) / (1 / w).
+                b1 = (pa1 * px + q1) * w
+                b2 = (pa2 * px + q2) * w
+                b0 = 1.0 - b1 - b2
+                kr = kr0; kg = kg0; kb = kb0
+                u = 0.0; v = 0.0
+                dudx = 0.0; dvdx = 0.0; dudy = 0.0; dvdy = 0.0
+                d1x = 0.0; d2x = 0.0; d1y = 0.0; d2y = 0.0
+                if DERIVATIVES and mipmapped:
+                    # Exact screen-space derivatives: b_i = P_i / Q with P_i, Q linear in x, y,
+                    # so d b_i / dx = (P_i,x - b_i Q_x) w (and b_0 = 1 - b_1 - b_2).
+                    d1x = (pa1 - b1 * pa0) * w; d2x = (pa2 - b2 * pa0) * w
+                    d1y = (pb1 - b1 * pb0) * w; d2y = (pb2 - b2 * pb0) * w
+                    footprint = grid.footprint
+                    if footprint != 1.0:  # a sample's footprint is a fraction of the pixel's
+                        d1x *= footprint; d2x *= footprint; d1y *= footprint; d2y *= footprint
+                if UVS and (tex >= 0 or detail):
+                    u = b0 * u0 + b1 * u1 + b2 * u2
+                    v = b0 * v0 + b1 * v1 + b2 * v2
+                    if DERIVATIVES and mipmapped:
+                        dudx = (u1 - u0) * d1x + (u2 - u0) * d2x
+                        dvdx = (v1 - v0) * d1x + (v2 - v0) * d2x
+                        dudy = (u1 - u0) * d1y + (u2 - u0) * d2y
+                        dvdy = (v1 - v0) * d1y + (v2 - v0) * d2y
+                if TEXTURED and tex >= 0:
+                    tr, tg, tb, _ = sample(textures.texels, textures.levels, textures.info,
+                                           textures.lod, tex, u, v, dudx, dvdx, dudy, dvdy,
+                                           textures.max_aniso)
+                    kr *= tr; kg *= tg; kb *= tb
+                if FLAT:
+                    nx = fnx; ny = fny; nz = fnz
+                    for c in range(6):
+                        F[F_DR + c, n] = geometry.face_light[t, c]
+                else:
+                    nx = b0 * n0x + b1 * n1x + b2 * n2x
+                    ny = b0 * n0y + b1 * n1y + b2 * n2y
+                    nz = b0 * n0z + b1 * n1z + b2 * n2z
+                    n2 = nx * nx + ny * ny + nz * nz
+                    if n2 > 1e-24:
+                        inv = 1.0 / math.sqrt(n2)
+                        nx *= inv; ny *= inv; nz *= inv
+                    else:  # opposite or zero vertex normals: fall back to the face's own
+                        nx = fnx; ny = fny; nz = fnz
+                    if DETAIL and detail:
+                        tx = b0 * tangents[i0, 0] + b1 * tangents[i1, 0] + b2 * tangents[i2, 0]
+                        ty = b0 * tangents[i0, 1] + b1 * tangents[i1, 1] + b2 * tangents[i2, 1]
+                        tz = b0 * tangents[i0, 2] + b1 * tangents[i1, 2] + b2 * tangents[i2, 2]
+                        hand = b0 * tangents[i0, 3] + b1 * tangents[i1, 3] + b2 * tangents[i2, 3]
+                        nx, ny, nz = perturb(nx, ny, nz, tx, ty, tz, hand, u, v, dudx, dvdx, dudy,
+                                             dvdy, normal_tex, materials.map_scale[mat, MAP_NORMAL],
+                                             bump_tex, materials.map_scale[mat, MAP_BUMP], textures)
+                    if GOURAUD:
+                        vl = geometry.vertex_light
+                        for c in range(6):
+                            F[F_DR + c, n] = b0 * vl[i0, c] + b1 * vl[i1, c] + b2 * vl[i2, c]
+                    if PHONG:
+                        F[F_PX, n] = b0 * p0x + b1 * p1x + b2 * p2x
+                        F[F_PY, n] = b0 * p0y + b1 * p1y + b2 * p2y
+                        F[F_PZ, n] = b0 * p0z + b1 * p1z + b2 * p2z
+                        F[F_NX, n] = nx; F[F_NY, n] = ny; F[F_NZ, n] = nz
+                        F[F_SHIN, n] = shin
+                if REFLECTED:
+                    er = 0.0; eg = 0.0; eb = 0.0
+                    if reflectivity > 0.0:
+                        # Flat shading's normal is constant over the face; the others interpolate.
+                        smooth = 0.0 if FLAT else 1.0
+                        er, eg, eb = reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y,
+                                                i0, i1, i2, geometry, environment)
+                    F[F_ER, n] = er * reflectivity
+                    F[F_EG, n] = eg * reflectivity
+                    F[F_EB, n] = eb * reflectivity
+                F[F_KR, n] = kr; F[F_KG, n] = kg; F[F_KB, n] = kb
+                xs[n] = xr
+                mats[n] = mat
+                if AOV_D and first:
+                    target.depth[y, xr] = w
+                if AOV_N and first:
+                    target.normal[y, xr, 0] = nx
+                    target.normal[y, xr, 1] = ny
+                    target.normal[y, xr, 2] = nz
+                if AOV_I and first:
+                    target.triangle_id[y, xr] = t
+                n += 1
+            x = run_end
+        return n
+
+    return gather_row

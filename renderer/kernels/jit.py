@@ -1,0 +1,141 @@
+"""How every kernel is compiled and cached.
+
+`kernel` is numba.njit with the project's options and an on-disk cache whose key covers more
+than Numba's own. Numba keys a cached function on its own file only: a kernel that inlines
+helpers from other files would keep running their old code after those files changed (an
+edit, or an upgrade that left the kernel's own file as it was). Here every cached entry is
+keyed on a hash of all the sources under renderer/kernels/ and the package version too, so any
+change there compiles afresh.
+
+Kernels built by factories (one per feature signature, renderer/kernels/variants.py) are
+closures over constants and other kernels. Numba would key them on a pickle of their closure,
+which holds each captured dispatcher's random uuid and so never matches in the next process;
+the key below describes a captured kernel by its name, code and own closure instead.
+
+Where the cache lives: Numba's rules. NUMBA_CACHE_DIR when set; else __pycache__ beside the
+sources when that is writable (an editable install); else a per-user folder
+(~/.cache/numba, or $XDG_CACHE_HOME/numba) for a read-only site-packages. When none of these
+is writable the kernels still compile, once per process, after one warning.
+"""
+from __future__ import annotations
+
+import hashlib
+import sys
+from pathlib import Path
+
+import numba as nb
+from numba.core.caching import FunctionCache, NullCache
+from numba.core.dispatcher import Dispatcher
+
+_KERNEL_DIR = Path(__file__).resolve().parent
+_warned = False
+
+
+def _package_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("renderer")
+    except Exception:  # running from a source tree that was never installed
+        return "0+unknown"
+
+
+def _sources_hash() -> str:
+    digest = hashlib.sha256(_package_version().encode())
+    for path in sorted(_KERNEL_DIR.glob("*.py")):
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+SOURCES_HASH = _sources_hash()
+
+
+def _describe(value):
+    """A description of a closure cell that is the same in every process for the same code."""
+    if isinstance(value, Dispatcher):
+        func = value.py_func
+        return ("kernel", func.__module__, func.__qualname__,
+                hashlib.sha256(func.__code__.co_code).hexdigest(), _closure(func))
+    if isinstance(value, (tuple, list)):
+        return tuple(_describe(v) for v in value)
+    if isinstance(value, type):
+        return ("type", value.__module__, value.__qualname__)
+    return repr(value)
+
+
+def _closure(func) -> tuple:
+    return tuple(_describe(cell.cell_contents) for cell in (func.__closure__ or ()))
+
+
+class SourceKeyedCache(FunctionCache):
+    """Numba's function cache, keyed also on every kernel source and the package version."""
+
+    def _index_key(self, sig, codegen):
+        func = self._py_func
+        closure = hashlib.sha256(repr(_closure(func)).encode()).hexdigest()
+        code = hashlib.sha256(func.__code__.co_code).hexdigest()
+        return (sig, codegen.magic_tuple(), (code, closure, SOURCES_HASH))
+
+
+def _warn_no_cache(error: Exception) -> None:
+    global _warned
+    if not _warned:
+        _warned = True
+        print("renderer: warning: no writable cache folder (site-packages, $HOME and "
+              "NUMBA_CACHE_DIR are read-only or unset), so kernels compile on every run; "
+              "set NUMBA_CACHE_DIR to a writable folder to keep them", file=sys.stderr)
+
+
+def _enable_cache(dispatcher: Dispatcher) -> None:
+    try:
+        dispatcher._cache = SourceKeyedCache(dispatcher.py_func)
+    except RuntimeError as error:  # "cannot cache function ...: no locator available"
+        dispatcher._cache = NullCache()
+        _warn_no_cache(error)
+
+
+def kernel(function=None, *, parallel: bool = False, inline: bool = False, nogil: bool = False):
+    """Compile `function` with Numba (nopython, numpy error model, cached as above).
+
+    parallel: a kernel with prange loops; inline: inlined into its callers in Numba's IR
+    (small helpers of hot loops); nogil: releases the GIL, for kernels that Python threads
+    run side by side. Usable as @kernel or @kernel(parallel=True)."""
+    def wrap(func):
+        dispatcher = nb.njit(parallel=parallel, error_model="numpy", nogil=nogil,
+                             inline="always" if inline else "never")(func)
+        if not nb.config.DISABLE_JIT:
+            _enable_cache(dispatcher)
+        return dispatcher
+
+    return wrap(function) if function is not None else wrap
+
+
+def is_ready(dispatcher, args) -> bool:
+    """Whether calling `dispatcher` with `args` needs no compilation: compiled in this process
+    already, or found in the on-disk cache (for the progress shown while kernels compile)."""
+    if not isinstance(dispatcher, Dispatcher):
+        return True  # the JIT is disabled
+    try:
+        sig = tuple(dispatcher.typeof_pyval(a) for a in args)
+    except Exception:
+        return False
+    if sig in dispatcher.overloads:
+        return True
+    cache = dispatcher._cache
+    if not isinstance(cache, SourceKeyedCache):
+        return False
+    try:
+        key = cache._index_key(sig, dispatcher.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:
+        return False
+
+
+def cache_folder() -> str | None:
+    """The folder this installation's kernel cache is written to, or None without one."""
+    probe = kernel(lambda: 0)
+    cache = getattr(probe, "_cache", None)
+    if not isinstance(cache, SourceKeyedCache):
+        return None
+    return cache.cache_path

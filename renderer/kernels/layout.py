@@ -1,0 +1,88 @@
+"""The names of everything the kernels exchange: table columns, codes and the argument bundles.
+
+Flatten (renderer/flatten.py) and the driver (renderer/render.py) build the bundles; the tile
+kernel (renderer/kernels/tiles.py) reads them by name. Numba passes a namedtuple of arrays and
+scalars as one argument and resolves its fields at compile time, so a bundle costs nothing at
+run time.
+"""
+from __future__ import annotations
+
+from collections import namedtuple
+
+# Columns of the material table `materials` (q, MATERIAL_FIELDS) float32.
+M_KA = 0  # ambient reflectance ka, 3 columns (r, g, b)
+M_KD = 3  # diffuse reflectance kd
+M_KS = 6  # specular reflectance ks
+M_SHININESS = 9  # the Blinn-Phong exponent
+MATERIAL_FIELDS = 10
+
+# Columns of the per-material map tables: `map_tex` (q, 2) int32 and `map_scale` (q, 3) float32.
+MAP_NORMAL = 0  # normal map texture index (-1: none) / its scale
+MAP_BUMP = 1  # bump map texture index / its scale
+MAP_REFLECTIVITY = 2  # map_scale only: how much of the environment a surface mirrors
+
+# light_kind codes.
+LIGHT_POINT = 0
+LIGHT_DIRECTIONAL = 1
+
+# How a frame uses its environment map.
+ENV_NONE = 0
+ENV_BACKGROUND = 1  # seen behind the geometry only
+ENV_REFLECTED = 2  # also mirrored by reflective materials
+
+# What the clip stage makes of a triangle.
+CLIP_DROPPED = 0  # outside the frustum, back-facing or edge-on
+CLIP_INSIDE = 1  # inside every clipping plane: drawn as it is
+CLIP_NEEDED = 2  # crosses a clipping plane: clipped into sub-triangles
+
+# Shading frequencies.
+SHADE_FLAT = 0
+SHADE_GOURAUD = 1
+SHADE_PHONG = 2
+
+# Bits of the AOV set: the buffers written beside colour.
+AOV_DEPTH = 1
+AOV_NORMAL = 2
+AOV_ID = 4
+
+# --- bundles: the tile kernel's arguments -------------------------------------------------------
+
+# From setup and binning: corners (k, 3, 2) int32 snapped fixed-point corners, bbox (k, 4) int32
+# pixel bounds (x0, x1, y0, y1), planes (k, 3, 3) float64 (1/w, b1/w, b2/w as a x + b y + c),
+# sub_src (k,) int32 the source triangle of each sub-triangle, bins (b,) int32 sub-triangles
+# listed tile by tile, tile_start (n_tiles + 1,) int64 where each tile's list starts.
+Bins = namedtuple("Bins", "corners bbox planes sub_src bins tile_start")
+
+# The frame's grid: width, height (samples), tile_size, tiles_x, n_workers (ints); footprint
+# (float) scales the screen-space derivatives that choose mip levels; sample_offsets (S, 2)
+# int64 coverage samples in sub-pixel units from the pixel centre (one row of zeros without MSAA).
+Grid = namedtuple("Grid", "width height tile_size tiles_x n_workers footprint sample_offsets")
+
+# Geometry in the precision of the frame (float32, or float64 for the reference): faces (m, 3)
+# int32, rel_pos (n, 3) camera-relative positions, normals (n, 3), uvs (n, 2), face_normals
+# (m, 3), face_material (m,) int32, tangents (n, 4) (xyz, handedness; (1, 4) when no map needs
+# them), vertex_light (n, 6) / face_light (m, 6) light sums for Gouraud / flat ((1, 6) otherwise).
+Geometry = namedtuple("Geometry", "faces rel_pos normals uvs face_normals face_material tangents "
+                                  "vertex_light face_light")
+
+# Materials: table (q, MATERIAL_FIELDS) float32, texture (q,) int32 diffuse texture (-1: none),
+# map_tex (q, 2) int32 and map_scale (q, 3) float32 (the MAP_* columns).
+Materials = namedtuple("Materials", "table texture map_tex map_scale")
+
+# Textures, packed as renderer/kernels/texture_sample.py describes: texels (T, 3) float32,
+# levels (L, 3) int64, info (t, TEX_INFO_FIELDS) int64, lod (t, 3) float64, max_aniso float.
+Textures = namedtuple("Textures", "texels levels info lod max_aniso")
+
+# The environment, packed as renderer/kernels/environment_sample.py describes, and camera
+# (3, 3) float64: the camera's right and up axes scaled by the half extents of the image plane
+# at distance 1, and its forward axis (world space), giving each pixel's view direction.
+Environment = namedtuple("Environment", "texels levels info params camera")
+
+# Lights (renderer/kernels/shade.py): vec (L, 3) float32, rgb (L, 3) float32, kind (L,) int32;
+# ambient and background (3,) float32.
+Lights = namedtuple("Lights", "vec rgb kind ambient background")
+
+# Outputs: color (H, W, 3) in the frame's precision, depth (H, W) float32, normal (H, W, 3)
+# float32, triangle_id (H, W) int32 (the AOVs a frame does not ask for may be 1-pixel stand-ins),
+# hidden (n_workers,) int64 triangles skipped by hierarchical z.
+Target = namedtuple("Target", "color depth normal triangle_id hidden")

@@ -1,0 +1,100 @@
+"""Kernel variants: the tile kernel compiled for one frame's feature signature.
+
+A frame's features (shading frequency, texture filters, maps, environment, MSAA, AOVs,
+visibility and precision) are compile-time constants of its tile kernel, so the branches of the
+features a scene does not use are not compiled at all: a textured Phong frame compiles in
+seconds where one kernel for every feature took over a minute. Each variant is built by the
+factories in renderer/kernels/tiles.py on first use, kept in a bounded in-process table and
+cached on disk by Numba (renderer/kernels/jit.py).
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import NamedTuple
+
+from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, SHADE_FLAT,
+                     SHADE_GOURAUD, SHADE_PHONG)
+from .texture_sample import FILTER_NAMES, FIRST_MIP_FILTER
+
+SHADING_NAMES = {SHADE_FLAT: "flat", SHADE_GOURAUD: "gouraud", SHADE_PHONG: "phong"}
+MAX_VARIANTS = 64  # compiled tile kernels held in one process
+
+
+class Features(NamedTuple):
+    """What one frame's tile kernel is compiled for.
+
+    shading: SHADE_FLAT | SHADE_GOURAUD | SHADE_PHONG; filters: bit set (1 << FILTER_*) of the
+    filters its textures are read with (0: no texture); diffuse_texture, normal_map, bump_map:
+    whether some material has one (maps apply in Phong shading only); environment: ENV_NONE |
+    ENV_BACKGROUND | ENV_REFLECTED; msaa: more than one coverage sample per pixel; aovs: bit
+    set of AOV_*; depth_test: z-buffer (False: the painter's order); hierarchical_z: skip
+    triangles hidden behind a tile's depth bound; precision: "float32" or "float64".
+    """
+    shading: int = SHADE_PHONG
+    filters: int = 0
+    diffuse_texture: bool = False
+    normal_map: bool = False
+    bump_map: bool = False
+    environment: int = ENV_NONE
+    msaa: bool = False
+    aovs: int = 0
+    depth_test: bool = True
+    hierarchical_z: bool = True
+    precision: str = "float32"
+
+    @property
+    def detail(self) -> bool:
+        """Normal or bump maps drawn (per-pixel normals exist in Phong shading only)."""
+        return self.shading == SHADE_PHONG and (self.normal_map or self.bump_map)
+
+    @property
+    def derivatives(self) -> bool:
+        """Whether some pixel needs screen-space derivatives of its attributes (mip levels)."""
+        mip_filters = self.filters >> FIRST_MIP_FILTER
+        return bool(mip_filters) or self.detail or self.environment == ENV_REFLECTED
+
+    def describe(self) -> str:
+        """A short name of the variant, e.g. 'phong+trilinear'."""
+        parts = [SHADING_NAMES[self.shading]]
+        parts += [name for code, name in enumerate(FILTER_NAMES) if self.filters & (1 << code)]
+        if self.normal_map and self.shading == SHADE_PHONG:
+            parts.append("normal-map")
+        if self.bump_map and self.shading == SHADE_PHONG:
+            parts.append("bump-map")
+        if self.environment != ENV_NONE:
+            parts.append("reflections" if self.environment == ENV_REFLECTED else "skybox")
+        if self.msaa:
+            parts.append("msaa")
+        aovs = [name for bit, name in ((AOV_DEPTH, "depth"), (AOV_NORMAL, "normal"),
+                                       (AOV_ID, "id")) if self.aovs & bit]
+        if aovs:
+            parts.append("aov:" + ",".join(aovs))
+        if not self.depth_test:
+            parts.append("painter")
+        if self.precision != "float32":
+            parts.append(self.precision)
+        return "+".join(parts)
+
+
+_variants: OrderedDict = OrderedDict()
+
+
+def tile_kernel(features: Features):
+    """The tile kernel (renderer/kernels/tiles.py, render_tiles) for `features`, built on
+    first use and kept while it is among the MAX_VARIANTS most recently used."""
+    hit = _variants.get(features)
+    if hit is not None:
+        _variants.move_to_end(features)
+        return hit
+    from .tiles import make_render_tiles
+
+    kernel = make_render_tiles(features)
+    _variants[features] = kernel
+    if len(_variants) > MAX_VARIANTS:
+        _variants.popitem(last=False)
+    return kernel
+
+
+def clear_variants() -> None:
+    """Forget the tile kernels built in this process (the on-disk cache stays)."""
+    _variants.clear()
