@@ -38,10 +38,9 @@ stored, top row first):
   cross's middle row wrapping around. Unused cells are ignored.
 
 Pixels: 8- and 16-bit images (PNG, JPEG via imageio) are sRGB-decoded (colorspace="linear"
-takes them as linear instead); float arrays and HDR files are linear already. Radiance .hdr and
-OpenEXR files are read with OpenCV (`opencv-python-headless`, 4.x: the 5.x wheels are built
-without OpenEXR), imported only when such a file is read; OPENCV_IO_ENABLE_OPENEXR is set to 1
-before the import unless the caller set it. Non-finite values become 0.
+takes them as linear instead); float arrays and HDR files are linear already. Radiance .hdr
+files are decoded by renderer/image_decode.py itself, OpenEXR files with the OpenEXR package,
+imported only when such a file is read. Non-finite values become 0.
 
 rotation (degrees) turns the environment about +Y, counter-clockwise seen from above (the
 right-hand rule about +Y): a lookup along d reads the map at R_y(-rotation) d, so with
@@ -57,8 +56,7 @@ import numpy as np
 
 from .kernels import environment_sample as _ks
 
-from .hdr_image import HDR_PACKAGE, hdr_kind, read_hdr  # noqa: F401 (HDR_PACKAGE re-exported)
-from .texture import _check_size, _read_image, _to_float
+from .image_decode import read_image, to_linear
 from .texture_pyramid import build_pyramid, level_count
 
 FORMATS = ("latlong", "spheremap", "cross", "faces")
@@ -91,13 +89,8 @@ def _load(source, what: str, colorspace: str) -> tuple[np.ndarray, str]:
     its name for messages)."""
     if isinstance(source, (str, os.PathLike)):
         path = os.path.abspath(os.fspath(source))
-        if not os.path.isfile(path):
-            raise FileNotFoundError(f"environment image not found: {path}")
-        if os.path.getsize(path) == 0:
-            raise ValueError(f"cannot read image {path}: empty file (0 bytes)")
-        kind = hdr_kind(path)
-        img = read_hdr(path, kind) if kind else _read_image(path)
-        return _to_float(img, colorspace, path)[0], path
+        img = read_image(path, missing="environment image")
+        return to_linear(img, colorspace, path)[0], path
     img = source
     if hasattr(img, "convert") and hasattr(img, "mode"):  # a PIL image
         img = np.asarray(img.convert("RGB") if img.mode not in ("I;16", "I;16B", "I;16L", "F")
@@ -107,7 +100,7 @@ def _load(source, what: str, colorspace: str) -> tuple[np.ndarray, str]:
     if not isinstance(img, np.ndarray):
         raise TypeError(f"{what}: expected a path, a PIL image or an array, "
                         f"got {type(source).__name__}")
-    return _to_float(img, colorspace, what)[0], what
+    return to_linear(img, colorspace, what)[0], what
 
 
 def _split_cross(img: np.ndarray, what: str) -> tuple[list, str]:

@@ -8,18 +8,16 @@ from __future__ import annotations
 
 import math
 import os
-import struct
 
 import numpy as np
 
-from .colorspace import srgb_to_linear
+from .image_decode import check_size, read_image, to_linear
+from .image_decode import MAX_DECODED_BYTES, MAX_SIDE  # noqa: F401 (renderer.loading's limits)
 from .texture_pyramid import build_pyramid, level_count, pyramid_storage
 
 WRAP_MODES = {"repeat": 0, "clamp": 1, "mirror": 2}
 FILTERS = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")
 MIP_FILTERS = ("trilinear", "anisotropic", "ewa")
-MAX_SIDE = 16384
-MAX_DECODED_BYTES = 1 << 30
 
 _cache: dict = {}
 
@@ -32,122 +30,6 @@ class _Image:
         self.texels = texels  # (H, W, 3) float32, rows bottom-up
         self.alpha = alpha    # (H, W) float32 or None, rows bottom-up
         self.pyramid: list | None = None
-
-
-def _check_size(width: int, height: int, channels: int, what: str):
-    """The limits on a texture: no empty image, at most MAX_SIDE texels on a side, and at most
-    1 GiB of decoded float32 texels (RGB, plus alpha when the image has it)."""
-    if width == 0 or height == 0:
-        raise ValueError(f"{what}: empty image ({width}x{height})")
-    if max(width, height) > MAX_SIDE:
-        raise ValueError(f"{what}: {width}x{height} exceeds {MAX_SIDE} texels on a side")
-    floats = 4 if channels in (2, 4) else 3
-    if width * height * floats * 4 > MAX_DECODED_BYTES:
-        raise ValueError(f"{what}: {width}x{height} exceeds 1 GiB of decoded float texels")
-
-
-def _png_header(path: str):
-    """(width, height, bit depth, colour type) from a PNG's IHDR, or None if not a PNG."""
-    with open(path, "rb") as f:
-        head = f.read(33)
-    if len(head) < 33 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
-        return None
-    width, height = struct.unpack(">II", head[16:24])
-    return width, height, head[24], head[25]
-
-
-def _read_png16(path: str) -> np.ndarray:
-    """A 16-bit colour PNG as (H, W, C) uint16: Pillow, imageio's PNG reader, keeps only the
-    high byte of 16-bit RGB, so these go through pypng."""
-    import png
-
-    width, height, rows, info = png.Reader(filename=path).asDirect()
-    planes = info["planes"]
-    data = np.vstack([np.asarray(row, np.uint16) for row in rows])
-    return data.reshape(height, width, planes)
-
-
-def _read_image(path: str) -> np.ndarray:
-    import imageio.v3 as iio
-    from PIL import Image
-
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"texture file not found: {path}")
-    if os.path.getsize(path) == 0:
-        raise ValueError(f"cannot read image {path}: empty file (0 bytes)")
-    from .hdr_image import hdr_kind, read_hdr
-
-    kind = hdr_kind(path)
-    if kind is not None:  # Radiance HDR and OpenEXR: float, linear
-        return read_hdr(path, kind)
-    try:
-        # The header first, so that an absurd size fails before gigabytes are decoded.
-        header = _png_header(path)
-        if header is not None:
-            width, height, depth, colour = header
-            _check_size(width, height, 4 if colour in (4, 6) else 3, path)
-            if depth == 16 and colour in (2, 6):
-                return _read_png16(path)
-        # Pillow's own decompression-bomb limit (179 Mpixels) would pre-empt the limits above
-        # with a message about an attack; those limits are checked here instead.
-        bomb_limit = Image.MAX_IMAGE_PIXELS
-        Image.MAX_IMAGE_PIXELS = None
-        try:
-            props = iio.improps(path)
-            shape = tuple(props.shape)
-            if len(shape) >= 2 and not props.is_batch:
-                _check_size(shape[1], shape[0], shape[2] if len(shape) > 2 else 1, path)
-            return iio.imread(path)
-        finally:
-            Image.MAX_IMAGE_PIXELS = bomb_limit
-    except ValueError as exc:
-        if str(exc).startswith(path) or str(exc).startswith(f"cannot read image {path}"):
-            raise
-        raise ValueError(f"cannot read image {path}: {_reason(exc)}") from None
-    except Exception as exc:  # imageio and Pillow raise many types for corrupt data
-        raise ValueError(f"cannot read image {path}: {_reason(exc)}") from None
-
-
-def _reason(exc: Exception) -> str:
-    """One line for a decoder's error (imageio's 'no backend' text is several lines of advice)."""
-    text = str(exc)
-    if "Could not find a backend" in text:
-        return "not a readable image (unknown or unsupported format)"
-    return text.strip().splitlines()[0] if text.strip() else type(exc).__name__
-
-
-def _to_float(img: np.ndarray, colorspace: str, what: str):
-    """(H, W[, C]) integer or float image -> ((H, W, 3) float32 linear, (H, W) float32 alpha or
-    None), rows top-down. Alpha is linear coverage, never sRGB-decoded."""
-    arr = np.asarray(img)
-    if arr.ndim == 2:
-        arr = arr[:, :, None]
-    if arr.ndim != 3 or arr.shape[2] == 0:
-        raise ValueError(f"{what}: not a 2-D image (shape {arr.shape})")
-    _check_size(arr.shape[1], arr.shape[0], arr.shape[2], what)
-    channels = arr.shape[2]
-    rgb = np.repeat(arr[:, :, :1], 3, axis=2) if channels in (1, 2) else arr[:, :, :3]
-    alpha = arr[:, :, channels - 1] if channels in (2, 4) else None
-    if np.issubdtype(rgb.dtype, np.integer):
-        if rgb.dtype.itemsize > 2:
-            raise ValueError(f"{what}: {rgb.dtype} images are not supported (8 or 16 bits, or float)")
-        # One table entry per code value: decoding a 1024² image then costs a gather, not a pow.
-        top = np.iinfo(rgb.dtype).max
-        codes = np.arange(top + 1, dtype=np.float64) / top
-        table = (srgb_to_linear(codes) if colorspace == "srgb" else codes).astype(np.float32)
-        index = np.clip(rgb, 0, top) if rgb.dtype.kind == "i" else rgb
-        linear_alpha = None
-        if alpha is not None:
-            linear_alpha = (np.clip(alpha, 0, top) / np.float32(top)).astype(np.float32)
-        return table[index], linear_alpha
-    if not np.issubdtype(rgb.dtype, np.floating):
-        raise ValueError(f"{what}: {rgb.dtype} images are not supported (8 or 16 bits, or float)")
-    # Float images (EXR, HDR, float arrays) hold linear values already.
-    data = rgb.astype(np.float32)
-    data = np.where(np.isfinite(data), data, np.float32(0.0))
-    if alpha is not None:
-        alpha = np.nan_to_num(alpha.astype(np.float32), nan=0.0, posinf=1.0, neginf=0.0)
-    return data, alpha
 
 
 def _wrap_pair(wrap):
@@ -196,19 +78,19 @@ class Texture:
             key = (self.path, (stat.st_mtime_ns, stat.st_size) if stat else None, colorspace)
             image = _cache.get(key)
             if image is None:
-                image = _Image(*_flip(*_to_float(_read_image(self.path), colorspace, self.path)))
+                image = _Image(*_flip(*to_linear(read_image(self.path), colorspace, self.path)))
                 _cache[key] = image
         else:
             self.path = None
             img = image_or_path
             if hasattr(img, "convert") and hasattr(img, "mode"):  # a PIL image
                 has_alpha = "A" in img.mode or "transparency" in img.info
-                _check_size(img.size[0], img.size[1], 4 if has_alpha else 3, "texture image")
+                check_size(img.size[0], img.size[1], 4 if has_alpha else 3, "texture image")
                 if img.mode in ("I;16", "I;16B", "I;16L"):
                     img = np.asarray(img).astype(np.uint16)
                 else:
                     img = np.asarray(img.convert("RGBA" if has_alpha else "RGB"))
-            image = _Image(*_flip(*_to_float(img, colorspace, "texture image")))
+            image = _Image(*_flip(*to_linear(img, colorspace, "texture image")))
         self._image = image
 
     @property
