@@ -10,7 +10,8 @@ float64 numpy references written here:
 - levels of detail are checked against finite differences of those coordinates;
 - cross layouts are checked to be nets of the cube under the face table, independently of the
   loader, and the loader against them;
-- Radiance .hdr and OpenEXR files are written by hand here (flat RGBE, uncompressed EXR).
+- Radiance .hdr files are written by hand here (flat RGBE); OpenEXR files by the OpenEXR
+  library (tests/test_image_decode.py tests both decoders in depth).
 
 "Probe" images hold their own texel coordinates (R = column + 0.5, G = row from the top + 0.5),
 so a bilinear lookup returns the sampled position in texels exactly.
@@ -18,7 +19,6 @@ so a bilinear lookup returns the sampled position in texels exactly.
 from __future__ import annotations
 
 import math
-import struct
 import sys
 
 import imageio.v3 as iio
@@ -690,34 +690,13 @@ def radiance_bytes(rgbe, width, height, resolution=None, fmt=b"32-bit_rle_rgbe")
             + np.asarray(rgbe, np.uint8).tobytes())
 
 
-def exr_bytes(rgb):
-    """An uncompressed single-part scanline OpenEXR of FLOAT channels B, G, R (sorted names)."""
-    h, w = rgb.shape[:2]
+def write_exr(path, rgb):
+    """An OpenEXR file of FLOAT channels R, G, B written by the OpenEXR library itself."""
+    import OpenEXR
 
-    def attr(name, kind, value):
-        return name + b"\0" + kind + b"\0" + struct.pack("<i", len(value)) + value
-
-    chlist = b"".join(c + b"\0" + struct.pack("<iB3xii", 2, 0, 1, 1) for c in (b"B", b"G", b"R"))
-    box = struct.pack("<4i", 0, 0, w - 1, h - 1)
-    header = (b"\x76\x2f\x31\x01" + struct.pack("<i", 2)
-              + attr(b"channels", b"chlist", chlist + b"\0")
-              + attr(b"compression", b"compression", b"\0")
-              + attr(b"dataWindow", b"box2i", box)
-              + attr(b"displayWindow", b"box2i", box)
-              + attr(b"lineOrder", b"lineOrder", b"\0")
-              + attr(b"pixelAspectRatio", b"float", struct.pack("<f", 1.0))
-              + attr(b"screenWindowCenter", b"v2f", struct.pack("<2f", 0.0, 0.0))
-              + attr(b"screenWindowWidth", b"float", struct.pack("<f", 1.0)) + b"\0")
-    blocks = []
-    for y in range(h):
-        data = b"".join(rgb[y, :, c].astype("<f4").tobytes() for c in (2, 1, 0))
-        blocks.append(struct.pack("<ii", y, len(data)) + data)
-    start = len(header) + 8 * h
-    offsets, pos = [], start
-    for blk in blocks:
-        offsets.append(pos)
-        pos += len(blk)
-    return header + struct.pack("<%dQ" % h, *offsets) + b"".join(blocks)
+    channels = {c: np.ascontiguousarray(rgb[:, :, k], np.float32) for k, c in enumerate("RGB")}
+    OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                 channels).write(str(path))
 
 
 def _test_rgbe(width=8, height=4):
@@ -735,7 +714,6 @@ def _test_rgbe(width=8, height=4):
 
 
 def test_radiance_hdr_loads_linear_rgb_top_row_first(tmp_path):
-    pytest.importorskip("cv2")
     rgbe, want = _test_rgbe()
     path = tmp_path / "sky.hdr"
     path.write_bytes(radiance_bytes(rgbe, 8, 4))
@@ -746,14 +724,10 @@ def test_radiance_hdr_loads_linear_rgb_top_row_first(tmp_path):
 
 
 def test_openexr_loads(tmp_path):
-    cv2 = pytest.importorskip("cv2")
-    from renderer.hdr_image import _cv2_reads_exr
-    if not _cv2_reads_exr(cv2):
-        pytest.skip(f"OpenCV {cv2.__version__} is built without OpenEXR")
     rgb = np.random.default_rng(6).random((3, 6, 3)).astype(np.float32) * 10
     rgb[0, 0] = (100.0, 0.0, 0.5)
     path = tmp_path / "sky.exr"
-    path.write_bytes(exr_bytes(rgb))
+    write_exr(path, rgb)
     env = Environment(str(path), format="latlong")
     assert np.array_equal(env.image, rgb)
 
@@ -779,25 +753,30 @@ def test_corrupt_hdr_files(tmp_path):
 
 
 def test_truncated_hdr_pixels(tmp_path):
-    pytest.importorskip("cv2")
     rgbe, _ = _test_rgbe()
     path = tmp_path / "truncated.hdr"
     path.write_bytes(radiance_bytes(rgbe, 8, 4)[:-40])
     with pytest.raises(ValueError, match="cannot read image .*truncated.hdr"):
         Environment(str(path))
+    whole = tmp_path / "whole.exr"
+    write_exr(whole, np.ones((3, 6, 3), np.float32))
     exr = tmp_path / "truncated.exr"
-    exr.write_bytes(exr_bytes(np.ones((3, 6, 3), np.float32))[:-30])
+    exr.write_bytes(whole.read_bytes()[:-30])
     with pytest.raises(ValueError, match="cannot read image .*truncated.exr"):
         Environment(str(exr))
 
 
-def test_missing_opencv_is_a_clear_error(tmp_path, monkeypatch):
-    rgbe, _ = _test_rgbe()
+def test_hdr_needs_no_optional_package_and_exr_names_its_package(tmp_path, monkeypatch):
+    rgbe, want = _test_rgbe()
     path = tmp_path / "sky.hdr"
     path.write_bytes(radiance_bytes(rgbe, 8, 4))
-    monkeypatch.setitem(sys.modules, "cv2", None)  # `import cv2` now raises ImportError
-    with pytest.raises(ImportError, match="opencv-python-headless"):
-        Environment(str(path))
+    exr = tmp_path / "sky.exr"
+    write_exr(exr, want.astype(np.float32))
+    monkeypatch.setitem(sys.modules, "cv2", None)  # `import cv2` (or OpenEXR) now raises
+    monkeypatch.setitem(sys.modules, "OpenEXR", None)
+    assert np.allclose(Environment(str(path)).image, want, rtol=1 / 256)
+    with pytest.raises(ImportError, match=r"OpenEXR package: pip install 'OpenEXR>=3.4.14'"):
+        Environment(str(exr))
 
 
 # ------------------------------------------------------------------------------------------------

@@ -184,16 +184,41 @@ def test_float_tiff(tmp_path, shape):
     np.testing.assert_array_equal(tex.texels, expected[::-1])
 
 
-@pytest.mark.filterwarnings("ignore::DeprecationWarning")  # imageio probing its legacy plugins
-def test_float_exr(tmp_path):
-    data = np.random.default_rng(8).uniform(0, 3, size=(3, 5, 3)).astype(np.float32)
-    try:
-        iio.imwrite(tmp_path / "f.exr", data)
-    except Exception as exc:  # each plugin fails its own way (cv2.error without the EXR codec)
-        pytest.skip(f"no imageio plugin here writes OpenEXR (needs freeimage or opencv): "
-                    f"{' '.join(str(exc).split())[:80]}")
-    tex = rd.Texture(tmp_path / "f.exr")
-    np.testing.assert_allclose(tex.texels, data[::-1], rtol=1e-3)
+@pytest.mark.parametrize("dtype", [np.float32, np.float16])
+@pytest.mark.parametrize("alpha", [False, True])
+def test_float_exr(tmp_path, dtype, alpha):
+    import OpenEXR
+
+    data = np.random.default_rng(8).uniform(0, 3, size=(3, 5, 4)).astype(dtype)
+    names = "RGBA" if alpha else "RGB"
+    OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                 {c: np.ascontiguousarray(data[:, :, k]) for k, c in enumerate(names)}
+                 ).write(str(tmp_path / "f.exr"))
+    tex = rd.Texture(tmp_path / "f.exr")  # floats are linear: no sRGB decoding, half widened
+    np.testing.assert_array_equal(tex.texels, data[::-1, :, :3].astype(np.float32))
+    if alpha:
+        np.testing.assert_array_equal(tex.alpha, data[::-1, :, 3].astype(np.float32))
+    else:
+        assert tex.alpha is None
+
+
+def test_grey_exr_is_grey_rgb(tmp_path):
+    import OpenEXR
+
+    y = np.array([[0.5, 2.0, 0.0], [4.0, 0.25, 1.0]], np.float16)
+    OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                 {"Y": y}).write(str(tmp_path / "y.exr"))
+    tex = rd.Texture(tmp_path / "y.exr")
+    np.testing.assert_array_equal(tex.texels, np.repeat(y[::-1, :, None], 3, axis=2))
+    assert tex.alpha is None
+
+
+def test_hdr_texture(tmp_path):
+    # One flat RGBE scanline: (128, 64, 32, e=129) is (1, 0.5, 0.25); e = 0 is black.
+    pixels = bytes([128, 64, 32, 129, 255, 0, 1, 136, 9, 9, 9, 0])
+    (tmp_path / "t.hdr").write_bytes(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 3\n" + pixels)
+    tex = rd.Texture(tmp_path / "t.hdr")  # linear values: no sRGB decoding
+    np.testing.assert_array_equal(tex.texels[0], [[1.0, 0.5, 0.25], [255.0, 0.0, 1.0], [0, 0, 0]])
 
 
 def test_pil_image_with_alpha():
