@@ -3,7 +3,6 @@ constant height, a zero map, a plane under a linear ramp, the tessellation's cou
 watertightness, the seam rule, the memory limit, the cache, and the silhouette of a displaced
 sphere in a rendered frame."""
 import math
-import time
 import tracemalloc
 import warnings
 
@@ -372,11 +371,10 @@ def test_seams_with_different_heights_crack_as_documented():
 # the memory limit
 
 def test_limit_falls_back_to_the_finest_level_within_it_with_a_one_line_warning():
+    # (How long the fallback takes is measured in bench/test_bench_loading.py.)
     mesh = unit_icosphere(3, height_texture(np.ones((4, 4))))
-    start = time.perf_counter()
     with pytest.warns(TessellationLimitWarning) as record:
         out = displace(mesh, target_edge=1e-6, max_triangles=20_000)
-    assert time.perf_counter() - start < 5.0
     assert len(out.faces) == 1280 * 4  # one more level (20480) would exceed the limit
     message = str(record[0].message)
     assert "\n" not in message and "max_triangles=20000" in message and "5120 triangles" in message
@@ -455,16 +453,13 @@ def test_meshes_without_displacement_are_returned_untouched():
     assert displace(no_uv) is no_uv
 
 
-def test_timing_icosphere_on_a_256_map():
-    """Not a benchmark: a guard that the stage stays vectorised (icosphere(3), a 2-texel
-    target at the equator of a 256 x 256 map: 20480 triangles)."""
+def test_icosphere_on_a_256_map_at_a_two_texel_target():
+    """icosphere(3), a 2-texel target at the equator of a 256 x 256 map: two levels finer, 20480
+    triangles. Its time is measured in bench/test_bench_loading.py."""
     tex = height_texture(np.random.default_rng(3).random((256, 256)))
     mesh = unit_icosphere(3, tex, scale=0.05)
-    start = time.perf_counter()
     out = displace(mesh, target_edge=2 * 2 * math.pi / 256)
-    elapsed = time.perf_counter() - start
     assert len(out.faces) == 20480
-    assert elapsed < 2.0
 
 
 # ---------------------------------------------------------------------------------------------

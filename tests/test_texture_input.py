@@ -11,7 +11,6 @@ import resource
 import struct
 import subprocess
 import sys
-import time
 import warnings
 import zlib
 
@@ -317,11 +316,12 @@ def test_unusable_arrays_raise_value_error(array):
 
 def test_huge_array_is_refused_before_any_work():
     # a 16000 x 16000 RGBA float32 view of one texel: 4 GB if it were decoded, nothing allocated
+    # (How long the refusal takes is measured in bench/test_bench_loading.py.)
     view = np.broadcast_to(np.zeros((1, 1, 4), np.float32), (16000, 16000, 4))
-    t0 = time.perf_counter()
+    rss = _max_rss_bytes()
     with pytest.raises(ValueError, match="1 GiB"):
         rd.Texture(view)
-    assert time.perf_counter() - t0 < 5.0
+    assert _max_rss_bytes() - rss < 256 << 20  # no gigabytes allocated
     with pytest.raises(ValueError, match="16384"):
         rd.Texture(np.broadcast_to(np.zeros((1, 1, 3), np.uint8), (1, 16385, 3)))
 
@@ -380,13 +380,10 @@ def test_absurd_header_fails_before_decoding(tmp_path):
     path.write_bytes(png_bytes(16000, 16000, 16, 6))
     assert path.stat().st_size < 100
     rss = _max_rss_bytes()
-    t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with pytest.raises(ValueError) as info:
             rd.Texture(path)
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 5.0
     assert _max_rss_bytes() - rss < 256 << 20  # no gigabytes allocated
     message = str(info.value)
     assert str(path) in message and "exceeds" in message, message
@@ -426,12 +423,12 @@ def test_obj_with_a_texture_over_16384_is_a_scene_load_error(tmp_path):
 
 def test_obj_with_an_absurd_texture_header_fails_fast(tmp_path):
     obj = _textured_obj(tmp_path, png_bytes(16000, 16000, 16, 6), "bomb.png")
-    t0 = time.perf_counter()
+    rss = _max_rss_bytes()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with pytest.raises(SceneLoadError) as info:
             load_scene(obj)
-    assert time.perf_counter() - t0 < 5.0
+    assert _max_rss_bytes() - rss < 256 << 20  # no gigabytes allocated
     assert str(tmp_path / "bomb.png") in str(info.value)
 
 
