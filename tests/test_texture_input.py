@@ -1,8 +1,10 @@
 """Texture input (renderer.texture.Texture): image formats, bit depths, alpha, caching, argument
 checks, and bad or absurd files, directly and through the scene loaders and the command line.
 
-Expected texels are computed here from the pixel codes written, with srgb_to_linear: texels are
-(H, W, 3) float32 linear with row 0 at the bottom of the image (v = 0).
+Expected texels are computed here from the pixel codes written, with the sRGB curve of
+IEC 61966-2-1 written in this file (not the renderer's), and a few codes are checked against
+decoded values typed in: texels are (H, W, 3) float32 linear with row 0 at the bottom of the
+image (v = 0).
 """
 from __future__ import annotations
 
@@ -20,7 +22,6 @@ import pytest
 
 import renderer as rd
 from renderer.cli import main
-from renderer.colorspace import srgb_to_linear
 from renderer.loading import SceneLoadError, load_scene
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -53,12 +54,18 @@ def png_from_array(a) -> bytes:
     return png_bytes(w, h, depth, colour_type, b"".join(b"\0" + r.tobytes() for r in rows))
 
 
+def srgb_decode(c):
+    """IEC 61966-2-1: linear = c / 12.92 up to c = 0.04045, else ((c + 0.055) / 1.055) ** 2.4."""
+    c = np.asarray(c, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
 def expected_srgb(codes, top):
     """Texels (rows bottom-up) of integer `codes` (rows top-down) decoded as sRGB."""
     codes = np.asarray(codes, dtype=np.float64)
     if codes.ndim == 2:
         codes = np.repeat(codes[:, :, None], 3, axis=2)
-    return srgb_to_linear(codes[:, :, :3] / top)[::-1]
+    return srgb_decode(codes[:, :, :3] / top)[::-1]
 
 
 def codes8(h, w, c, seed=0):
@@ -78,7 +85,24 @@ def test_rgb_png_8bit(tmp_path):
     np.testing.assert_allclose(tex.texels, expected_srgb(img, 255), rtol=0, atol=1e-6)
     assert tex.alpha is None
     # bottom-up: texel row 0 is the image's last row
-    np.testing.assert_allclose(tex.texels[0, 0], srgb_to_linear(img[-1, 0] / 255.0), atol=1e-6)
+    np.testing.assert_allclose(tex.texels[0, 0], srgb_decode(img[-1, 0] / 255.0), atol=1e-6)
+
+
+# Decoded by hand from the sRGB formula, to 7 digits: 10 and 11 straddle the linear segment's
+# end (0.04045 * 255 = 10.3); a gamma of 2.2 instead gives 0.2195 for 128 and 0.00080 for 10.
+SRGB8 = {0: 0.0, 1: 0.0003035270, 10: 0.003035270, 11: 0.003346536, 64: 0.05126946,
+         128: 0.2158605, 200: 0.5775804, 254: 0.9911021, 255: 1.0}
+SRGB16 = {0: 0.0, 1: 1.181039e-06, 257: 0.0003035270, 32768: 0.2140482, 65535: 1.0}
+
+
+@pytest.mark.parametrize("table, dtype", [(SRGB8, np.uint8), (SRGB16, np.uint16)])
+def test_srgb_codes_decode_to_the_standard_values(table, dtype):
+    codes = np.array(list(table), dtype)
+    tex = rd.Texture(np.repeat(codes[None, :, None], 3, axis=2))
+    want = np.array(list(table.values()))
+    # float32 texels: within a float32 rounding of the 7-digit values (plus their own rounding).
+    np.testing.assert_allclose(tex.texels[0, :, 0], want, rtol=6e-7, atol=1e-12)
+    np.testing.assert_array_equal(tex.texels[0, :, 1], tex.texels[0, :, 0])
 
 
 def test_rgba_png_keeps_linear_alpha(tmp_path):
