@@ -558,6 +558,18 @@ def _error(message: str) -> int:
 def main(argv=None) -> int:
     """Run the command line with `argv` (default sys.argv[1:]); returns the exit status."""
     argv = sys.argv[1:] if argv is None else [os.fspath(a) if isinstance(a, os.PathLike) else str(a) for a in argv]
+    if not argv:
+        # A bare `renderer` is a new user asking what the program does: name the commands
+        # rather than complain that one is missing. Status 2, as for any incomplete command line.
+        print(f"usage: {PROG} COMMAND [options]\n"
+              "\n"
+              "commands:\n"
+              "  render SCENE -o OUT.png   render a scene (.obj, .gltf, .glb) to an image\n"
+              "  info SCENE                describe a scene file\n"
+              "  warmup [--all]            compile the kernels ahead of time\n"
+              "\n"
+              f"'{PROG} COMMAND --help' lists a command's options.", file=sys.stderr)
+        return 2
     try:
         parser = build_parser()
         try:

@@ -273,6 +273,21 @@ def test_help_and_version(capsys):
     assert code == 0 and out.startswith("renderer ")
 
 
+def test_no_arguments_prints_a_usage(tmp_path, capsys):
+    """A bare `renderer` names the commands on stderr, instead of one line about a missing
+    command, and exits with status 2; also as a real process, where argv comes from sys.argv."""
+    code, out, err = run([], capsys)
+    assert code == 2 and out == ""
+    lines = err.splitlines()
+    assert lines[0] == "usage: renderer COMMAND [options]"
+    for command in ("render", "info", "warmup"):
+        assert any(line.split()[:1] == [command] for line in lines[1:]), err
+    assert "--help" in err and "Traceback" not in err
+    proc = _subprocess([sys.executable, "-m", "renderer"], tmp_path)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert proc.stderr == err
+
+
 # ------------------------------------------------------------------------------------------------
 # the defaults, checked directly
 
@@ -361,7 +376,6 @@ BAD_ARGS = {
     "malformed_size": (["render", SPOT, "-o", "{out}", "--size", "64by64"], "--size"),
     "unknown_option": (["render", SPOT, "-o", "{out}", "--shiny"], "unrecognized"),
     "unknown_command": (["draw", SPOT], "invalid choice"),
-    "no_command": ([], "required"),
     "no_output": (["render", SPOT], "-o/--output"),
     "bad_shading": (["render", SPOT, "-o", "{out}", "--shading", "toon"], "--shading"),
     "bad_eye": (["render", SPOT, "-o", "{out}", "--eye", "1,2"], "--eye"),
