@@ -1,10 +1,13 @@
 """The llvmpipe peer (bench/llvmpipe.py) shades like this renderer, so that benchmark speed ratios
-compare like with like. Skipped when moderngl or an EGL llvmpipe context is unavailable.
+compare like with like. Skipped when moderngl or an EGL llvmpipe context is unavailable, except
+under CI (the environment variable CI set), where .ci/run installs what it needs and a missing
+context is a failure.
 
 Agreement is measured on the pixels both renderers cover, minus a one-pixel border along the
 silhouette (where coverage and edge attribute values legitimately differ).
 """
 import math
+import os
 import pathlib
 import sys
 
@@ -23,7 +26,15 @@ import llvmpipe  # noqa: E402
 from scenes import spot_scene  # noqa: E402
 
 OK, REASON = llvmpipe.available()
-pytestmark = pytest.mark.skipif(not OK, reason=REASON)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def llvmpipe_context():
+    # Module scope and autouse: decided before the module's GL context fixture is made.
+    if not OK:
+        if os.environ.get("CI"):
+            pytest.fail(f"CI must run the llvmpipe peer, but: {REASON}", pytrace=False)
+        pytest.skip(REASON)
 
 SIZE = 128
 
