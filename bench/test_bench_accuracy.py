@@ -13,6 +13,7 @@ import functools
 import math
 import os
 
+import numba
 import numpy as np
 import pytest
 
@@ -20,6 +21,10 @@ import accuracy
 import renderer as rd
 from accuracy_scenes import ACCURACY_SCENES
 
+# Ours and the references render at accuracy.THREADS: render() refuses more than Numba has.
+pytestmark = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < accuracy.THREADS,
+                                reason=f"measured at {accuracy.THREADS} threads; Numba has "
+                                       f"{numba.config.NUMBA_NUM_THREADS}")
 WIDTH, HEIGHT = accuracy.parse_size(os.environ.get("BENCH_ACCURACY_SIZE", "1920x1080"))
 ROUNDS = 5
 

@@ -3,6 +3,7 @@
 Compile time is excluded by a warm-up render before timing; bench/core_figures.py reports compile
 time, cached start-up and the error against the reference beside these times.
 """
+import numba
 import pytest
 
 import renderer as rd
@@ -22,7 +23,9 @@ def scene_camera(request):
 
 
 @pytest.mark.parametrize("aovs", [(), ("depth", "normal", "triangle_id")], ids=["colour", "all-aovs"])
-@pytest.mark.parametrize("threads", [1, 2])
+# 2 threads only where Numba has them: render() refuses more (a 1-core machine).
+@pytest.mark.parametrize("threads", [1, pytest.param(2, marks=pytest.mark.skipif(
+    numba.config.NUMBA_NUM_THREADS < 2, reason="Numba has 1 thread"))])
 def test_frame_time(benchmark, scene_camera, threads, aovs):
     name, scene, camera = scene_camera
     benchmark.group = name

@@ -4,6 +4,7 @@ checkerboard and on textured Spot (`python -m pytest bench/test_bench_textures.p
 The error of each filter against the supersampled truth, and llvmpipe beside it, are in
 bench/results/textures.md (bench/textures.py).
 """
+import numba
 import pytest
 
 import renderer as rd
@@ -19,6 +20,8 @@ def scene_camera(request):
     return request.param, scene, camera
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,  # render() refuses more than Numba has
+                    reason="measured at 2 threads; Numba has 1")
 @pytest.mark.parametrize("texture_filter", FILTERS)
 def test_filter_frame_time(benchmark, scene_camera, texture_filter):
     name, scene, camera = scene_camera

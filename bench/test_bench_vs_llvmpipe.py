@@ -7,6 +7,7 @@ are in bench/results/vs_llvmpipe.md (bench/vs_llvmpipe.py). The llvmpipe benchma
 moderngl cannot make an EGL llvmpipe context. llvmpipe reads LP_NUM_THREADS once per process, so
 they run at 2 threads only if no 1-thread GLPeer came first in this pytest process (GLPeer warns).
 """
+import numba
 import pytest
 
 import llvmpipe
@@ -34,6 +35,8 @@ def peers():
         peer.release()
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < THREADS,  # render() refuses more than Numba has
+                    reason=f"measured at {THREADS} threads; Numba has {numba.config.NUMBA_NUM_THREADS}")
 def test_ours_frame_time(benchmark, case):
     name, scene, camera, width, height = case
     kwargs = {"shading": "phong", "texture_filter": TEXTURE_FILTER, "threads": THREADS, "aovs": ()}

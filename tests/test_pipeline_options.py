@@ -370,7 +370,8 @@ def test_thread_counts_give_bit_identical_frames():
     before = numba.get_num_threads()
     try:
         one = _frame_arrays(rd.render(scene, cam, width=96, height=96, threads=1))
-        counts = sorted({2, numba.config.NUMBA_NUM_THREADS})
+        # render() accepts 1..NUMBA_NUM_THREADS: on one core, a second 1-thread frame (repeatable).
+        counts = sorted({min(2, numba.config.NUMBA_NUM_THREADS), numba.config.NUMBA_NUM_THREADS})
         for t in counts:
             got = _frame_arrays(rd.render(scene, cam, width=96, height=96, threads=t))
             for a, b, name in zip(got, one, ("color", "depth", "normal", "triangle_id")):
