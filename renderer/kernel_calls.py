@@ -8,7 +8,10 @@ import os
 import sys
 import time
 
+import numpy as np
+
 from .kernels.jit import is_ready
+from .tile_threads import run_workers
 
 _loaded: set = set()  # (kernel, signature) pairs ready in this process
 QUIET = os.environ.get("RENDERER_QUIET", "") not in ("", "0")
@@ -31,6 +34,12 @@ class CompileLog:
         """kernel(*args), compiling or loading it first when this process has not yet."""
         self.prepare(kernel, label, args)
         return kernel(*args)
+
+    def run(self, kernel, label: str, n_workers: int, *args):
+        """A worker kernel (first arguments: worker, counter) run by n_workers threads at once,
+        compiled or loaded first as `call` does."""
+        self.prepare(kernel, label, (0, np.zeros(1, np.int64)) + args)
+        run_workers(kernel, n_workers, *args)
 
     def prepare(self, kernel, label: str, args) -> None:
         """Compile or load `kernel` for the types of `args` unless this process holds it."""

@@ -23,7 +23,6 @@ from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, M_KS, SHADE_FLAT, SH
 from .kernels.texture_sample import TI_FILTER
 from .kernels.variants import Features, tile_kernel
 from .scene import Scene
-from .tile_threads import run_workers
 
 SHADINGS = {"flat": SHADE_FLAT, "gouraud": SHADE_GOURAUD, "phong": SHADE_PHONG}
 TEXTURE_FILTERS = TEXTURE_FILTER_CODES  # name -> kernels.texture_sample FILTER_* code
@@ -267,8 +266,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     # Clip space is float64 at every quality: a vertex 1e7 away keeps its place to 1e-9, where
     # float32 would move a huge triangle's plane (and its depth and barycentrics) visibly.
     clip_pos = scratch("clip_pos", (n_vertices, 4), np.float64)
-    call(vertex.project_vertices, "vertex", flat.positions, camera.position, view_projection,
-         rel_pos, clip_pos)
+    workers = kernels.run
+    workers(vertex.project_vertices, "vertex", n_threads, flat.positions, camera.position,
+            view_projection, rel_pos, clip_pos)
     lap("vertex")
 
     # Clip & cull.
@@ -288,8 +288,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     n_chunks = max(1, min(MAX_CHUNKS, m // MIN_CHUNK))
     sub_count = scratch("sub_count", (m,), np.int32)
     clipped_count = scratch("clipped_count", (m,), np.int32)
-    call(clip.count_subtriangles, "clip (count)", clip_pos, flat.faces, order, cull_back, znear,
-         zfar, gx, gy, n_chunks, sub_count, clipped_count)
+    workers(clip.count_subtriangles, "clip (count)", n_threads, clip_pos, flat.faces, order,
+            cull_back, znear, zfar, gx, gy, n_chunks, sub_count, clipped_count)
     sub_offset = scratch("sub_offset", (m + 1,), np.int64)
     sub_offset[0] = 0
     np.cumsum(sub_count, out=sub_offset[1:])
@@ -304,9 +304,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     sub_slot = scratch("sub_slot", (k,), np.int32)
     clipped_clip = scratch("clipped_clip", (c, 3, 4), np.float64)
     clipped_bary = scratch("clipped_bary", (c, 3, 3), np.float64)
-    call(clip.fill_subtriangles, "clip (fill)", clip_pos, flat.faces, order, znear, zfar, gx, gy,
-         n_chunks, sub_count, clipped_count, sub_offset, clipped_offset, sub_src, sub_slot,
-         clipped_clip, clipped_bary)
+    workers(clip.fill_subtriangles, "clip (fill)", n_threads, clip_pos, flat.faces, order, znear,
+            zfar, gx, gy, n_chunks, sub_count, clipped_count, sub_offset, clipped_offset, sub_src,
+            sub_slot, clipped_clip, clipped_bary)
     lap("clip")
 
     # Setup.
@@ -314,8 +314,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     bbox = scratch("bbox", (k, 4), np.int32)
     planes = scratch("planes", (k, 3, 3), np.float64)
     sample_offsets = np.array(MSAA_PATTERNS[msaa], np.int64) * (setup.SUBPIXEL // 16)
-    call(setup.setup_triangles, "setup", clip_pos, flat.faces, sub_src, sub_slot, clipped_clip,
-         clipped_bary, W, H, cull_back, int(np.abs(sample_offsets).max()), corners, bbox, planes)
+    workers(setup.setup_triangles, "setup", n_threads, clip_pos, flat.faces, sub_src, sub_slot,
+            clipped_clip, clipped_bary, W, H, cull_back, int(np.abs(sample_offsets).max()),
+            corners, bbox, planes)
     lap("setup")
 
     # Bin.
@@ -324,13 +325,15 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     n_tiles = tiles_x * tiles_y
     bin_chunks = max(1, min(MAX_CHUNKS, k // MIN_CHUNK))
     counts = np.zeros((bin_chunks, n_tiles), np.int32)
-    call(binning.count_tiles, "bin (count)", bbox, tile_size, tiles_x, bin_chunks, counts)
+    workers(binning.count_tiles, "bin (count)", n_threads, bbox, tile_size, tiles_x, bin_chunks,
+            counts)
     per_tile = counts.sum(axis=0, dtype=np.int64)
     tile_start = np.zeros(n_tiles + 1, np.int64)
     np.cumsum(per_tile, out=tile_start[1:])
     offsets = tile_start[:-1][None, :] + np.cumsum(counts, axis=0, dtype=np.int64) - counts
     bins = scratch("bins", (int(tile_start[-1]),), np.int32)
-    call(binning.fill_tiles, "bin (fill)", bbox, tile_size, tiles_x, bin_chunks, offsets, bins)
+    workers(binning.fill_tiles, "bin (fill)", n_threads, bbox, tile_size, tiles_x, bin_chunks,
+            offsets, bins)
     lap("bin")
 
     # Lighting that flat and Gouraud shading evaluate before rasterisation.
@@ -377,10 +380,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
             Target(color, depth, normal, triangle_id, hidden))
     specular = bool((flat.materials[:, M_KS:M_KS + 3] != 0).any())
     worker_args = (specular,) + args
-    tiles = tile_kernel(features)
-    # Compiled (or loaded) here, before the threads start, with worker 0's arguments.
-    kernels.prepare(tiles, "raster and shade", (0, np.zeros(1, np.int64)) + worker_args)
-    run_workers(tiles, n_workers, *worker_args)
+    workers(tile_kernel(features), "raster and shade", n_workers, *worker_args)
     lap("raster_shade")
 
     if ssaa > 1:

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from renderer.kernels import binning
+from renderer.tile_threads import run_workers  # the kernels run as worker threads
 
 
 def run_binning(bbox, tile_size, width, height, n_chunks):
@@ -15,7 +16,7 @@ def run_binning(bbox, tile_size, width, height, n_chunks):
     tiles_y = (height + tile_size - 1) // tile_size
     n_tiles = tiles_x * tiles_y
     counts = np.zeros((n_chunks, n_tiles), np.int32)
-    binning.count_tiles(bbox, tile_size, tiles_x, n_chunks, counts)
+    run_workers(binning.count_tiles, 2, bbox, tile_size, tiles_x, n_chunks, counts)
     per_tile = counts.sum(axis=0, dtype=np.int64)
     tile_start = np.zeros(n_tiles + 1, np.int64)
     np.cumsum(per_tile, out=tile_start[1:])
@@ -28,7 +29,7 @@ def run_binning(bbox, tile_size, width, height, n_chunks):
             acc += counts[c, t]
     start_copy = offsets.copy()
     bins = np.full(int(tile_start[-1]), -1, np.int32)
-    binning.fill_tiles(bbox, tile_size, tiles_x, n_chunks, offsets, bins)
+    run_workers(binning.fill_tiles, 2, bbox, tile_size, tiles_x, n_chunks, offsets, bins)
     # Each chunk's offset was advanced by exactly its count.
     np.testing.assert_array_equal(offsets - start_copy, counts)
     return counts, tile_start, bins

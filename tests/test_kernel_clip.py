@@ -10,6 +10,7 @@ import pytest
 
 import gl_matrices
 from renderer.kernels import clip as kclip
+from renderer.tile_threads import run_workers  # the kernels run as worker threads
 
 ZNEAR = 0.1
 ZFAR = 100.0
@@ -36,7 +37,7 @@ def run_clip(clip, faces, order=None, cull_back=False, znear=ZNEAR, zfar=ZFAR, g
     order = np.arange(m, dtype=np.int32) if order is None else np.asarray(order, np.int32)
     sub_count = np.full(m, -7, np.int32)
     clipped_count = np.full(m, -7, np.int32)
-    kclip.count_subtriangles(clip, faces, order, cull_back, np.float64(znear), np.float64(zfar),
+    run_workers(kclip.count_subtriangles, 2, clip, faces, order, cull_back, np.float64(znear), np.float64(zfar),
                              np.float64(gx), np.float64(gy), n_chunks, sub_count, clipped_count)
     # Passed by index (-1): kept (1) or dropped (0); clipped: as many sub-triangles as stored.
     unclipped = clipped_count == -1
@@ -53,7 +54,7 @@ def run_clip(clip, faces, order=None, cull_back=False, znear=ZNEAR, zfar=ZFAR, g
     sub_slot = np.full(k, -7, np.int32)
     clipped_clip = np.full((c, 3, 4), np.nan, np.float64)
     clipped_bary = np.full((c, 3, 3), np.nan, np.float64)
-    kclip.fill_subtriangles(clip, faces, order, np.float64(znear), np.float64(zfar),
+    run_workers(kclip.fill_subtriangles, 2, clip, faces, order, np.float64(znear), np.float64(zfar),
                             np.float64(gx), np.float64(gy), n_chunks, sub_count, clipped_count,
                             sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip,
                             clipped_bary)

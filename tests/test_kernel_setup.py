@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from renderer.kernels import setup as ksetup
+from renderer.tile_threads import run_workers  # the kernels run as worker threads
 
 SUB = 256
 
@@ -47,7 +48,7 @@ def run_setup(clip, faces, width, height, cull_back=False, sub_slot=None, clippe
     corners = np.zeros((k, 3, 2), np.int32)
     bbox = np.full((k, 4), -99, np.int32)
     planes = np.full((k, 3, 3), np.nan)
-    ksetup.setup_triangles(clip, faces, sub_src, np.asarray(sub_slot, np.int32),
+    run_workers(ksetup.setup_triangles, 2, clip, faces, sub_src, np.asarray(sub_slot, np.int32),
                            np.asarray(clipped_clip, np.float64), np.asarray(clipped_bary, np.float64),
                            width, height, cull_back, margin, corners, bbox, planes)
     # The edge functions exactly as the raster stage derives them from the corners.

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from gl_matrices import perspective
 from renderer.kernels import vertex
+from renderer.tile_threads import run_workers  # the kernels run as worker threads
 
 EPS64 = float(np.finfo(np.float64).eps)
 EYE = np.array([1024.3, -512.7, 256.1])
@@ -31,7 +32,7 @@ def run(world, m, rel_dtype=np.float32, eye=EYE):
     m = np.ascontiguousarray(m, dtype=np.float64)
     out = np.full((len(world), 4), np.nan, np.float64)
     rel_out = np.full((len(world), 3), np.nan, rel_dtype)
-    vertex.project_vertices(world, np.asarray(eye, np.float64), m, rel_out, out)
+    run_workers(vertex.project_vertices, 2, world, np.asarray(eye, np.float64), m, rel_out, out)
     np.testing.assert_array_equal(rel_out, (world - eye).astype(rel_dtype))
     return out
 

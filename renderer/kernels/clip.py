@@ -1,5 +1,10 @@
 """Clip and cull stage: frustum rejection, back-face culling, and clipping in homogeneous space.
 
+Its kernels run in several workers at once, each taking chunks of triangles from a shared work
+queue (renderer/tile_threads.py runs them; they release the GIL). As worker functions rather
+than prange loops they compile in about half the time: Numba's parallel lowering compiles a
+prange body a second time.
+
 Each triangle becomes zero or more sub-triangles. Triangles that need no clipping (nearly all)
 are passed on by index alone; clipped ones get their polygon's vertices stored, each with its
 barycentric coordinates in the source triangle, so attributes are always interpolated from the
@@ -11,7 +16,6 @@ Clipping planes, as distances that are >= 0 inside:
   guard  gx*w -+ x, gy*w -+ y (a guard band far outside the screen, which bounds the screen
                                coordinates, so the fixed-point edge functions cannot overflow)
 """
-import numba as nb
 import numpy as np
 
 from .work_queue import next_unit
@@ -124,72 +128,70 @@ def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
     return n
 
 
-@kernel(parallel=True)
-def count_subtriangles(clip, faces, order, cull_back, znear, zfar, gx, gy, n_chunks,
-                       sub_count, clipped_count):
-    """Pass 1. clip (n, 4) float64; faces (m, 3) int32; order (m,) int32, the drawing order.
+@kernel(nogil=True)
+def count_subtriangles(worker, counter, clip, faces, order, cull_back, znear, zfar, gx, gy,
+                       n_chunks, sub_count, clipped_count):
+    """Pass 1, run by several workers at once (renderer/tile_threads.py; worker: the worker's
+    number, counter: the (1,) int64 work queue they share, zero at the start).
+    clip (n, 4) float64; faces (m, 3) int32; order (m,) int32, the drawing order.
     Writes sub_count (m,) int32 (sub-triangles of the i-th triangle drawn; for triangles that
     need no clipping, 1 if kept, 0 if dropped) and clipped_count (m,) int32 (-1 for a triangle
     that needs no clipping, else its sub-triangles, which need stored vertices)."""
     m = order.shape[0]
-    counter = np.zeros(1, np.int64)
-    for _ in nb.prange(n_chunks):  # each thread's first iteration drains the queue
-        poly = np.empty((MAX_POLY, 7))
-        tmp = np.empty((MAX_POLY, 7))
-        while True:
-            chunk = next_unit(counter)
-            if chunk >= n_chunks:
-                break
-            for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
-                t = order[i]
-                kind = _classify(clip, faces, t, cull_back, znear, zfar, gx, gy)
-                if kind == CLIP_NEEDED:
-                    n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
-                    c = n - 2 if n >= 3 else 0
-                    sub_count[i] = c
-                    clipped_count[i] = c
-                else:
-                    sub_count[i] = 1 if kind == CLIP_INSIDE else 0
-                    clipped_count[i] = -1
+    poly = np.empty((MAX_POLY, 7))
+    tmp = np.empty((MAX_POLY, 7))
+    while True:
+        chunk = next_unit(counter)
+        if chunk >= n_chunks:
+            break
+        for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
+            t = order[i]
+            kind = _classify(clip, faces, t, cull_back, znear, zfar, gx, gy)
+            if kind == CLIP_NEEDED:
+                n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
+                c = n - 2 if n >= 3 else 0
+                sub_count[i] = c
+                clipped_count[i] = c
+            else:
+                sub_count[i] = 1 if kind == CLIP_INSIDE else 0
+                clipped_count[i] = -1
 
 
-@kernel(parallel=True)
-def fill_subtriangles(clip, faces, order, znear, zfar, gx, gy, n_chunks, sub_count,
-                      clipped_count, sub_offset, clipped_offset, sub_src, sub_slot, clipped_clip,
-                      clipped_bary):
-    """Pass 2, after exclusive prefix sums of the counts (sub_offset, clipped_offset (m,) int64,
+@kernel(nogil=True)
+def fill_subtriangles(worker, counter, clip, faces, order, znear, zfar, gx, gy, n_chunks,
+                      sub_count, clipped_count, sub_offset, clipped_offset, sub_src, sub_slot,
+                      clipped_clip, clipped_bary):
+    """Pass 2 (workers as in pass 1), after exclusive prefix sums of the counts (sub_offset, clipped_offset (m,) int64,
     the latter of max(clipped_count, 0)); reads clipped_count to tell the kinds apart.
     Writes sub_src (k,) int32 source triangle, sub_slot (k,) int32 (-1: use the source vertices,
     else a row of clipped_clip (c, 3, 4) float64 and clipped_bary (c, 3, 3) float64)."""
     m = order.shape[0]
-    counter = np.zeros(1, np.int64)
-    for _ in nb.prange(n_chunks):  # each thread's first iteration drains the queue
-        poly = np.empty((MAX_POLY, 7))
-        tmp = np.empty((MAX_POLY, 7))
-        while True:
-            chunk = next_unit(counter)
-            if chunk >= n_chunks:
-                break
-            for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
-                t = order[i]
-                k = sub_offset[i]
-                if clipped_count[i] < 0:
-                    if sub_count[i] == 1:
-                        sub_src[k] = t
-                        sub_slot[k] = -1
-                elif clipped_count[i] > 0:
-                    n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
-                    s = clipped_offset[i]
-                    for j in range(1, n - 1):  # a fan around the first vertex
-                        sub_src[k] = t
-                        sub_slot[k] = s
-                        for c in range(4):
-                            clipped_clip[s, 0, c] = poly[0, c]
-                            clipped_clip[s, 1, c] = poly[j, c]
-                            clipped_clip[s, 2, c] = poly[j + 1, c]
-                        for c in range(3):
-                            clipped_bary[s, 0, c] = poly[0, 4 + c]
-                            clipped_bary[s, 1, c] = poly[j, 4 + c]
-                            clipped_bary[s, 2, c] = poly[j + 1, 4 + c]
-                        k += 1
-                        s += 1
+    poly = np.empty((MAX_POLY, 7))
+    tmp = np.empty((MAX_POLY, 7))
+    while True:
+        chunk = next_unit(counter)
+        if chunk >= n_chunks:
+            break
+        for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
+            t = order[i]
+            k = sub_offset[i]
+            if clipped_count[i] < 0:
+                if sub_count[i] == 1:
+                    sub_src[k] = t
+                    sub_slot[k] = -1
+            elif clipped_count[i] > 0:
+                n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
+                s = clipped_offset[i]
+                for j in range(1, n - 1):  # a fan around the first vertex
+                    sub_src[k] = t
+                    sub_slot[k] = s
+                    for c in range(4):
+                        clipped_clip[s, 0, c] = poly[0, c]
+                        clipped_clip[s, 1, c] = poly[j, c]
+                        clipped_clip[s, 2, c] = poly[j + 1, c]
+                    for c in range(3):
+                        clipped_bary[s, 0, c] = poly[0, 4 + c]
+                        clipped_bary[s, 1, c] = poly[j, 4 + c]
+                        clipped_bary[s, 2, c] = poly[j + 1, 4 + c]
+                    k += 1
+                    s += 1

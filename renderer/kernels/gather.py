@@ -43,6 +43,8 @@ def environment_row(y, x_begin, x_end, grid, environment, color):
     grid, environment: layout.Grid and layout.Environment bundles; color (H, W, 3)."""
     width = grid.width; height = grid.height; footprint = grid.footprint
     cam = environment.camera
+    env_texels = environment.texels; env_levels = environment.levels
+    env_info = environment.info; env_params = environment.params
     ndc_y = 1.0 - 2.0 * (y + 0.5) / height
     sx = 2.0 * footprint / width  # d(ndc x) per pixel
     sy = -2.0 * footprint / height
@@ -54,26 +56,25 @@ def environment_row(y, x_begin, x_end, grid, environment, color):
         dx, dy, dz, ax, ay, az, bx, by, bz = _unit_and_derivatives(
             fx + ndc_x * rx, fy + ndc_x * ry, fz + ndc_x * rz,
             rx * sx, ry * sx, rz * sx, ux * sy, uy * sy, uz * sy)
-        er, eg, eb = sample_environment(environment.texels, environment.levels, environment.info,
-                                        environment.params, dx, dy, dz, ax, ay, az, bx, by, bz,
-                                        ENV_FILTER_TRILINEAR)
+        er, eg, eb = sample_environment(env_texels, env_levels, env_info, env_params, dx, dy, dz,
+                                        ax, ay, az, bx, by, bz, ENV_FILTER_TRILINEAR)
         color[y, r, 0] = er
         color[y, r, 1] = eg
         color[y, r, 2] = eb
 
 
 @kernel
-def reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, i0, i1, i2, geometry,
-               environment):
+def reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, i0, i1, i2, P, N, env_texels,
+               env_levels, env_info, env_params):
     """The environment along the mirror reflection r = 2 (n . v) n - v of the view vector v
     (unit, towards the eye) about the shading normal n, mip-filtered with the screen-space
     derivatives of r: those of v from the interpolated camera-relative position (the eye is at
     the origin) and those of n from the interpolated vertex normals (smooth = 1; 0 for a constant
-    normal). b0..b2 are the pixel's barycentrics in the triangle of vertices i0..i2, d1x..d2y
-    the derivatives of b1 and b2 across the pixel. A normal or bump map's own variation is not
-    in the derivatives. Returns linear RGB, float64."""
-    P = geometry.rel_pos
-    N = geometry.normals
+    normal). b0..b2 are the pixel's barycentrics in the triangle of vertices i0..i2 of the
+    camera-relative positions P and vertex normals N (n, 3), d1x..d2y the derivatives of b1 and
+    b2 across the pixel; the environment packed as renderer/kernels/environment_sample.py says.
+    A normal or bump map's own variation is not in the derivatives. Returns linear RGB, float64.
+    (Arrays rather than bundles: reading a bundle's field counts a reference, per pixel here.)"""
     p0x = np.float64(P[i0, 0]); p0y = np.float64(P[i0, 1]); p0z = np.float64(P[i0, 2])
     p1x = np.float64(P[i1, 0]); p1y = np.float64(P[i1, 1]); p1z = np.float64(P[i1, 2])
     p2x = np.float64(P[i2, 0]); p2y = np.float64(P[i2, 1]); p2z = np.float64(P[i2, 2])
@@ -115,9 +116,8 @@ def reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, i0, i1, i2, g
     rbx = kb * nx + 2.0 * nv * nbx - vbx
     rby = kb * ny + 2.0 * nv * nby - vby
     rbz = kb * nz + 2.0 * nv * nbz - vbz
-    return sample_environment(environment.texels, environment.levels, environment.info,
-                              environment.params, rx, ry, rz, rax, ray, raz, rbx, rby, rbz,
-                              ENV_FILTER_TRILINEAR)
+    return sample_environment(env_texels, env_levels, env_info, env_params, rx, ry, rz,
+                              rax, ray, raz, rbx, rby, rbz, ENV_FILTER_TRILINEAR)
 
 
 def make_gather_row(features):
@@ -151,13 +151,23 @@ def make_gather_row(features):
         bundles as renderer/kernels/layout.py describes them; F (N_FIELDS, chunk) float64, xs,
         mats (chunk,) int64 scratch.
         """
+        # Every field read once, here: reading a bundle's field counts a reference (an atomic
+        # operation on memory the other workers share), far too slow inside the pixel loop.
         planes = bins.planes; sub_src = bins.sub_src
         faces = geometry.faces; rel_pos = geometry.rel_pos; normals = geometry.normals
         uvs = geometry.uvs; face_normals = geometry.face_normals
-        tangents = geometry.tangents
-        table = materials.table
-        color = target.color
+        tangents = geometry.tangents; face_material = geometry.face_material
+        face_light = geometry.face_light; vertex_light = geometry.vertex_light
+        table = materials.table; material_texture = materials.texture
+        map_tex = materials.map_tex; map_scale = materials.map_scale
+        texels = textures.texels; levels = textures.levels; tex_info = textures.info
+        tex_lod = textures.lod; max_aniso = textures.max_aniso
+        env_texels = environment.texels; env_levels = environment.levels
+        env_info = environment.info; env_params = environment.params
+        color = target.color; depth = target.depth; normal_out = target.normal
+        triangle_id = target.triangle_id
         background = lights.background
+        footprint = grid.footprint
         py = y + 0.5
         n = 0
         x = x_begin
@@ -180,15 +190,15 @@ def make_gather_row(features):
                         color[y, r, 2] = background[2]
                 if AOV_N:
                     for r in range(x, run_end):
-                        target.normal[y, r, 0] = 0.0
-                        target.normal[y, r, 1] = 0.0
-                        target.normal[y, r, 2] = 0.0
+                        normal_out[y, r, 0] = 0.0
+                        normal_out[y, r, 1] = 0.0
+                        normal_out[y, r, 2] = 0.0
                 if AOV_D:
                     for r in range(x, run_end):
-                        target.depth[y, r] = 0.0
+                        depth[y, r] = 0.0
                 if AOV_I:
                     for r in range(x, run_end):
-                        target.triangle_id[y, r] = -1
+                        triangle_id[y, r] = -1
                 x = run_end
                 continue
             # A run of pixels of one sub-triangle: its data is loaded once for the run.
@@ -200,20 +210,20 @@ def make_gather_row(features):
             pa1 = planes[s, 1, 0]; pb1 = planes[s, 1, 1]; pc1 = planes[s, 1, 2] + pb1 * py
             pa2 = planes[s, 2, 0]; pb2 = planes[s, 2, 1]; pc2 = planes[s, 2, 2] + pb2 * py
             i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
-            mat = geometry.face_material[t]
+            mat = face_material[t]
             kr0 = np.float64(table[mat, M_KD]); kg0 = np.float64(table[mat, M_KD + 1])
             kb0 = np.float64(table[mat, M_KD + 2])
             shin = table[mat, M_SHININESS]
-            tex = materials.texture[mat] if TEXTURED else -1
+            tex = material_texture[mat] if TEXTURED else -1
             normal_tex = -1
             bump_tex = -1
             if DETAIL:
-                normal_tex = materials.map_tex[mat, MAP_NORMAL]
-                bump_tex = materials.map_tex[mat, MAP_BUMP]
+                normal_tex = map_tex[mat, MAP_NORMAL]
+                bump_tex = map_tex[mat, MAP_BUMP]
             detail = DETAIL and (normal_tex >= 0 or bump_tex >= 0)
-            reflectivity = materials.map_scale[mat, MAP_REFLECTIVITY] if REFLECTED else 0.0
+            reflectivity = map_scale[mat, MAP_REFLECTIVITY] if REFLECTED else 0.0
             mipmapped = detail or reflectivity > 0.0
-            if TEXTURED and tex >= 0 and textures.info[tex, TI_FILTER] >= FIRST_MIP_FILTER:
+            if TEXTURED and tex >= 0 and tex_info[tex, TI_FILTER] >= FIRST_MIP_FILTER:
                 mipmapped = True
             u0 = 0.0; u1 = 0.0; u2 = 0.0; v0 = 0.0; v1 = 0.0; v2 = 0.0
             if UVS and (tex >= 0 or detail):
@@ -250,7 +260,6 @@ def make_gather_row(features):
                     # so d b_i / dx = (P_i,x - b_i Q_x) w (and b_0 = 1 - b_1 - b_2).
                     d1x = (pa1 - b1 * pa0) * w; d2x = (pa2 - b2 * pa0) * w
                     d1y = (pb1 - b1 * pb0) * w; d2y = (pb2 - b2 * pb0) * w
-                    footprint = grid.footprint
                     if footprint != 1.0:  # a sample's footprint is a fraction of the pixel's
                         d1x *= footprint; d2x *= footprint; d1y *= footprint; d2y *= footprint
                 if UVS and (tex >= 0 or detail):
@@ -262,14 +271,13 @@ def make_gather_row(features):
                         dudy = (u1 - u0) * d1y + (u2 - u0) * d2y
                         dvdy = (v1 - v0) * d1y + (v2 - v0) * d2y
                 if TEXTURED and tex >= 0:
-                    tr, tg, tb, _ = sample(textures.texels, textures.levels, textures.info,
-                                           textures.lod, tex, u, v, dudx, dvdx, dudy, dvdy,
-                                           textures.max_aniso)
+                    tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, tex, u, v, dudx,
+                                           dvdx, dudy, dvdy, max_aniso)
                     kr *= tr; kg *= tg; kb *= tb
                 if FLAT:
                     nx = fnx; ny = fny; nz = fnz
                     for c in range(6):
-                        F[F_DR + c, n] = geometry.face_light[t, c]
+                        F[F_DR + c, n] = face_light[t, c]
                 else:
                     nx = b0 * n0x + b1 * n1x + b2 * n2x
                     ny = b0 * n0y + b1 * n1y + b2 * n2y
@@ -286,12 +294,13 @@ def make_gather_row(features):
                         tz = b0 * tangents[i0, 2] + b1 * tangents[i1, 2] + b2 * tangents[i2, 2]
                         hand = b0 * tangents[i0, 3] + b1 * tangents[i1, 3] + b2 * tangents[i2, 3]
                         nx, ny, nz = perturb(nx, ny, nz, tx, ty, tz, hand, u, v, dudx, dvdx, dudy,
-                                             dvdy, normal_tex, materials.map_scale[mat, MAP_NORMAL],
-                                             bump_tex, materials.map_scale[mat, MAP_BUMP], textures)
+                                             dvdy, normal_tex, map_scale[mat, MAP_NORMAL], bump_tex,
+                                             map_scale[mat, MAP_BUMP], texels, levels, tex_info,
+                                             tex_lod, max_aniso)
                     if GOURAUD:
-                        vl = geometry.vertex_light
                         for c in range(6):
-                            F[F_DR + c, n] = b0 * vl[i0, c] + b1 * vl[i1, c] + b2 * vl[i2, c]
+                            F[F_DR + c, n] = (b0 * vertex_light[i0, c] + b1 * vertex_light[i1, c]
+                                              + b2 * vertex_light[i2, c])
                     if PHONG:
                         F[F_PX, n] = b0 * p0x + b1 * p1x + b2 * p2x
                         F[F_PY, n] = b0 * p0y + b1 * p1y + b2 * p2y
@@ -304,7 +313,8 @@ def make_gather_row(features):
                         # Flat shading's normal is constant over the face; the others interpolate.
                         smooth = 0.0 if FLAT else 1.0
                         er, eg, eb = reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y,
-                                                i0, i1, i2, geometry, environment)
+                                                i0, i1, i2, rel_pos, normals, env_texels,
+                                                env_levels, env_info, env_params)
                     F[F_ER, n] = er * reflectivity
                     F[F_EG, n] = eg * reflectivity
                     F[F_EB, n] = eb * reflectivity
@@ -312,13 +322,13 @@ def make_gather_row(features):
                 xs[n] = xr
                 mats[n] = mat
                 if AOV_D and first:
-                    target.depth[y, xr] = w
+                    depth[y, xr] = w
                 if AOV_N and first:
-                    target.normal[y, xr, 0] = nx
-                    target.normal[y, xr, 1] = ny
-                    target.normal[y, xr, 2] = nz
+                    normal_out[y, xr, 0] = nx
+                    normal_out[y, xr, 1] = ny
+                    normal_out[y, xr, 2] = nz
                 if AOV_I and first:
-                    target.triangle_id[y, xr] = t
+                    triangle_id[y, xr] = t
                 n += 1
             x = run_end
         return n

@@ -102,8 +102,10 @@ def kernel(function=None, *, parallel: bool = False, inline: bool = False, nogil
     (small helpers of hot loops); nogil: releases the GIL, for kernels that Python threads
     run side by side. Usable as @kernel or @kernel(parallel=True)."""
     def wrap(func):
+        import os as _os
+        inl = inline and func.__name__ not in _os.environ.get("EXP_LLVM", "").split(",")
         dispatcher = nb.njit(parallel=parallel, error_model="numpy", nogil=nogil,
-                             inline="always" if inline else "never")(func)
+                             inline="always" if inl else "never")(func)
         if not nb.config.DISABLE_JIT:
             _enable_cache(dispatcher)
         return dispatcher

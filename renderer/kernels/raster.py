@@ -86,7 +86,7 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
         (y - ty0) * stride + (x - ox); they arrive cleared. Each row's covered run is found from the
         three edge functions, so only covered pixels are visited.
         """
-        corners = bins.corners; bbox = bins.bbox; planes = bins.planes
+        corners = bins.corners; bbox = bins.bbox; planes = bins.planes; binned = bins.bins
         n_samples = sample_offsets.shape[0]
         for k in range(n_samples):
             far[k] = 0.0  # the tile's farthest 1/w once it is covered; 0: not known to be covered
@@ -94,7 +94,7 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
         refresh = HIZ_REFRESH * (tx1 - tx0) * (ty1 - ty0)
         hidden = 0
         for q in range(b0, b1):
-            s = bins.bins[q]
+            s = binned[q]
             x0 = np.int64(max(bbox[s, 0], tx0))
             x1 = np.int64(min(bbox[s, 1], tx1 - 1))
             y0 = max(bbox[s, 2], ty0)

@@ -14,7 +14,6 @@ stage derives the edge functions from them (`edge`) when it meets the triangle: 
 nine int64 coefficients took three times the memory (24 MB more for a 330k-triangle frame)
 for a few integer operations saved per triangle and tile.
 """
-import numba as nb
 import numpy as np
 
 from .work_queue import next_unit
@@ -91,10 +90,11 @@ def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, inv_det):
     planes[k, p, 2] = f0 - ga * x0 - gb * y0
 
 
-@kernel(parallel=True)
-def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, width, height,
-                    cull_back, margin, corners, bbox, planes):
-    """For every sub-triangle k (see kernels.clip), with samples at most `margin` sub-pixel
+@kernel(nogil=True)
+def setup_triangles(worker, counter, clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary,
+                    width, height, cull_back, margin, corners, bbox, planes):
+    """Run by several workers at once (worker: the worker's number, counter: the (1,) int64
+    work queue they share, zero at the start; renderer/tile_threads.py). For every sub-triangle k (see kernels.clip), with samples at most `margin` sub-pixel
     units (int, 0 for one sample at the centre) from their pixel's centre on either axis:
 
     corners (k, 3, 2) int32: the snapped corners (X, Y) in sub-pixel units, in positive
@@ -110,62 +110,60 @@ def setup_triangles(clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary, 
     """
     n = sub_src.shape[0]
     n_chunks = (n + SETUP_CHUNK - 1) // SETUP_CHUNK
-    counter = np.zeros(1, np.int64)
-    for _ in nb.prange(n_chunks):  # each thread's first iteration drains the queue
-        while True:
-            chunk = next_unit(counter)
-            if chunk >= n_chunks:
-                break
-            for k in range(chunk * SETUP_CHUNK, min((chunk + 1) * SETUP_CHUNK, n)):
-                t = sub_src[k]
-                s = sub_slot[k]
-                X0, Y0, iw0, p0, r0 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 0, width, height)
-                X1, Y1, iw1, p1, r1 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 1, width, height)
-                X2, Y2, iw2, p2, r2 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 2, width, height)
-                area2 = (X1 - X0) * (Y2 - Y0) - (Y1 - Y0) * (X2 - X0)
-                # Front faces are counter-clockwise in NDC, which is negative area with y pointing down.
-                if area2 == 0 or (cull_back and area2 > 0):
-                    for j in range(3):  # a point: edge functions that hold no sample
-                        corners[k, j, 0] = 0
-                        corners[k, j, 1] = 0
-                    bbox[k, 0] = 1
-                    bbox[k, 1] = 0
-                    bbox[k, 2] = 1
-                    bbox[k, 3] = 0
-                    continue
-                if area2 < 0:
-                    X1, X2 = X2, X1
-                    Y1, Y2 = Y2, Y1
-                    iw1, iw2 = iw2, iw1
-                    p1, p2 = p2, p1
-                    r1, r2 = r2, r1
-                corners[k, 0, 0] = X0
-                corners[k, 0, 1] = Y0
-                corners[k, 1, 0] = X1
-                corners[k, 1, 1] = Y1
-                corners[k, 2, 0] = X2
-                corners[k, 2, 1] = Y2
-                xmin = min(X0, min(X1, X2))
-                xmax = max(X0, max(X1, X2))
-                ymin = min(Y0, min(Y1, Y2))
-                ymax = max(Y0, max(Y1, Y2))
-                # Pixels with a sample (centre SUBPIXEL * i + HALF, +- margin) inside [min, max].
-                i0 = -_floor_div(-(xmin - HALF - margin), SUBPIXEL)
-                i1 = _floor_div(xmax - HALF + margin, SUBPIXEL)
-                j0 = -_floor_div(-(ymin - HALF - margin), SUBPIXEL)
-                j1 = _floor_div(ymax - HALF + margin, SUBPIXEL)
-                bbox[k, 0] = max(i0, 0)
-                bbox[k, 1] = min(i1, width - 1)
-                bbox[k, 2] = max(j0, 0)
-                bbox[k, 3] = min(j1, height - 1)
-                # Plane equations through the snapped vertices, in pixel units.
-                x0 = X0 / SUBPIXEL
-                y0 = Y0 / SUBPIXEL
-                dx1 = X1 / SUBPIXEL - x0
-                dy1 = Y1 / SUBPIXEL - y0
-                dx2 = X2 / SUBPIXEL - x0
-                dy2 = Y2 / SUBPIXEL - y0
-                inv_det = 1.0 / (dx1 * dy2 - dx2 * dy1)  # area2 != 0, so this is finite
-                _plane(planes, k, 0, iw0, iw1, iw2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
-                _plane(planes, k, 1, p0, p1, p2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
-                _plane(planes, k, 2, r0, r1, r2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
+    while True:
+        chunk = next_unit(counter)
+        if chunk >= n_chunks:
+            break
+        for k in range(chunk * SETUP_CHUNK, min((chunk + 1) * SETUP_CHUNK, n)):
+            t = sub_src[k]
+            s = sub_slot[k]
+            X0, Y0, iw0, p0, r0 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 0, width, height)
+            X1, Y1, iw1, p1, r1 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 1, width, height)
+            X2, Y2, iw2, p2, r2 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 2, width, height)
+            area2 = (X1 - X0) * (Y2 - Y0) - (Y1 - Y0) * (X2 - X0)
+            # Front faces are counter-clockwise in NDC, which is negative area with y pointing down.
+            if area2 == 0 or (cull_back and area2 > 0):
+                for j in range(3):  # a point: edge functions that hold no sample
+                    corners[k, j, 0] = 0
+                    corners[k, j, 1] = 0
+                bbox[k, 0] = 1
+                bbox[k, 1] = 0
+                bbox[k, 2] = 1
+                bbox[k, 3] = 0
+                continue
+            if area2 < 0:
+                X1, X2 = X2, X1
+                Y1, Y2 = Y2, Y1
+                iw1, iw2 = iw2, iw1
+                p1, p2 = p2, p1
+                r1, r2 = r2, r1
+            corners[k, 0, 0] = X0
+            corners[k, 0, 1] = Y0
+            corners[k, 1, 0] = X1
+            corners[k, 1, 1] = Y1
+            corners[k, 2, 0] = X2
+            corners[k, 2, 1] = Y2
+            xmin = min(X0, min(X1, X2))
+            xmax = max(X0, max(X1, X2))
+            ymin = min(Y0, min(Y1, Y2))
+            ymax = max(Y0, max(Y1, Y2))
+            # Pixels with a sample (centre SUBPIXEL * i + HALF, +- margin) inside [min, max].
+            i0 = -_floor_div(-(xmin - HALF - margin), SUBPIXEL)
+            i1 = _floor_div(xmax - HALF + margin, SUBPIXEL)
+            j0 = -_floor_div(-(ymin - HALF - margin), SUBPIXEL)
+            j1 = _floor_div(ymax - HALF + margin, SUBPIXEL)
+            bbox[k, 0] = max(i0, 0)
+            bbox[k, 1] = min(i1, width - 1)
+            bbox[k, 2] = max(j0, 0)
+            bbox[k, 3] = min(j1, height - 1)
+            # Plane equations through the snapped vertices, in pixel units.
+            x0 = X0 / SUBPIXEL
+            y0 = Y0 / SUBPIXEL
+            dx1 = X1 / SUBPIXEL - x0
+            dy1 = Y1 / SUBPIXEL - y0
+            dx2 = X2 / SUBPIXEL - x0
+            dy2 = Y2 / SUBPIXEL - y0
+            inv_det = 1.0 / (dx1 * dy2 - dx2 * dy1)  # area2 != 0, so this is finite
+            _plane(planes, k, 0, iw0, iw1, iw2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
+            _plane(planes, k, 1, p0, p1, p2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
+            _plane(planes, k, 2, r0, r1, r2, x0, y0, dx1, dy1, dx2, dy2, inv_det)

@@ -73,14 +73,14 @@ def make_perturb_normal(normal_map: bool, bump_map: bool, sample):
 
     @kernel
     def perturb_normal(nx, ny, nz, tx, ty, tz, handedness, u, v, dudx, dvdx, dudy, dvdy,
-                       normal_tex, normal_scale, bump_tex, bump_scale, textures):
+                       normal_tex, normal_scale, bump_tex, bump_scale, texels, levels, tex_info,
+                       tex_lod, max_aniso):
         """The shading normal after the material's normal map (normal_tex >= 0) and bump map
         (bump_tex >= 0), in that order, as (nx, ny, nz) float64. N is the unit interpolated normal,
         (tx, ty, tz, handedness) the interpolated vertex tangent, u, v and their screen-space
-        derivatives the perspective-correct texture coordinates; textures the packed textures
-        (a layout.Textures bundle)."""
-        texels = textures.texels; levels = textures.levels; tex_info = textures.info
-        tex_lod = textures.lod; max_aniso = textures.max_aniso
+        derivatives the perspective-correct texture coordinates; the packed textures as
+        renderer/kernels/texture_sample.py says (arrays, not a bundle: this runs per pixel,
+        where reading a bundle's field would count a reference)."""
         tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
         if NORMAL_MAP and normal_tex >= 0:
             r, g, b, _ = sample(texels, levels, tex_info, tex_lod, normal_tex, u, v,

@@ -58,7 +58,10 @@ EWA_CUTOFF = 9.0  # squared Mahalanobis radius
 HUGE_FOOTPRINT = 1e15
 
 
-@kernel(inline=True)
+# The helpers below are separate kernels, which LLVM inlines into their callers: inlining them
+# in Numba's IR instead (inline="always") deep-copies and re-types the callee at every call
+# site, and the dozens of sites of a trilinear lookup took seconds of every compile.
+@kernel
 def wrap_index(i, n, mode):
     """Integer texel index i wrapped into [0, n)."""
     if mode == WRAP_REPEAT:
@@ -69,7 +72,7 @@ def wrap_index(i, n, mode):
     return m if m < n else 2 * n - 1 - m
 
 
-@kernel(inline=True)
+@kernel
 def _reduce(t, mode):
     """A texture coordinate (u or v) brought into one period of its wrap mode before it is
     scaled to texels: [0, 1) for repeat, [0, 2) for mirror, [-1, 2] for clamp (beyond which
@@ -86,7 +89,7 @@ def _reduce(t, mode):
     return min(max(t, -1.0), 2.0)
 
 
-@kernel(inline=True)
+@kernel
 def _wrap_near(i, n, mode):
     """wrap_index for the tap indices of a reduced coordinate (within a few n of [0, n))."""
     if mode == WRAP_REPEAT:
@@ -104,7 +107,7 @@ def _wrap_near(i, n, mode):
     return i if i < n else 2 * n - 1 - i
 
 
-@kernel(inline=True)
+@kernel
 def nearest_level(texels, levels, lv, ws, wt, u, v):
     """GL NEAREST on packed level lv: the texel containing (u, v)."""
     offset = levels[lv, 0]
@@ -116,7 +119,7 @@ def nearest_level(texels, levels, lv, ws, wt, u, v):
     return np.float64(texels[p, 0]), np.float64(texels[p, 1]), np.float64(texels[p, 2])
 
 
-@kernel(inline=True)
+@kernel
 def bilinear_level(texels, levels, lv, ws, wt, u, v):
     """GL LINEAR on packed level lv: taps floor(u w - 0.5) and the next, in each axis."""
     offset = levels[lv, 0]
@@ -148,7 +151,7 @@ def bilinear_level(texels, levels, lv, ws, wt, u, v):
     return r, g, b
 
 
-@kernel(inline=True)
+@kernel
 def _catmull_rom(t):
     """Catmull-Rom weights (B = 0, C = 1/2, as VK_EXT_filter_cubic) of the taps at -1, 0, 1, 2
     for a sample t in [0, 1) past tap 0."""
@@ -188,7 +191,7 @@ def bicubic_level(texels, levels, lv, ws, wt, u, v):
     return r, g, b
 
 
-@kernel(inline=True)
+@kernel
 def clamp_lod(tex_lod, tex, lam):
     """GL's lambda' = clamp(lambda + bias, min lod, max lod); NaN (no footprint) counts as -inf."""
     lam = lam + tex_lod[tex, TL_BIAS]
@@ -211,17 +214,21 @@ def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
     weight lam - d overstates it by up to 6 % (over-blur). Both pick exactly level d at
     lam = d. Measured on the grazing checkerboard (tests/test_texture_filtering.py): RMSE
     against the box-filtered truth 0.0568 with this weight, 0.0587 with GL's."""
-    if lam <= 0.0:
-        return bilinear_level(texels, levels, first, ws, wt, u, v)
+    # One call site per level: each inlined copy of bilinear_level costs compile time.
     top = n_levels - 1
-    if lam >= top:
-        return bilinear_level(texels, levels, first + top, ws, wt, u, v)
-    d = int(math.floor(lam))
-    f = 2.0 ** (lam - d) - 1.0
-    r0, g0, b0 = bilinear_level(texels, levels, first + d, ws, wt, u, v)
+    f = 0.0
+    if lam <= 0.0:
+        level = first
+    elif lam >= top:
+        level = first + top
+    else:
+        d = int(math.floor(lam))
+        f = 2.0 ** (lam - d) - 1.0
+        level = first + d
+    r0, g0, b0 = bilinear_level(texels, levels, level, ws, wt, u, v)
     if f == 0.0:
         return r0, g0, b0
-    r1, g1, b1 = bilinear_level(texels, levels, first + d + 1, ws, wt, u, v)
+    r1, g1, b1 = bilinear_level(texels, levels, level + 1, ws, wt, u, v)
     return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
 
 

@@ -154,15 +154,14 @@ def make_render_tiles(features):
                                            lights.background, color)
                     for p in range(n_pass):
                         first = p == 0  # writes the AOVs and the empty pixels
+                        # One call site: each inlined copy of gather_row costs seconds of
+                        # compile time, and inlining precedes the pruning of the unused branch.
+                        row_zbuf = zbuf; row_sid = sid; base = row_base; q = 0
                         if MSAA:
-                            n = gather_row(y, xc, xe, pass_zbuf, pass_sid[p], -xc, first,
-                                           pass_dx[p], pass_dy[p], bins, grid, geometry,
-                                           materials, textures, environment, lights, target,
-                                           F, xs, mats)
-                        else:
-                            n = gather_row(y, xc, xe, zbuf, sid, row_base, first, pass_dx[0],
-                                           pass_dy[0], bins, grid, geometry, materials,
-                                           textures, environment, lights, target, F, xs, mats)
+                            row_zbuf = pass_zbuf; row_sid = pass_sid[p]; base = -xc; q = p
+                        n = gather_row(y, xc, xe, row_zbuf, row_sid, base, first, pass_dx[q],
+                                       pass_dy[q], bins, grid, geometry, materials, textures,
+                                       environment, lights, target, F, xs, mats)
                         if PHONG:
                             light_sums_span(n, F, lights.vec, lights.rgb, lights.kind,
                                             scratch_i, specular)
