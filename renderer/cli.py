@@ -208,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="A JIT-compiled, tile-based CPU renderer "
                      "(Blinn-Phong shading of OBJ/MTL, glTF and GLB scenes).")
     parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
-    sub = parser.add_subparsers(dest="command", metavar="{render,info}", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="{render,info,warmup}", parser_class=_Parser)
     sub.required = True
 
     r = sub.add_parser("render", help="render a scene to an image",
@@ -271,6 +271,15 @@ def build_parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="describe a scene file",
                        description="Print the meshes, materials, textures, cameras and bounds of SCENE.")
     i.add_argument("scene", metavar="SCENE", help="scene file: .obj, .gltf or .glb")
+
+    w = sub.add_parser("warmup", help="compile the kernels ahead of time",
+                       description="Compile (or load from the cache) the kernels that renders use, "
+                                   "so that no later run waits for the compiler: for container "
+                                   "images and cluster workers. Prints what it compiled and how "
+                                   "long each took.")
+    w.add_argument("--all", action="store_true", dest="all_features",
+                   help="also every further feature's variant (filters, maps, environment, "
+                        "msaa, ssaa, painter, flat and Gouraud shading, the reference)")
     return parser
 
 
@@ -424,13 +433,25 @@ def _apply_lighting(args, scene, camera) -> None:
         scene.background = np.asarray(args.background, dtype=np.float64)
 
 
+STAT_KERNEL_TIMES = ("compile", "cache_load")  # not stages: shown apart
+
+
 def _print_stats(stats: dict, extra: dict) -> None:
-    rows = list(extra.items())[:1] + [(k, v) for k, v in stats.items()] + list(extra.items())[1:]
-    for key, value in rows:
-        if isinstance(value, float):
-            print(f"{PROG}: stats: {key:<14} {value * 1e3:10.2f} ms", file=sys.stderr)
-        else:
-            print(f"{PROG}: stats: {key:<14} {value:>10}", file=sys.stderr)
+    """The stages' times, then the counts, then the kernels' compile and cache-load time (spent
+    once per process, and timed apart from the stages), in aligned columns on stderr."""
+    stages = [("load", extra["load"])] + [(k, v) for k, v in stats.items()
+                                          if isinstance(v, float) and k not in STAT_KERNEL_TIMES]
+    stages += [(k, v) for k, v in extra.items() if k != "load"]
+    counts = [(k, v) for k, v in stats.items() if not isinstance(v, float)]
+    kernels = [(k.replace("_", " "), stats.get(k, 0.0)) for k in STAT_KERNEL_TIMES]
+    width = max(len(k) for k, _ in stages + counts + kernels)
+    for key, value in stages:
+        print(f"{PROG}: stats: {key:<{width}}  {value * 1e3:10.2f} ms", file=sys.stderr)
+    for key, value in counts:
+        print(f"{PROG}: stats: {key:<{width}}  {value!s:>10}", file=sys.stderr)
+    for key, value in kernels:
+        print(f"{PROG}: stats: {key:<{width}}  {value * 1e3:10.2f} ms  (kernels, once per process)",
+              file=sys.stderr)
 
 
 def _apply_maps(args, scene) -> None:
@@ -550,6 +571,20 @@ def _cmd_info(args) -> int:
     return 0
 
 
+def _cmd_warmup(args) -> int:
+    from .kernels.jit import cache_folder
+    from .warmup import warmup
+
+    t0 = time.perf_counter()
+    done = warmup(all_features=args.all_features)
+    compiled = sum(row[2] for row in done)
+    folder = cache_folder()
+    where = f"cached in {folder}" if folder else "not cached: no writable cache folder"
+    print(f"{PROG}: warmup: {len(done)} variants ready in {time.perf_counter() - t0:.1f} s "
+          f"({compiled:.1f} s compiling; {where})", file=sys.stderr)
+    return 0
+
+
 def _error(message: str) -> int:
     print(f"{PROG}: error: {' '.join(str(message).split())}", file=sys.stderr)
     return 2
@@ -578,6 +613,8 @@ def main(argv=None) -> int:
             return int(exc.code or 0) if not isinstance(exc.code, str) else 2
         if args.command == "render":
             return _cmd_render(args)
+        if args.command == "warmup":
+            return _cmd_warmup(args)
         return _cmd_info(args)
     except KeyboardInterrupt:
         return 130

@@ -21,7 +21,7 @@ coordinate:
   handed to glTexImage2D as it is: its first row is t = 0), so packed row 0 is the face's top
   row. s grows to the right in every format.
 
-Conventions (DESIGN.md §1), for a lookup direction d after the rotation:
+Conventions (docs/conventions.md#environment-maps), for a lookup direction d after the rotation:
 - cube: the GL major-axis table (OpenGL 4.6 §8.13); ties go z over y over x;
       face  ma   sc    tc          s = (sc / |ma| + 1) / 2,  t = (tc / |ma| + 1) / 2
       +X    rx   -rz   -ry

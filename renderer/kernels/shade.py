@@ -1,5 +1,5 @@
-"""Shade stage: the Blinn-Phong model of DESIGN.md §2, evaluated per face (flat), per vertex
-(Gouraud) or per pixel (Phong, inside kernels.tiles).
+"""Shade stage: the Blinn-Phong model of docs/conventions.md#blinn-phong-shading, evaluated per
+face (flat), per vertex (Gouraud) or per pixel (Phong, inside kernels.tiles).
 
 All positions are camera-relative world coordinates (the eye is at the origin), so the view
 vector of a point p is -p / |p|. Lights: light_vec (L, 3) float32 holds a point light's

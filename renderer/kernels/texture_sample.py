@@ -12,8 +12,9 @@ Packed layout (built by renderer.flatten):
 Texel k spans [k, k + 1) in texel units, its centre at k + 0.5 (GL). Coordinates arrive as
 float64 so that large repeat counts (u ~ 1e4) stay exact to well below a texel.
 
-Level of detail follows DESIGN.md §1 from the screen-space derivatives of u and v, which the
-raster stage computes analytically from the triangle's plane equations (renderer/kernels/tiles.py).
+Level of detail follows docs/conventions.md#level-of-detail from the screen-space derivatives of
+u and v, which the gather pass computes analytically from the triangle's plane equations
+(renderer/kernels/gather.py).
 """
 import math
 
