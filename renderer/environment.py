@@ -54,7 +54,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .kernels import environment_sample as _ks
+from .kernels import layout as _ks  # the packed layout's codes (no kernel is imported)
 
 from .image_decode import read_image, to_linear
 from .texture_pyramid import build_pyramid, level_count

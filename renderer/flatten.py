@@ -17,7 +17,7 @@ from .scene import DirectionalLight, PointLight, Scene
 from .texture import FILTERS, WRAP_MODES
 from .texture_pyramid import packed_texels
 
-from .kernels.texture_sample import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
+from .kernels.layout import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
                                     TI_FULL_LEVELS, TI_LEVELS, TI_WRAP_S, TI_WRAP_T)
 
 DEFAULT_FILTER = "trilinear"

@@ -67,6 +67,10 @@ class CompileLog:
             self.compile_s += seconds
             self.compiled.append((label, seconds))
             self._finished(label, seconds)
+            log = os.environ.get("RENDERER_COMPILE_LOG")
+            if log:  # for measuring which variants a workload (the test suite) compiles
+                with open(log, "a") as out:
+                    out.write(f"{seconds:.2f}\t{label}\t{self.variant}\n")
 
     def _notice(self, label: str) -> None:
         if QUIET:

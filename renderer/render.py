@@ -8,20 +8,16 @@ from __future__ import annotations
 import dataclasses
 import time
 
-import numba
 import numpy as np
 
 from .buffers import output, scratch
 from .camera import Camera
 from .flatten import TEXTURE_FILTER_CODES, flatten_scene
 from .frame import Frame
-from .kernel_calls import CompileLog
-from .kernels import binning, clip, resolve, setup, shade, vertex
 from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, M_KS, SHADE_FLAT, SHADE_GOURAUD,
-                             SHADE_PHONG, Bins, Environment, Geometry, Grid, Lights, Materials,
-                             Target, Textures)
-from .kernels.texture_sample import TI_FILTER
-from .kernels.variants import Features, tile_kernel
+                             SHADE_PHONG, TI_FILTER, Bins, Environment, Geometry, Grid, Lights,
+                             Materials, Target, Textures)
+from .kernels.variants import Features
 from .scene import Scene
 
 SHADINGS = {"flat": SHADE_FLAT, "gouraud": SHADE_GOURAUD, "phong": SHADE_PHONG}
@@ -79,6 +75,8 @@ def _check_args(scene, camera, width, height, shading, texture_filter, anisotrop
         raise ValueError(f"anisotropy must be a number in 1..{MAX_ANISOTROPY}, got {anisotropy!r}")
     _check_choice("visibility", visibility, VISIBILITIES)
     _check_choice("cull", cull, CULLS)
+    import numba  # imported by the first frame, not by `import renderer`
+
     if threads is not None and not (1 <= int(threads) <= numba.config.NUMBA_NUM_THREADS):
         raise ValueError(f"threads must lie in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads!r}")
 
@@ -138,6 +136,8 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
                            hierarchical_z=bool(hierarchical_z))
     if threads is None:
         return draw()
+    import numba
+
     # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
     previous = numba.get_num_threads()
     numba.set_num_threads(int(threads))
@@ -226,6 +226,13 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     of positions, attributes, depth and colour in the kernels; offset: (x, y) in pixels (y
     down) of the point each pixel samples, from its centre; footprint: the texture footprint
     as a fraction of a pixel."""
+    # The kernels (and Numba) are imported by the first frame: `import renderer` stays quick.
+    import numba
+
+    from .kernel_calls import CompileLog
+    from .kernels import binning, clip, resolve, setup, shade, vertex
+    from .kernels.variants import tile_kernel
+
     n_threads = numba.get_num_threads()
     stats = {}
     clock = time.perf_counter()

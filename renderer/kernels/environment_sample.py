@@ -64,22 +64,9 @@ from .jit import kernel
 from .texture_sample import (WRAP_CLAMP, WRAP_REPEAT, bilinear_level, nearest_level,
                              trilinear)
 
-ENV_LATLONG = 0
-ENV_SPHEREMAP = 1
-ENV_CUBE = 2
-
-ENV_FILTER_NEAREST = 0
-ENV_FILTER_BILINEAR = 1
-ENV_FILTER_TRILINEAR = 2
-
-EI_FORMAT = 0
-EI_LEVELS = 1
-ENV_INFO_FIELDS = 2
-
-EP_COS = 0
-EP_SIN = 1
-EP_INTENSITY = 2
-ENV_PARAM_FIELDS = 3
+from .layout import (EI_FORMAT, EI_LEVELS, ENV_CUBE, ENV_FILTER_BILINEAR,  # noqa: F401
+                     ENV_FILTER_NEAREST, ENV_FILTER_TRILINEAR, ENV_INFO_FIELDS, ENV_LATLONG,
+                     ENV_PARAM_FIELDS, ENV_SPHEREMAP, EP_COS, EP_INTENSITY, EP_SIN)
 
 FACE_POS_X = 0
 FACE_NEG_X = 1

@@ -19,6 +19,7 @@ is writable the kernels still compile, once per process, after one warning.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import sys
 from pathlib import Path
@@ -40,15 +41,15 @@ def _package_version() -> str:
         return "0+unknown"
 
 
-def _sources_hash() -> str:
+@functools.lru_cache(maxsize=1)
+def sources_hash() -> str:
+    """sha256 of the package version and every source file under renderer/kernels/ (computed
+    once per process, when the first kernel is looked up in the cache)."""
     digest = hashlib.sha256(_package_version().encode())
     for path in sorted(_KERNEL_DIR.glob("*.py")):
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
-
-
-SOURCES_HASH = _sources_hash()
 
 
 def _describe(value):
@@ -75,7 +76,7 @@ class SourceKeyedCache(FunctionCache):
         func = self._py_func
         closure = hashlib.sha256(repr(_closure(func)).encode()).hexdigest()
         code = hashlib.sha256(func.__code__.co_code).hexdigest()
-        return (sig, codegen.magic_tuple(), (code, closure, SOURCES_HASH))
+        return (sig, codegen.magic_tuple(), (code, closure, sources_hash()))
 
 
 def _warn_no_cache(error: Exception) -> None:
@@ -102,10 +103,8 @@ def kernel(function=None, *, parallel: bool = False, inline: bool = False, nogil
     (small helpers of hot loops); nogil: releases the GIL, for kernels that Python threads
     run side by side. Usable as @kernel or @kernel(parallel=True)."""
     def wrap(func):
-        import os as _os
-        inl = inline and func.__name__ not in _os.environ.get("EXP_LLVM", "").split(",")
         dispatcher = nb.njit(parallel=parallel, error_model="numpy", nogil=nogil,
-                             inline="always" if inl else "never")(func)
+                             inline="always" if inline else "never")(func)
         if not nb.config.DISABLE_JIT:
             _enable_cache(dispatcher)
         return dispatcher

@@ -45,6 +45,50 @@ AOV_DEPTH = 1
 AOV_NORMAL = 2
 AOV_ID = 4
 
+# The packed textures (renderer/kernels/texture_sample.py describes the layout).
+WRAP_REPEAT = 0
+WRAP_CLAMP = 1
+WRAP_MIRROR = 2
+
+FILTER_NEAREST = 0
+FILTER_BILINEAR = 1
+FILTER_BICUBIC = 2
+FILTER_TRILINEAR = 3
+FILTER_ANISOTROPIC = 4
+FILTER_EWA = 5
+FIRST_MIP_FILTER = FILTER_TRILINEAR  # filters from here on read the pyramid
+FILTER_NAMES = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")  # by code
+
+TI_FIRST = 0
+TI_LEVELS = 1
+TI_FULL_LEVELS = 2
+TI_WRAP_S = 3
+TI_WRAP_T = 4
+TI_FILTER = 5
+TEX_INFO_FIELDS = 6
+
+TL_BIAS = 0
+TL_MIN = 1
+TL_MAX = 2
+
+# The packed environment (renderer/kernels/environment_sample.py describes the layout).
+ENV_LATLONG = 0
+ENV_SPHEREMAP = 1
+ENV_CUBE = 2
+
+ENV_FILTER_NEAREST = 0
+ENV_FILTER_BILINEAR = 1
+ENV_FILTER_TRILINEAR = 2
+
+EI_FORMAT = 0
+EI_LEVELS = 1
+ENV_INFO_FIELDS = 2
+
+EP_COS = 0
+EP_SIN = 1
+EP_INTENSITY = 2
+ENV_PARAM_FIELDS = 3
+
 # --- bundles: the tile kernel's arguments -------------------------------------------------------
 
 # From setup and binning: corners (k, 3, 2) int32 snapped fixed-point corners, bbox (k, 4) int32

@@ -23,30 +23,11 @@ import numpy as np
 
 from .jit import kernel
 
-WRAP_REPEAT = 0
-WRAP_CLAMP = 1
-WRAP_MIRROR = 2
-
-FILTER_NEAREST = 0
-FILTER_BILINEAR = 1
-FILTER_BICUBIC = 2
-FILTER_TRILINEAR = 3
-FILTER_ANISOTROPIC = 4
-FILTER_EWA = 5
-FIRST_MIP_FILTER = FILTER_TRILINEAR  # filters from here on read the pyramid
-FILTER_NAMES = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")  # by code
-
-TI_FIRST = 0
-TI_LEVELS = 1
-TI_FULL_LEVELS = 2
-TI_WRAP_S = 3
-TI_WRAP_T = 4
-TI_FILTER = 5
-TEX_INFO_FIELDS = 6
-
-TL_BIAS = 0
-TL_MIN = 1
-TL_MAX = 2
+from .layout import (FILTER_ANISOTROPIC, FILTER_BICUBIC, FILTER_BILINEAR,  # noqa: F401
+                     FILTER_EWA, FILTER_NAMES, FILTER_NEAREST, FILTER_TRILINEAR,
+                     FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST, TI_FULL_LEVELS,
+                     TI_LEVELS, TI_WRAP_S, TI_WRAP_T, TL_BIAS, TL_MAX, TL_MIN, WRAP_CLAMP,
+                     WRAP_MIRROR, WRAP_REPEAT)
 
 # EWA: a Gaussian whose covariance is that of the box pixel (variance 1/12 per axis) mapped into
 # texture space by the Jacobian, plus the variance of the bilinear tent (1/6 per axis) as the

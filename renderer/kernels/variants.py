@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, SHADE_FLAT,
                      SHADE_GOURAUD, SHADE_PHONG)
-from .texture_sample import FILTER_NAMES, FIRST_MIP_FILTER
+from .layout import FILTER_NAMES, FIRST_MIP_FILTER
 
 SHADING_NAMES = {SHADE_FLAT: "flat", SHADE_GOURAUD: "gouraud", SHADE_PHONG: "phong"}
 MAX_VARIANTS = 64  # compiled tile kernels held in one process
