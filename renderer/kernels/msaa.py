@@ -5,6 +5,8 @@ Each pixel shades each triangle that covers any of its samples once, at the cent
 samples it covers (inside the triangle, as GL's centroid sampling), weighted by its share of
 the samples.
 """
+import functools
+
 from .gather import environment_row
 from .jit import kernel
 from .layout import M_KA, M_KS
@@ -35,6 +37,7 @@ def combine(n, y, xc, first, F, xs, mats, materials, ambient, reflected, weight,
                 color[y, x, c] = w * value
 
 
+@functools.lru_cache(maxsize=None)
 def make_partial_background(has_environment: bool):
     """partial_background compiled for a flat background or the environment."""
     ENVIRONMENT = has_environment

@@ -5,6 +5,7 @@ The depth buffer holds 1/w = 1/(-z_eye): larger is nearer, 0 is "nothing drawn".
 to interpolate linearly in screen space, and float32 keeps 24 bits of relative precision of it
 at every distance.
 """
+import functools
 import math
 
 import numpy as np
@@ -57,13 +58,15 @@ def _crossing(A, B, C):
     return np.float64(A * HALF + B * HALF + C) * inv, np.float64(B * SUBPIXEL) * inv
 
 
+@functools.lru_cache(maxsize=None)
 def make_raster_tile(depth_test: bool, hierarchical_z: bool):
     """raster_tile compiled for the z-buffer (depth_test) or the painter's order, with or
-    without hierarchical z (which needs the depth test)."""
+    without hierarchical z (which needs the depth test). A kernel of its own, called once per
+    tile, so that every variant with the same visibility shares one compiled raster."""
     DEPTH_TEST = depth_test
     HIZ = hierarchical_z and depth_test
 
-    @kernel(inline=True)
+    @kernel
     def raster_tile(tx0, ty0, tx1, ty1, ox, stride, bins, b0, b1, zbuf, sid, plane,
                     sample_offsets, far, spanned):
         """Rasterise the sub-triangles bins.bins[b0:b1] (a layout.Bins bundle) into the pixels

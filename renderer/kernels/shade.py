@@ -99,10 +99,11 @@ F_ER, F_EG, F_EB = 23, 24, 25  # the environment's reflection, already weighted
 N_FIELDS = 26
 
 
-@kernel(inline=True)
+@kernel
 def light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i, specular):
     """Light sums D and S (F rows F_DR..F_SB) for the n surface points in F (rows F_PX..F_SHIN),
     the same model as light_sums, in loops without branches or calls so that they vectorise.
+    Called once per span of pixels, as a kernel of its own that every Phong variant shares.
     scratch_i: (>= n,) int64. specular False (no material has ks > 0) leaves S at zero without
     computing view vectors, half vectors or powers."""
     for i in range(n):

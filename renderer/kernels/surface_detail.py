@@ -13,6 +13,7 @@ data.
   scale; the local normal is normalize(-dp/du, -dp/dv, 1), brought to world space through
   T, B, N.
 """
+import functools
 import math
 
 import numba as nb
@@ -65,6 +66,7 @@ def _to_world(lx, ly, lz, tx, ty, tz, bx, by, bz, nx, ny, nz):
     return wx * inv, wy * inv, wz * inv
 
 
+@functools.lru_cache(maxsize=None)
 def make_perturb_normal(normal_map: bool, bump_map: bool, sample):
     """perturb_normal compiled for normal maps and/or bump maps only, reading them with
     `sample` (a kernels.texture_sample.make_sample_texture kernel)."""

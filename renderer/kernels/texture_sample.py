@@ -16,6 +16,7 @@ Level of detail follows docs/conventions.md#level-of-detail from the screen-spac
 u and v, which the gather pass computes analytically from the triangle's plane equations
 (renderer/kernels/gather.py).
 """
+import functools
 import math
 
 import numba as nb
@@ -328,6 +329,7 @@ ALL_FILTERS = (1 << FILTER_NEAREST | 1 << FILTER_BILINEAR | 1 << FILTER_BICUBIC
                | 1 << FILTER_TRILINEAR | 1 << FILTER_ANISOTROPIC | 1 << FILTER_EWA)
 
 
+@functools.lru_cache(maxsize=None)
 def make_sample_texture(filters: int):
     """sample_texture compiled for the filters in the bit set `filters` (bit 1 << FILTER_*)
     only: a frame pays, in compile time and in branches, for the filters its textures use.

@@ -15,6 +15,8 @@ pixel's attributes (and samples its textures) into per-worker structure-of-array
 picks and memoises it): every feature is a compile-time constant, so a frame compiles and runs
 only the code of the features it uses.
 """
+import functools
+
 import numpy as np
 
 from .gather import make_gather_row
@@ -31,11 +33,12 @@ SPAN_TILES = 8  # tiles per work unit, along x
 SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the L1 cache
 
 
+@functools.lru_cache(maxsize=None)
 def _make_combine(reflected: bool):
     """combine compiled with or without the environment's reflection term."""
     REFLECTED = reflected
 
-    @kernel(inline=True)
+    @kernel
     def combine(n, y, F, xs, mats, table, ambient, color):
         """color = ka Ia + kd D + ks S (+ the environment's reflection) of the n gathered
         pixels of row y (table: the (q, MATERIAL_FIELDS) material table)."""
