@@ -32,13 +32,10 @@ import sys
 import time
 import warnings
 
+from .options import (CLI_AOVS, CULLS, MSAA_COUNTS, QUALITIES, SHADINGS, SSAA_FILTERS,
+                      TEXTURE_FILTERS, VISIBILITIES)
+
 PROG = "renderer"
-SHADINGS = ("flat", "gouraud", "phong")
-# The names of docs/conventions.md#public-api; the renderer refuses, with a clear message, those it does not have yet.
-TEXTURE_FILTERS = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")
-VISIBILITIES = ("zbuffer", "painter")
-CULLS = ("none", "back")
-AOVS = ("depth", "normal", "id")
 COLOR_EXTENSIONS = (".png", ".jpg", ".jpeg")
 DEFAULT_YFOV_DEG = 45.0
 HEADLIGHT_OFFSET = (0.3, 0.4)  # (right, up) in units of the eye-to-centre distance
@@ -171,10 +168,10 @@ def _light(text):
 
 def _aovs(text):
     names = [p.strip().lower() for p in str(text).split(",") if p.strip()]
-    bad = [n for n in names if n not in AOVS]
+    bad = [n for n in names if n not in CLI_AOVS]
     if not names or bad:
         raise argparse.ArgumentTypeError(
-            f"AOVs must be a comma-separated subset of {','.join(AOVS)}, got {text!r}")
+            f"AOVs must be a comma-separated subset of {','.join(CLI_AOVS)}, got {text!r}")
     return tuple(dict.fromkeys(names))
 
 
@@ -182,20 +179,27 @@ def _aovs(text):
 # the parser
 
 
-VALUE_OPTIONS = ("-o", "--output", "--size", "--shading", "--eye", "--target", "--up", "--yfov",
-                 "--znear", "--zfar", "--view", "--camera", "--light", "--ambient", "--background",
-                 "--visibility", "--cull", "--filter", "--anisotropy", "--aov", "--threads",
-                 "--ssaa", "--ssaa-filter", "--msaa", "--quality", "--tile-size", "--bump-map", "--bump-scale", "--normal-map", "--normal-scale", "--displacement-map", "--displacement-scale",
-                 "--env", "--env-format", "--env-rotate", "--env-intensity", "--reflectivity")
+def _value_options(parser: argparse.ArgumentParser) -> set:
+    """The option strings, of `parser` and its subcommands, that take a value."""
+    found = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                found |= _value_options(sub)
+        elif action.option_strings and action.nargs != 0:
+            found.update(action.option_strings)
+    return found
 
 
-def _glue_negative_values(argv: list) -> list:
-    """`--eye -1,2,3` -> `--eye=-1,2,3`: argparse takes a value that starts with '-' for an option."""
+def _glue_negative_values(argv: list, parser: argparse.ArgumentParser | None = None) -> list:
+    """`--eye -1,2,3` -> `--eye=-1,2,3`: argparse takes a value that starts with '-' for an option.
+    The options that take a value are read from `parser` (default: `build_parser()`)."""
+    value_options = _value_options(parser if parser is not None else build_parser())
     out = []
     i = 0
     while i < len(argv):
         tok = argv[i]
-        if tok in VALUE_OPTIONS and i + 1 < len(argv) and re.match(r"-[\d.]", argv[i + 1]):
+        if tok in value_options and i + 1 < len(argv) and re.match(r"-[\d.]", argv[i + 1]):
             out.append(f"{tok}={argv[i + 1]}")
             i += 2
             continue
@@ -216,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scene", metavar="SCENE", help="scene file: .obj (with .mtl), .gltf or .glb")
     r.add_argument("-o", "--output", metavar="OUT", required=True, help="output image: .png, .jpg or .jpeg")
     r.add_argument("--size", type=_size, default=(700, 700), metavar="WxH", help="image size (default 700x700)")
-    r.add_argument("--shading", choices=SHADINGS, default="phong", help="shading frequency (default phong)")
+    r.add_argument("--shading", choices=tuple(SHADINGS), default="phong", help="shading frequency (default phong)")
     cam = r.add_argument_group("camera (default: frame the whole scene from +Z)")
     cam.add_argument("--eye", type=_vec3, metavar="X,Y,Z", help="camera position")
     cam.add_argument("--target", type=_vec3, metavar="X,Y,Z", help="point looked at (default: the scene's centre)")
@@ -252,14 +256,14 @@ def build_parser() -> argparse.ArgumentParser:
     q = r.add_argument_group("quality and output")
     q.add_argument("--visibility", choices=VISIBILITIES, default="zbuffer", help="z-buffer or painter's algorithm")
     q.add_argument("--cull", choices=CULLS, default="none", help="back-face culling (default none)")
-    q.add_argument("--filter", choices=TEXTURE_FILTERS, dest="texture_filter", help="texture filter (default: each texture's own, else trilinear)")
+    q.add_argument("--filter", choices=tuple(TEXTURE_FILTERS), dest="texture_filter", help="texture filter (default: each texture's own, else trilinear)")
     q.add_argument("--anisotropy", type=_positive_int, metavar="N", help="maximum anisotropy for --filter anisotropic")
     q.add_argument("--ssaa", type=_positive_int, default=1, metavar="K", help="K x K supersampling (default 1)")
-    q.add_argument("--ssaa-filter", choices=("box", "tent"), default="box",
+    q.add_argument("--ssaa-filter", choices=SSAA_FILTERS, default="box",
                    help="how --ssaa's samples make a pixel (default box)")
-    q.add_argument("--msaa", type=int, choices=(1, 2, 4, 8), default=1, metavar="S",
+    q.add_argument("--msaa", type=int, choices=MSAA_COUNTS, default=1, metavar="S",
                    help="S coverage samples per pixel, one shading per triangle (1, 2, 4, 8; default 1)")
-    q.add_argument("--quality", choices=("fast", "reference"), default="fast",
+    q.add_argument("--quality", choices=QUALITIES, default="fast",
                    help="reference: float64, 8 x 8 (or --ssaa K) jittered samples, EWA; slow (default fast)")
     q.add_argument("--threads", type=_positive_int, metavar="N", help="worker threads (default: all cores)")
     q.add_argument("--tile-size", type=_positive_int, metavar="N", help="screen tile side in pixels (default 64)")
@@ -513,7 +517,7 @@ def _cmd_render(args) -> int:
                   ssaa_filter=args.ssaa_filter, msaa=args.msaa, quality=args.quality,
                   visibility=args.visibility, cull=args.cull, threads=args.threads,
                   # Only the buffers that will be written: the others cost a frame nothing.
-                  aovs=tuple({"id": "triangle_id"}.get(name, name) for name in args.aov))
+                  aovs=tuple(CLI_AOVS[name] for name in args.aov))
     if args.texture_filter is not None:
         kwargs["texture_filter"] = args.texture_filter
     if args.anisotropy is not None:
@@ -608,7 +612,7 @@ def main(argv=None) -> int:
     try:
         parser = build_parser()
         try:
-            args = parser.parse_args(_glue_negative_values(argv))
+            args = parser.parse_args(_glue_negative_values(argv, parser))
         except SystemExit as exc:  # --help, --version
             return int(exc.code or 0) if not isinstance(exc.code, str) else 2
         if args.command == "render":

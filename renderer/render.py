@@ -12,33 +12,19 @@ import numpy as np
 
 from .buffers import output, scratch
 from .camera import Camera
-from .flatten import TEXTURE_FILTER_CODES, flatten_scene
+from .flatten import flatten_scene
 from .frame import Frame
 from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, M_KS, SHADE_FLAT, SHADE_GOURAUD,
                              SHADE_PHONG, TI_FILTER, Bins, Environment, Geometry, Grid, Lights,
                              Materials, Target, Textures)
 from .kernels.variants import Features
+from .options import (AOVS, CULLS, MSAA_PATTERNS, QUALITIES, SHADINGS, SSAA_FILTERS,
+                      TEXTURE_FILTERS, VISIBILITIES)
 from .scene import Scene
 
-SHADINGS = {"flat": SHADE_FLAT, "gouraud": SHADE_GOURAUD, "phong": SHADE_PHONG}
-TEXTURE_FILTERS = TEXTURE_FILTER_CODES  # name -> kernels.texture_sample FILTER_* code
 MAX_ANISOTROPY = 64
-VISIBILITIES = ("zbuffer", "painter")
-CULLS = ("none", "back")
-QUALITIES = ("fast", "reference")
-# MSAA sample positions: the standard Direct3D / Vulkan patterns, in 1/16 pixel from the
-# centre (x right, y down).
-MSAA_PATTERNS = {
-    1: ((0, 0),),
-    2: ((4, 4), (-4, -4)),
-    4: ((-2, -6), (6, -2), (-6, 2), (2, 6)),
-    8: ((1, -3), (-1, 3), (5, 1), (-3, -5), (-5, 5), (-7, -1), (3, 7), (7, -7)),
-}
-SSAA_FILTERS = ("box", "tent")
 REFERENCE_SAMPLES = 8  # k of the reference's k x k strata when ssaa is left at 1
 REFERENCE_SEED = 20261213  # the strata's jitter: the same reference every time
-# The buffers a frame can carry beside colour, and their kernel bits.
-AOVS = {"depth": AOV_DEPTH, "normal": AOV_NORMAL, "triangle_id": AOV_ID}
 # The fixed-point bound: the guard band (2^20 pixels beyond the screen centre) plus half a side
 # of at most MAX_SIDE keeps |screen coordinates| < 2^21 pixels = 2^29 sub-pixel units, so edge
 # function products stay below 2^61 in int64 (renderer/kernels/setup.py).
