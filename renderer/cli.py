@@ -9,15 +9,15 @@ starting with "renderer: warning: ".
 Defaults, when the options do not say otherwise:
 
 camera
-    A camera that frames the whole scene from +Z (`Camera.framing`, yfov 45 degrees), or from the
-    direction that --view AZ,EL gives (e.g. Spot faces -Z: --view 145,20 shows its face). With --eye and
-    no --target it looks at the centre of the scene's bounds; znear and zfar then follow from the
-    distance to the bounds. --camera N uses the file's camera N (glTF) instead; --yfov, --znear and
-    --zfar override its values.
+    `Camera.for_bounds` (renderer/camera.py): a camera that frames the whole scene from +Z
+    (`Camera.framing`, yfov 45 degrees), or from the direction that --view AZ,EL gives
+    (`view_direction`; e.g. Spot faces -Z: --view 145,20 shows its face). With --eye and no
+    --target it looks at the centre of the scene's bounds; znear and zfar follow from the
+    distance to the bounds (`clip_planes`). --camera N uses the file's camera N (glTF)
+    instead; --yfov, --znear and --zfar override its values.
 light
-    When the scene has no lights and no --light is given: one white point light, a "headlight"
-    up and to the right of the eye (offset 0.3 d right and 0.4 d up, d = the distance from the eye
-    to the bounds centre), with intensity |light - centre|² so that I / r² = 1 at the centre.
+    When the scene has no lights and no --light is given: `headlight` (renderer/headlight.py),
+    one white point light up and to the right of the eye, with I / r² = 1 at the bounds' centre.
 ambient
     The scene's ambient intensity Ia, or 1 when the scene has none (files carry none; Ka is
     usually small, so Ia = 1 makes Ka the fraction of ambient light).
@@ -32,13 +32,12 @@ import sys
 import time
 import warnings
 
+from .camera import DEFAULT_YFOV
 from .options import (CLI_AOVS, CULLS, MSAA_COUNTS, QUALITIES, SHADINGS, SSAA_FILTERS,
                       TEXTURE_FILTERS, VISIBILITIES)
 
 PROG = "renderer"
 COLOR_EXTENSIONS = (".png", ".jpg", ".jpeg")
-DEFAULT_YFOV_DEG = 45.0
-HEADLIGHT_OFFSET = (0.3, 0.4)  # (right, up) in units of the eye-to-centre distance
 
 
 class UsageError(Exception):
@@ -225,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     cam.add_argument("--eye", type=_vec3, metavar="X,Y,Z", help="camera position")
     cam.add_argument("--target", type=_vec3, metavar="X,Y,Z", help="point looked at (default: the scene's centre)")
     cam.add_argument("--up", type=_vec3, metavar="X,Y,Z", help="up direction (default 0,1,0)")
-    cam.add_argument("--yfov", type=_yfov, metavar="DEG", help=f"vertical field of view in degrees (default {DEFAULT_YFOV_DEG:g})")
+    cam.add_argument("--yfov", type=_yfov, metavar="DEG", help=f"vertical field of view in degrees (default {math.degrees(DEFAULT_YFOV):g})")
     cam.add_argument("--znear", type=_positive_float, metavar="Z", help="near plane distance")
     cam.add_argument("--zfar", type=_far, metavar="Z", help="far plane distance ('inf' for none)")
     cam.add_argument("--view", type=_view, metavar="AZ,EL",
@@ -351,22 +350,9 @@ def _aov_paths(out: str) -> dict:
 
 
 def _camera(args, scene, width: int, height: int):
-    import numpy as np
+    from .camera import Camera, view_direction
 
-    from .camera import Camera
-
-    aspect = width / height
-    yfov = math.radians(args.yfov if args.yfov is not None else DEFAULT_YFOV_DEG)
-    bounds = scene.bounds()
-    centre = bounds.mean(axis=0)
-    radius = max(float(np.linalg.norm(bounds[1] - bounds[0])) / 2.0, 1e-9)
-    zfar_opt = args.zfar
-    if zfar_opt is not None and math.isinf(zfar_opt):
-        zfar_opt = None
-        far_given = True
-    else:
-        far_given = args.zfar is not None
-
+    yfov = DEFAULT_YFOV if args.yfov is None else math.radians(args.yfov)
     if args.camera is not None:
         if args.eye is not None or args.target is not None or args.up is not None or args.view is not None:
             raise UsageError("--camera cannot be combined with --eye, --target, --up or --view")
@@ -379,44 +365,13 @@ def _camera(args, scene, width: int, height: int):
         base = scene.cameras[args.camera]
         return Camera(base.pose, yfov if args.yfov is not None else base.yfov,
                       args.znear if args.znear is not None else base.znear,
-                      zfar_opt if far_given else base.zfar, name=base.name)
-
-    up = args.up if args.up is not None else (0.0, 1.0, 0.0)
+                      base.zfar if args.zfar is None else args.zfar, name=base.name)
     if args.eye is not None and args.view is not None:
         raise UsageError("--view cannot be combined with --eye")
-    if args.eye is None:
-        az, el = (math.radians(a) for a in (args.view or (0.0, 0.0)))
-        direction = (math.sin(az) * math.cos(el), math.sin(el), math.cos(az) * math.cos(el))
-        framing = Camera.framing(bounds, yfov, aspect, direction=direction, up=up)
-        if args.target is None and args.znear is None and not far_given:
-            return framing
-        target = np.asarray(args.target if args.target is not None else centre, dtype=np.float64)
-        eye = framing.position - centre + target
-    else:
-        eye = np.asarray(args.eye, dtype=np.float64)
-        target = np.asarray(args.target if args.target is not None else centre, dtype=np.float64)
-    distance = float(np.linalg.norm(eye - centre))
-    znear = args.znear
-    if znear is None:
-        znear = max((distance - radius) * 0.5, (distance + radius) * 1e-4, 1e-6)
-    zfar = zfar_opt if far_given else max((distance + radius) * 2.0, znear * 10.0)
-    return Camera.look_at(eye, target, up, yfov=yfov, znear=znear, zfar=zfar)
-
-
-def _headlight(scene, camera):
-    import numpy as np
-
-    from .scene import PointLight
-
-    centre = scene.bounds().mean(axis=0)
-    eye = camera.position
-    d = float(np.linalg.norm(eye - centre))
-    if d == 0.0:
-        d = max(float(np.linalg.norm(np.ptp(scene.bounds(), axis=0))), 1.0)
-    right, up = camera.pose[:3, 0], camera.pose[:3, 1]
-    pos = eye + d * (HEADLIGHT_OFFSET[0] * right + HEADLIGHT_OFFSET[1] * up)
-    r2 = float(np.sum((pos - centre) ** 2))
-    return PointLight(pos, (r2, r2, r2))
+    return Camera.for_bounds(scene.bounds(), width / height, yfov, eye=args.eye, target=args.target,
+                             up=args.up if args.up is not None else (0.0, 1.0, 0.0),
+                             direction=None if args.view is None else view_direction(*args.view),
+                             znear=args.znear, zfar=args.zfar)
 
 
 def _apply_lighting(args, scene, camera) -> None:
@@ -428,7 +383,9 @@ def _apply_lighting(args, scene, camera) -> None:
         scene.lights = [PointLight(vec, rgb) if kind == "point" else DirectionalLight(vec, rgb)
                         for kind, vec, rgb in args.light]
     elif not scene.lights:
-        scene.lights = [_headlight(scene, camera)]
+        from .headlight import headlight
+
+        scene.lights = [headlight(camera, scene.bounds())]
     if args.ambient is not None:
         scene.ambient = np.asarray(args.ambient, dtype=np.float64)
     elif not np.any(scene.ambient):

@@ -15,6 +15,7 @@ import renderer as rd
 from renderer import cli
 from renderer.cli import main
 from renderer.colorspace import linear_to_srgb
+from renderer.headlight import headlight
 from test_loading import BOX_GLB, SPOT, TWO_CAMERAS, write_gltf, write_text
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -317,7 +318,7 @@ def test_eye_without_target_looks_at_the_bounds_centre():
 def test_headlight_gives_unit_irradiance_at_the_centre():
     scene = rd.Scene.load(SPOT)
     cam = cli._camera(_args(), scene, 64, 64)
-    light = cli._headlight(scene, cam)
+    light = headlight(cam, scene.bounds())
     centre = scene.bounds().mean(axis=0)
     r2 = np.sum((light.position - centre) ** 2)
     np.testing.assert_allclose(light.intensity / r2, [1, 1, 1])
