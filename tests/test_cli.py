@@ -263,8 +263,11 @@ def test_stats(tmp_path, capsys):
     for name in ("load", "render", "write", "total"):
         assert name in names
     assert len(names) > 4  # and the renderer's own stages (frame.stats) between them
-    assert names[0] == "load" and names[-1] == "total"
+    assert names[0] == "load" and names.index("render") < names.index("write") < names.index("total")
     assert all(l.endswith(" ms") for l in lines if l.split()[2] in ("load", "render", "write", "total"))
+    # The kernels' compile and cache-load time come last, apart from the stages they are not.
+    assert names[-2:] == ["compile", "cache"]
+    assert all(l.endswith("(kernels, once per process)") for l in lines[-2:])
 
 
 def test_help_and_version(capsys):
