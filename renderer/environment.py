@@ -297,8 +297,10 @@ class Environment:
             np.asarray(ddy, np.float64).reshape(-1, 3), dirs.shape))
         out = np.zeros(dirs.shape, np.float64)
         pk = self.packed(mipmaps=FILTERS[filter] == _ks.ENV_FILTER_TRILINEAR)
-        _ks.sample_environment_many(pk.texels, pk.levels, pk.info, pk.params, dirs, dx, dy,
-                                    FILTERS[filter], out)
+        from .kernels.environment_sample import sample_environment_many  # compiled code: on use
+
+        sample_environment_many(pk.texels, pk.levels, pk.info, pk.params, dirs, dx, dy,
+                                FILTERS[filter], out)
         return out
 
     def __repr__(self):

@@ -133,10 +133,10 @@ def test_no_writable_cache_folder_warns_once_and_still_renders(tmp_path, read_on
     assert (value, how, folder) == ("1.0", "compiled", "None")
     warnings = [line for line in result.stderr.splitlines() if "warning" in line]
     assert len(warnings) == 1 and "NUMBA_CACHE_DIR" in warnings[0], result.stderr
-    # The CLI imports every kernel module: no traceback, one warning, and it works.
+    # A command that draws nothing imports no kernel: it works and says nothing of the cache
+    # (it used to fail at import with a traceback).
     scene = ROOT / "scenes" / "spot" / "spot.obj"
     cli = _run(f"import sys; from renderer.cli import main; sys.exit(main(['info', {str(scene)!r}]))",
                read_only_install, env, wrap)
     assert cli.returncode == 0, cli.stderr
-    assert "Traceback" not in cli.stderr
-    assert len([line for line in cli.stderr.splitlines() if line.strip()]) == 1, cli.stderr
+    assert cli.stderr.strip() == "", cli.stderr

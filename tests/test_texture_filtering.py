@@ -68,7 +68,9 @@ def test_one_texel_per_pixel_reproduces_the_texels(texture_filter):
         assert np.abs(got - tex.texels).mean() < 0.2
         return
     np.testing.assert_allclose(got, tex.texels, rtol=0, atol=2e-7)
-    assert not tex.has_pyramid  # one texel per pixel is magnification: no pyramid needed
+    # Flatten packs the pyramid of a texture read with a mipmapped filter (so that no frame is
+    # drawn twice); the magnification filters never need one.
+    assert tex.has_pyramid == (texture_filter in ("trilinear", "anisotropic"))
 
 
 def test_half_texel_shift_gives_the_exact_average_of_neighbours():
@@ -111,17 +113,20 @@ def test_anisotropic_footprint_follows_the_major_axis():
     assert np.abs(tri - box4).mean() > 5 * np.abs(aniso - box4).mean() + 0.01
 
 
-def test_pyramid_built_only_when_minified_and_only_once():
+def test_pyramid_built_once_for_mipmapped_filters_and_never_for_magnification_ones():
     tex = random_texture(256, seed=7)
     scene, camera = screen_quad_scene(tex, 16, 48, uv1=(0.125, 0.125))  # 32 texels on 32 pixels
-    rd.render(scene, camera, SIZE, SIZE, texture_filter="trilinear")
+    rd.render(scene, camera, SIZE, SIZE, texture_filter="bilinear")
     assert not tex.has_pyramid
     far, camera = screen_quad_scene(tex, 16, 48)  # 256 texels on 32 pixels
-    frame = rd.render(far, camera, SIZE, SIZE, texture_filter="trilinear")
-    assert tex.has_pyramid and "pyramid" in frame.stats
+    first = rd.render(far, camera, SIZE, SIZE, texture_filter="trilinear")
+    assert tex.has_pyramid
     pyramid = tex.pyramid()
-    frame = rd.render(far, camera, SIZE, SIZE, texture_filter="trilinear")
-    assert "pyramid" not in frame.stats and tex.pyramid() is pyramid
+    again = rd.render(far, camera, SIZE, SIZE, texture_filter="trilinear")
+    assert tex.pyramid() is pyramid  # built once, kept by the texture
+    # One pass per frame: the frame that built the pyramid is the frame later ones draw.
+    np.testing.assert_array_equal(first.color, again.color)
+    assert set(first.stats) == set(again.stats) and "raster_shade_mipmapped" not in first.stats
 
 
 def test_mipmapped_texture_is_held_once_and_packed_without_a_copy():
