@@ -208,6 +208,8 @@ def _glue_negative_values(argv: list, parser: argparse.ArgumentParser | None = N
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .displacement import RELATIVE_SCALE
+
     parser = _Parser(prog=PROG, description="A JIT-compiled, tile-based CPU renderer "
                      "(Blinn-Phong shading of OBJ/MTL, glTF and GLB scenes).")
     parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
@@ -243,7 +245,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--normal-map", metavar="FILE", help="tangent-space normal map (linear, OpenGL convention: +Y up)")
     d.add_argument("--normal-scale", type=_float, metavar="S", help="scale of the normal map's x and y (default: the file's, else 1)")
     d.add_argument("--displacement-map", metavar="FILE", help="height map (linear, first channel) moving real geometry along the normals")
-    d.add_argument("--displacement-scale", type=_float, metavar="S", help="model-space height of a map value of 1 (default: the file's, else 0.1)")
+    d.add_argument("--displacement-scale", type=_float, metavar="S",
+                   help=f"model-space height of a map value of 1 (default: {RELATIVE_SCALE * 100:g}%% "
+                        "of each mesh's bounding-box diagonal)")
     e = r.add_argument_group("environment")
     e.add_argument("--env", metavar="FILE", help="environment map: the background, and what --reflectivity mirrors "
                                                  "(.hdr, .exr, .png, .jpg; six comma-separated files for --env-format faces)")

@@ -1,5 +1,7 @@
 """Displacement mapping as a geometry stage: tessellate a mesh, then move its vertices along their
-normals by the height of `material.displacement_texture` times `material.displacement_scale`.
+normals by the height of `material.displacement_texture` times the displacement scale:
+`material.displacement_scale`, or by default (None) 0.5 % of the mesh's bounding-box diagonal
+(`displacement_scale(mesh)`).
 
 Everything here is float64 numpy, vectorised over vertices, edges and faces (the loop is over
 refinement rounds, of which there are about log2(longest edge / target)).
@@ -87,6 +89,16 @@ Height sampling is bilinear on the base level of the map's first channel, with t
 modes and the texel addressing of docs/conventions.md#texture-coordinates-and-texels (texel k
 spans [k, k + 1); the taps are floor(u W - 0.5) and the next).
 
+Default scale
+-------------
+A height map holds values in [0, 1] with no unit, so the default height must come from the mesh:
+a fixed model-space height means rivets on one model and boulders on another (0.1 turns Spot,
+2.6 units across, into blobs). The default is RELATIVE_SCALE = 0.5 % of the
+diagonal of the mesh's model-space bounding box, which on Spot (0.013 units) keeps the map a
+surface detail with her outline intact; 1 % already makes the outline lumpy. Each mesh takes
+its own diagonal, so a material shared by meshes of different sizes displaces each in
+proportion.
+
 Caching
 -------
 `displace` keeps its results in `mesh.__dict__["_displacement_cache"]`, keyed by the texture
@@ -105,7 +117,10 @@ import numpy as np
 from .normals import vertex_normals
 from .scene import Mesh
 
-__all__ = ["displace", "tessellate", "sample_height", "TessellationLimitWarning"]
+__all__ = ["displace", "displacement_scale", "tessellate", "sample_height", "TessellationLimitWarning",
+           "RELATIVE_SCALE"]
+
+RELATIVE_SCALE = 0.005  # the default height of a map value of 1, per unit of bounding-box diagonal
 
 _CACHE_ATTR = "_displacement_cache"
 _CACHE_SIZE = 4
@@ -519,6 +534,19 @@ def _welded_normals(positions, faces, wid, fallback, weighting: str) -> np.ndarr
     return normals
 
 
+def displacement_scale(mesh: Mesh) -> float:
+    """The model-space height (float) that a map value of 1 moves `mesh`'s vertices by: its
+    material's `displacement_scale`, or when that is None (the default) RELATIVE_SCALE times the
+    diagonal of the bounding box of `mesh.vertices` ((n, 3) float64, model space); 0.0 for a
+    mesh without vertices."""
+    scale = mesh.material.displacement_scale
+    if scale is not None:
+        return float(scale)
+    if len(mesh.vertices) == 0:
+        return 0.0
+    return RELATIVE_SCALE * float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
+
+
 def _displace(mesh: Mesh, target_edge, max_triangles) -> Mesh:
     material = mesh.material
     texture = material.displacement_texture
@@ -526,7 +554,7 @@ def _displace(mesh: Mesh, target_edge, max_triangles) -> Mesh:
     g = _refine(g, target_edge, max_triangles, mesh.name, stacklevel=4)
     direction = _normalize_rows(g.normals)
     h = sample_height(texture, g.uvs)
-    positions = g.positions + (h * material.displacement_scale)[:, None] * direction
+    positions = g.positions + (h * displacement_scale(mesh))[:, None] * direction
     normals = _welded_normals(positions, g.faces, g.wid, direction, mesh.normal_weighting)
     out = Mesh(positions, g.faces, normals=normals, uvs=g.uvs, material=material,
                name=mesh.name, normal_weighting=mesh.normal_weighting)
@@ -539,9 +567,11 @@ def displace(mesh: Mesh, target_edge: float | None = None, max_triangles: int = 
 
     target_edge: the model-space length every edge must stay below; None: one texel of the
     map along the surface, per triangle. max_triangles: the refinement stops at the finest
-    round within this count, with a TessellationLimitWarning. Returns a new Mesh (cached on
-    `mesh`), or `mesh` itself when it has no displacement texture, a scale of 0 or no UVs,
-    or is itself a result of `displace`."""
+    round within this count, with a TessellationLimitWarning. The height of a map value of 1 is
+    `displacement_scale(mesh)`: the material's scale, by default (None) RELATIVE_SCALE of the
+    mesh's bounding-box diagonal. Returns a new Mesh (cached on `mesh`), or `mesh` itself when
+    it has no displacement texture, a scale of 0 or no UVs, or is itself a result of
+    `displace`."""
     target_edge, max_triangles = _check_args(target_edge, max_triangles)
     material = mesh.material
     texture = material.displacement_texture

@@ -45,15 +45,17 @@ class Material:
     as linear data, n = 2 c - 1 with x and y scaled by `normal_scale`, as glTF's normalTexture),
     `bump_texture` (a height map, its first channel, turned into a normal as the lecture notes
     do with c1 = c2 = `bump_scale`), `displacement_texture` with `displacement_scale` (real
-    geometry moved along the normal) and `reflectivity` (the weight of the mirror reflection of
-    the scene's environment).
+    geometry moved along the normal by the map's value times the scale, in model units; None,
+    the default, for 0.5 % of each mesh's bounding-box diagonal, see
+    `renderer.displacement.displacement_scale`) and `reflectivity` (the weight of the mirror
+    reflection of the scene's environment).
     """
 
     def __init__(self, ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
                  shininess=32.0, diffuse_texture: Texture | None = None, name: str = "",
                  bump_texture: Texture | None = None, bump_scale: float = 1.0,
                  normal_texture: Texture | None = None, normal_scale: float = 1.0,
-                 displacement_texture: Texture | None = None, displacement_scale: float = 0.1,
+                 displacement_texture: Texture | None = None, displacement_scale: float | None = None,
                  reflectivity: float = 0.0):
         self.ambient = _rgb(ambient, "ambient")
         self.diffuse = _rgb(diffuse, "diffuse")
@@ -73,7 +75,8 @@ class Material:
         self.displacement_texture = displacement_texture
         self.bump_scale = _finite(bump_scale, "bump_scale")
         self.normal_scale = _finite(normal_scale, "normal_scale")
-        self.displacement_scale = _finite(displacement_scale, "displacement_scale")
+        self.displacement_scale = (None if displacement_scale is None
+                                   else _finite(displacement_scale, "displacement_scale"))
         self.reflectivity = _finite(reflectivity, "reflectivity")
         if not 0.0 <= self.reflectivity <= 1.0:
             raise ValueError(f"reflectivity must lie in [0, 1], got {reflectivity!r}")
