@@ -14,7 +14,7 @@ from .buffers import output, scratch
 from .camera import Camera
 from .flatten import flatten_scene
 from .frame import Frame
-from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, M_KS, SHADE_FLAT, SHADE_GOURAUD,
+from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, EI_FORMAT, M_KS, SHADE_FLAT, SHADE_GOURAUD,
                              SHADE_PHONG, TI_FILTER, Bins, Environment, Geometry, Grid, Lights,
                              Materials, Target, Textures)
 from .kernels.variants import Features
@@ -200,7 +200,8 @@ def _features(flat, mode, aov_bits, msaa, visibility, hierarchical_z, precision)
         diffuse_texture=bool((flat.material_texture >= 0).any()),
         normal_map=bool((flat.map_tex[:, 0] >= 0).any()),
         bump_map=bool((flat.map_tex[:, 1] >= 0).any()),
-        environment=int(flat.env_mode), msaa=msaa > 1, aovs=int(aov_bits),
+        environment=int(flat.env_mode), environment_format=int(flat.env_info[EI_FORMAT]),
+        msaa=msaa > 1, aovs=int(aov_bits),
         depth_test=visibility == "zbuffer", hierarchical_z=bool(hierarchical_z),
         precision=np.dtype(precision).name)
 

@@ -55,6 +55,7 @@ stretched u axis, so the lookup there blurs more in v than it needs to (as GL wo
 
 A direction that is zero or not finite reads black (0, 0, 0).
 """
+import functools
 import math
 
 import numba as nb
@@ -84,7 +85,7 @@ TINY = 1e-300
 
 # --- cube maps -----------------------------------------------------------------------------
 
-@kernel(inline=True)
+@kernel
 def cube_face(dx, dy, dz):
     """The GL face (0 +X, 1 -X, 2 +Y, 3 -Y, 4 +Z, 5 -Z) of direction d: the axis of largest
     magnitude, ties going z over y over x."""
@@ -98,7 +99,7 @@ def cube_face(dx, dy, dz):
     return FACE_POS_X if dx >= 0.0 else FACE_NEG_X
 
 
-@kernel(inline=True)
+@kernel
 def face_coords(face, x, y, z):
     """(sc, tc, |ma|) of vector (x, y, z) by `face`'s row of the GL table. Linear in (x, y, z)
     for a fixed face (|ma| is the face axis' component with the face's sign), so it also maps
@@ -116,7 +117,7 @@ def face_coords(face, x, y, z):
     return -x, -y, -z
 
 
-@kernel(inline=True)
+@kernel
 def cube_direction(face, sc, tc):
     """The direction with |ma| = 1 whose (sc, tc) on `face` are the given ones: the inverse of
     face_coords (sc, tc may lie outside [-1, 1], beyond the face's edges)."""
@@ -142,7 +143,7 @@ def cube_face_uv(dx, dy, dz):
     return face, 0.5 * (sc / ma + 1.0), 0.5 * (tc / ma + 1.0)
 
 
-@kernel(inline=True)
+@kernel
 def _texel(texels, p):
     return np.float64(texels[p, 0]), np.float64(texels[p, 1]), np.float64(texels[p, 2])
 
@@ -243,7 +244,7 @@ def cube_trilinear(texels, levels, n_levels, face, s, t, lam):
     return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
 
 
-@kernel(inline=True)
+@kernel
 def _lambda(ux, vx, uy, vy):
     """log2 of rho = max(|(ux, vx)|, |(uy, vy)|) (derivatives in texels): -inf for no footprint,
     +inf for a huge, infinite or NaN one."""
@@ -283,7 +284,7 @@ def latlong_uv(dx, dy, dz):
     return 0.5 + math.atan2(dx, -dz) / TWO_PI, 0.5 + math.asin(sy) / math.pi
 
 
-@kernel(inline=True)
+@kernel
 def _unit_derivative(nx, ny, nz, length, ax, ay, az):
     """Derivative of d / |d| for a derivative (ax, ay, az) of d, with n = d / |d|."""
     dot = nx * ax + ny * ay + nz * az
@@ -344,63 +345,92 @@ def spheremap_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height)
 
 # --- dispatch ------------------------------------------------------------------------------
 
-@kernel
-def sample_environment(texels, levels, info, params, dx, dy, dz,
-                       dxdx, dydx, dzdx, dxdy, dydy, dzdy, filter_mode):
-    """Linear RGB (float64) of the environment along world direction d, times its intensity.
+ALL_FORMATS = 1 << ENV_LATLONG | 1 << ENV_SPHEREMAP | 1 << ENV_CUBE
+ALL_ENV_FILTERS = 1 << ENV_FILTER_NEAREST | 1 << ENV_FILTER_BILINEAR | 1 << ENV_FILTER_TRILINEAR
 
-    dd/dx = (dxdx, dydx, dzdx) and dd/dy = (dxdy, dydy, dzdy) are the screen-space derivatives
-    of d (per pixel), used by ENV_FILTER_TRILINEAR only; zeros read the base level. filter_mode
-    is ENV_FILTER_NEAREST, ENV_FILTER_BILINEAR (base level) or ENV_FILTER_TRILINEAR.
-    """
-    c = params[EP_COS]
-    sn = params[EP_SIN]
-    k = params[EP_INTENSITY]
-    # The environment turned by +θ about +Y: read it at R_y(-θ) d.
-    x = c * dx - sn * dz
-    z = sn * dx + c * dz
-    y = dy
-    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-        return 0.0, 0.0, 0.0
-    if x == 0.0 and y == 0.0 and z == 0.0:
-        return 0.0, 0.0, 0.0
-    fmt = info[EI_FORMAT]
-    n_levels = info[EI_LEVELS]
-    mip = filter_mode == ENV_FILTER_TRILINEAR
-    ax = c * dxdx - sn * dzdx
-    az = sn * dxdx + c * dzdx
-    bx = c * dxdy - sn * dzdy
-    bz = sn * dxdy + c * dzdy
-    if fmt == ENV_CUBE:
-        face, s, t = cube_face_uv(x, y, z)
-        if filter_mode == ENV_FILTER_NEAREST:
-            r, g, b = cube_nearest(texels, levels, n_levels, 0, face, s, t)
-        elif not mip:
-            r, g, b = cube_bilinear(texels, levels, n_levels, 0, face, s, t)
+
+@functools.lru_cache(maxsize=None)
+def make_sample_environment(formats: int, filters: int):
+    """sample_environment compiled for the formats (bits 1 << ENV_LATLONG, ENV_SPHEREMAP,
+    ENV_CUBE) and filters (bits 1 << ENV_FILTER_*) in the sets only: a frame compiles the
+    lookups of its own environment. An environment or filter outside the sets reads as the
+    last one that is in them."""
+    CUBE = bool(formats & (1 << ENV_CUBE))
+    LATLONG = bool(formats & (1 << ENV_LATLONG))
+    SPHERE = bool(formats & (1 << ENV_SPHEREMAP))
+    LATLONG_ONLY = LATLONG and not SPHERE
+    CUBE_ONLY = CUBE and not (LATLONG or SPHERE)
+    NEAREST = bool(filters & (1 << ENV_FILTER_NEAREST))
+    BILINEAR = bool(filters & (1 << ENV_FILTER_BILINEAR))
+    NO_TRILINEAR = not filters & (1 << ENV_FILTER_TRILINEAR)
+
+    @kernel
+    def sample_environment(texels, levels, info, params, dx, dy, dz,
+                           dxdx, dydx, dzdx, dxdy, dydy, dzdy, filter_mode):
+        """Linear RGB (float64) of the environment along world direction d, times its intensity.
+
+        dd/dx = (dxdx, dydx, dzdx) and dd/dy = (dxdy, dydy, dzdy) are the screen-space
+        derivatives of d (per pixel), used by ENV_FILTER_TRILINEAR only; zeros read the base
+        level. filter_mode is ENV_FILTER_NEAREST, ENV_FILTER_BILINEAR (base level) or
+        ENV_FILTER_TRILINEAR.
+        """
+        c = params[EP_COS]
+        sn = params[EP_SIN]
+        k = params[EP_INTENSITY]
+        # The environment turned by +θ about +Y: read it at R_y(-θ) d.
+        x = c * dx - sn * dz
+        z = sn * dx + c * dz
+        y = dy
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            return 0.0, 0.0, 0.0
+        if x == 0.0 and y == 0.0 and z == 0.0:
+            return 0.0, 0.0, 0.0
+        fmt = info[EI_FORMAT]
+        n_levels = info[EI_LEVELS]
+        ax = c * dxdx - sn * dzdx
+        az = sn * dxdx + c * dzdx
+        bx = c * dxdy - sn * dzdy
+        bz = sn * dxdy + c * dzdy
+        # Conditions start with a captured constant, which Numba prunes on before typing.
+        if CUBE_ONLY or (CUBE and fmt == ENV_CUBE):
+            face, s, t = cube_face_uv(x, y, z)
+            if NEAREST and filter_mode == ENV_FILTER_NEAREST:
+                r, g, b = cube_nearest(texels, levels, n_levels, 0, face, s, t)
+            elif NO_TRILINEAR or (BILINEAR and filter_mode == ENV_FILTER_BILINEAR):
+                r, g, b = cube_bilinear(texels, levels, n_levels, 0, face, s, t)
+            else:
+                lam = cube_lod(x, y, z, ax, dydx, az, bx, dydy, bz, np.float64(levels[0, 1]))
+                r, g, b = cube_trilinear(texels, levels, n_levels, face, s, t, lam)
+            return r * k, g * k, b * k
+        if LATLONG_ONLY or (LATLONG and fmt == ENV_LATLONG):
+            latlong = True
+            u, v = latlong_uv(x, y, z)
+            ws = WRAP_REPEAT
         else:
-            lam = cube_lod(x, y, z, ax, dydx, az, bx, dydy, bz, np.float64(levels[0, 1]))
-            r, g, b = cube_trilinear(texels, levels, n_levels, face, s, t, lam)
+            latlong = False
+            u, v = spheremap_uv(x, y, z)
+            ws = WRAP_CLAMP
+        if NEAREST and filter_mode == ENV_FILTER_NEAREST:
+            r, g, b = nearest_level(texels, levels, 0, ws, WRAP_CLAMP, u, v)
+        elif NO_TRILINEAR or (BILINEAR and filter_mode == ENV_FILTER_BILINEAR):
+            r, g, b = bilinear_level(texels, levels, 0, ws, WRAP_CLAMP, u, v)
+        else:
+            w0 = np.float64(levels[0, 1])
+            h0 = np.float64(levels[0, 2])
+            if LATLONG_ONLY:
+                lam = latlong_lod(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
+            elif latlong:
+                lam = latlong_lod(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
+            else:
+                lam = spheremap_lod(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
+            r, g, b = trilinear(texels, levels, 0, n_levels, ws, WRAP_CLAMP, u, v,
+                                min(lam, n_levels - 1.0))
         return r * k, g * k, b * k
-    if fmt == ENV_LATLONG:
-        u, v = latlong_uv(x, y, z)
-        ws = WRAP_REPEAT
-    else:
-        u, v = spheremap_uv(x, y, z)
-        ws = WRAP_CLAMP
-    if filter_mode == ENV_FILTER_NEAREST:
-        r, g, b = nearest_level(texels, levels, 0, ws, WRAP_CLAMP, u, v)
-    elif not mip:
-        r, g, b = bilinear_level(texels, levels, 0, ws, WRAP_CLAMP, u, v)
-    else:
-        w0 = np.float64(levels[0, 1])
-        h0 = np.float64(levels[0, 2])
-        if fmt == ENV_LATLONG:
-            lam = latlong_lod(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
-        else:
-            lam = spheremap_lod(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
-        r, g, b = trilinear(texels, levels, 0, n_levels, ws, WRAP_CLAMP, u, v,
-                            min(lam, n_levels - 1.0))
-    return r * k, g * k, b * k
+
+    return sample_environment
+
+
+sample_environment = make_sample_environment(ALL_FORMATS, ALL_ENV_FILTERS)  # for tests and tools
 
 
 @kernel

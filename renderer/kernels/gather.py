@@ -7,11 +7,12 @@ loops. Empty pixels get the background (a colour or the environment).
 branches of features the frame does not use are pruned before typing, so they cost neither
 compile time nor run time.
 """
+import functools
 import math
 
 import numpy as np
 
-from .environment_sample import ENV_FILTER_TRILINEAR, sample_environment
+from .environment_sample import ENV_FILTER_TRILINEAR, make_sample_environment
 from .jit import kernel
 from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, M_KD, M_SHININESS,
                      MAP_BUMP, MAP_NORMAL, MAP_REFLECTIVITY, SHADE_FLAT, SHADE_GOURAUD,
@@ -36,88 +37,96 @@ def _unit_and_derivatives(x, y, z, ax, ay, az, bx, by, bz):
             (bx - x * db) * inv, (by - y * db) * inv, (bz - z * db) * inv)
 
 
-@kernel
-def environment_row(y, x_begin, x_end, grid, environment, color):
-    """The environment seen through pixels [x_begin, x_end) of row y (the skybox), mip-filtered
-    with the exact derivatives of the view direction across the pixel, times grid.footprint.
-    grid, environment: layout.Grid and layout.Environment bundles; color (H, W, 3)."""
-    width = grid.width; height = grid.height; footprint = grid.footprint
-    cam = environment.camera
-    env_texels = environment.texels; env_levels = environment.levels
-    env_info = environment.info; env_params = environment.params
-    ndc_y = 1.0 - 2.0 * (y + 0.5) / height
-    sx = 2.0 * footprint / width  # d(ndc x) per pixel
-    sy = -2.0 * footprint / height
-    rx = cam[0, 0]; ry = cam[0, 1]; rz = cam[0, 2]
-    ux = cam[1, 0]; uy = cam[1, 1]; uz = cam[1, 2]
-    fx = cam[2, 0] + ndc_y * ux; fy = cam[2, 1] + ndc_y * uy; fz = cam[2, 2] + ndc_y * uz
-    for r in range(x_begin, x_end):
-        ndc_x = 2.0 * (r + 0.5) / width - 1.0
-        dx, dy, dz, ax, ay, az, bx, by, bz = _unit_and_derivatives(
-            fx + ndc_x * rx, fy + ndc_x * ry, fz + ndc_x * rz,
-            rx * sx, ry * sx, rz * sx, ux * sy, uy * sy, uz * sy)
-        er, eg, eb = sample_environment(env_texels, env_levels, env_info, env_params, dx, dy, dz,
-                                        ax, ay, az, bx, by, bz, ENV_FILTER_TRILINEAR)
-        color[y, r, 0] = er
-        color[y, r, 1] = eg
-        color[y, r, 2] = eb
+@functools.lru_cache(maxsize=None)
+def make_environment_lookups(environment_format: int):
+    """(environment_row, reflection) compiled for one environment layout (ENV_LATLONG,
+    ENV_SPHEREMAP or ENV_CUBE), trilinear: a frame compiles its own environment's lookups."""
+    sample_env = make_sample_environment(1 << environment_format, 1 << ENV_FILTER_TRILINEAR)
+
+    @kernel
+    def environment_row(y, x_begin, x_end, grid, environment, color):
+        """The environment seen through pixels [x_begin, x_end) of row y (the skybox), mip-filtered
+        with the exact derivatives of the view direction across the pixel, times grid.footprint.
+        grid, environment: layout.Grid and layout.Environment bundles; color (H, W, 3)."""
+        width = grid.width; height = grid.height; footprint = grid.footprint
+        cam = environment.camera
+        env_texels = environment.texels; env_levels = environment.levels
+        env_info = environment.info; env_params = environment.params
+        ndc_y = 1.0 - 2.0 * (y + 0.5) / height
+        sx = 2.0 * footprint / width  # d(ndc x) per pixel
+        sy = -2.0 * footprint / height
+        rx = cam[0, 0]; ry = cam[0, 1]; rz = cam[0, 2]
+        ux = cam[1, 0]; uy = cam[1, 1]; uz = cam[1, 2]
+        fx = cam[2, 0] + ndc_y * ux; fy = cam[2, 1] + ndc_y * uy; fz = cam[2, 2] + ndc_y * uz
+        for r in range(x_begin, x_end):
+            ndc_x = 2.0 * (r + 0.5) / width - 1.0
+            dx, dy, dz, ax, ay, az, bx, by, bz = _unit_and_derivatives(
+                fx + ndc_x * rx, fy + ndc_x * ry, fz + ndc_x * rz,
+                rx * sx, ry * sx, rz * sx, ux * sy, uy * sy, uz * sy)
+            er, eg, eb = sample_env(env_texels, env_levels, env_info, env_params, dx, dy, dz,
+                                            ax, ay, az, bx, by, bz, ENV_FILTER_TRILINEAR)
+            color[y, r, 0] = er
+            color[y, r, 1] = eg
+            color[y, r, 2] = eb
 
 
-@kernel
-def reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, i0, i1, i2, P, N, env_texels,
-               env_levels, env_info, env_params):
-    """The environment along the mirror reflection r = 2 (n . v) n - v of the view vector v
-    (unit, towards the eye) about the shading normal n, mip-filtered with the screen-space
-    derivatives of r: those of v from the interpolated camera-relative position (the eye is at
-    the origin) and those of n from the interpolated vertex normals (smooth = 1; 0 for a constant
-    normal). b0..b2 are the pixel's barycentrics in the triangle of vertices i0..i2 of the
-    camera-relative positions P and vertex normals N (n, 3), d1x..d2y the derivatives of b1 and
-    b2 across the pixel; the environment packed as renderer/kernels/environment_sample.py says.
-    A normal or bump map's own variation is not in the derivatives. Returns linear RGB, float64.
-    (Arrays rather than bundles: reading a bundle's field counts a reference, per pixel here.)"""
-    p0x = np.float64(P[i0, 0]); p0y = np.float64(P[i0, 1]); p0z = np.float64(P[i0, 2])
-    p1x = np.float64(P[i1, 0]); p1y = np.float64(P[i1, 1]); p1z = np.float64(P[i1, 2])
-    p2x = np.float64(P[i2, 0]); p2y = np.float64(P[i2, 1]); p2z = np.float64(P[i2, 2])
-    n0x = np.float64(N[i0, 0]); n0y = np.float64(N[i0, 1]); n0z = np.float64(N[i0, 2])
-    n1x = np.float64(N[i1, 0]); n1y = np.float64(N[i1, 1]); n1z = np.float64(N[i1, 2])
-    n2x = np.float64(N[i2, 0]); n2y = np.float64(N[i2, 1]); n2z = np.float64(N[i2, 2])
-    # v = -P / |P| and its derivatives.
-    px = b0 * p0x + b1 * p1x + b2 * p2x
-    py = b0 * p0y + b1 * p1y + b2 * p2y
-    pz = b0 * p0z + b1 * p1z + b2 * p2z
-    vx, vy, vz, vax, vay, vaz, vbx, vby, vbz = _unit_and_derivatives(
-        -px, -py, -pz,
-        -((p1x - p0x) * d1x + (p2x - p0x) * d2x), -((p1y - p0y) * d1x + (p2y - p0y) * d2x),
-        -((p1z - p0z) * d1x + (p2z - p0z) * d2x),
-        -((p1x - p0x) * d1y + (p2x - p0x) * d2y), -((p1y - p0y) * d1y + (p2y - p0y) * d2y),
-        -((p1z - p0z) * d1y + (p2z - p0z) * d2y))
-    # Derivatives of the unit normal from the interpolated (unnormalised) one.
-    mx = b0 * n0x + b1 * n1x + b2 * n2x
-    my = b0 * n0y + b1 * n1y + b2 * n2y
-    mz = b0 * n0z + b1 * n1z + b2 * n2z
-    _, _, _, nax, nay, naz, nbx, nby, nbz = _unit_and_derivatives(
-        mx, my, mz,
-        (n1x - n0x) * d1x + (n2x - n0x) * d2x, (n1y - n0y) * d1x + (n2y - n0y) * d2x,
-        (n1z - n0z) * d1x + (n2z - n0z) * d2x,
-        (n1x - n0x) * d1y + (n2x - n0x) * d2y, (n1y - n0y) * d1y + (n2y - n0y) * d2y,
-        (n1z - n0z) * d1y + (n2z - n0z) * d2y)
-    nax *= smooth; nay *= smooth; naz *= smooth
-    nbx *= smooth; nby *= smooth; nbz *= smooth
-    nv = nx * vx + ny * vy + nz * vz
-    rx = 2.0 * nv * nx - vx
-    ry = 2.0 * nv * ny - vy
-    rz = 2.0 * nv * nz - vz
-    # dr = 2 [(dn . v + n . dv) n + (n . v) dn] - dv
-    ka = 2.0 * (nax * vx + nay * vy + naz * vz + nx * vax + ny * vay + nz * vaz)
-    kb = 2.0 * (nbx * vx + nby * vy + nbz * vz + nx * vbx + ny * vby + nz * vbz)
-    rax = ka * nx + 2.0 * nv * nax - vax
-    ray = ka * ny + 2.0 * nv * nay - vay
-    raz = ka * nz + 2.0 * nv * naz - vaz
-    rbx = kb * nx + 2.0 * nv * nbx - vbx
-    rby = kb * ny + 2.0 * nv * nby - vby
-    rbz = kb * nz + 2.0 * nv * nbz - vbz
-    return sample_environment(env_texels, env_levels, env_info, env_params, rx, ry, rz,
-                              rax, ray, raz, rbx, rby, rbz, ENV_FILTER_TRILINEAR)
+    @kernel
+    def reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, i0, i1, i2, P, N, env_texels,
+                   env_levels, env_info, env_params):
+        """The environment along the mirror reflection r = 2 (n . v) n - v of the view vector v
+        (unit, towards the eye) about the shading normal n, mip-filtered with the screen-space
+        derivatives of r: those of v from the interpolated camera-relative position (the eye is at
+        the origin) and those of n from the interpolated vertex normals (smooth = 1; 0 for a constant
+        normal). b0..b2 are the pixel's barycentrics in the triangle of vertices i0..i2 of the
+        camera-relative positions P and vertex normals N (n, 3), d1x..d2y the derivatives of b1 and
+        b2 across the pixel; the environment packed as renderer/kernels/environment_sample.py says.
+        A normal or bump map's own variation is not in the derivatives. Returns linear RGB, float64.
+        (Arrays rather than bundles: reading a bundle's field counts a reference, per pixel here.)"""
+        p0x = np.float64(P[i0, 0]); p0y = np.float64(P[i0, 1]); p0z = np.float64(P[i0, 2])
+        p1x = np.float64(P[i1, 0]); p1y = np.float64(P[i1, 1]); p1z = np.float64(P[i1, 2])
+        p2x = np.float64(P[i2, 0]); p2y = np.float64(P[i2, 1]); p2z = np.float64(P[i2, 2])
+        n0x = np.float64(N[i0, 0]); n0y = np.float64(N[i0, 1]); n0z = np.float64(N[i0, 2])
+        n1x = np.float64(N[i1, 0]); n1y = np.float64(N[i1, 1]); n1z = np.float64(N[i1, 2])
+        n2x = np.float64(N[i2, 0]); n2y = np.float64(N[i2, 1]); n2z = np.float64(N[i2, 2])
+        # v = -P / |P| and its derivatives.
+        px = b0 * p0x + b1 * p1x + b2 * p2x
+        py = b0 * p0y + b1 * p1y + b2 * p2y
+        pz = b0 * p0z + b1 * p1z + b2 * p2z
+        vx, vy, vz, vax, vay, vaz, vbx, vby, vbz = _unit_and_derivatives(
+            -px, -py, -pz,
+            -((p1x - p0x) * d1x + (p2x - p0x) * d2x), -((p1y - p0y) * d1x + (p2y - p0y) * d2x),
+            -((p1z - p0z) * d1x + (p2z - p0z) * d2x),
+            -((p1x - p0x) * d1y + (p2x - p0x) * d2y), -((p1y - p0y) * d1y + (p2y - p0y) * d2y),
+            -((p1z - p0z) * d1y + (p2z - p0z) * d2y))
+        # Derivatives of the unit normal from the interpolated (unnormalised) one.
+        mx = b0 * n0x + b1 * n1x + b2 * n2x
+        my = b0 * n0y + b1 * n1y + b2 * n2y
+        mz = b0 * n0z + b1 * n1z + b2 * n2z
+        _, _, _, nax, nay, naz, nbx, nby, nbz = _unit_and_derivatives(
+            mx, my, mz,
+            (n1x - n0x) * d1x + (n2x - n0x) * d2x, (n1y - n0y) * d1x + (n2y - n0y) * d2x,
+            (n1z - n0z) * d1x + (n2z - n0z) * d2x,
+            (n1x - n0x) * d1y + (n2x - n0x) * d2y, (n1y - n0y) * d1y + (n2y - n0y) * d2y,
+            (n1z - n0z) * d1y + (n2z - n0z) * d2y)
+        nax *= smooth; nay *= smooth; naz *= smooth
+        nbx *= smooth; nby *= smooth; nbz *= smooth
+        nv = nx * vx + ny * vy + nz * vz
+        rx = 2.0 * nv * nx - vx
+        ry = 2.0 * nv * ny - vy
+        rz = 2.0 * nv * nz - vz
+        # dr = 2 [(dn . v + n . dv) n + (n . v) dn] - dv
+        ka = 2.0 * (nax * vx + nay * vy + naz * vz + nx * vax + ny * vay + nz * vaz)
+        kb = 2.0 * (nbx * vx + nby * vy + nbz * vz + nx * vbx + ny * vby + nz * vbz)
+        rax = ka * nx + 2.0 * nv * nax - vax
+        ray = ka * ny + 2.0 * nv * nay - vay
+        raz = ka * nz + 2.0 * nv * naz - vaz
+        rbx = kb * nx + 2.0 * nv * nbx - vbx
+        rby = kb * ny + 2.0 * nv * nby - vby
+        rbz = kb * nz + 2.0 * nv * nbz - vbz
+        return sample_env(env_texels, env_levels, env_info, env_params, rx, ry, rz,
+                                  rax, ray, raz, rbx, rby, rbz, ENV_FILTER_TRILINEAR)
+
+    return environment_row, reflection
 
 
 def make_gather_row(features):
@@ -136,6 +145,8 @@ def make_gather_row(features):
     AOV_N = bool(features.aovs & AOV_NORMAL)
     AOV_I = bool(features.aovs & AOV_ID)
     sample = make_sample_texture(features.filters)
+    environment_row, reflection = (make_environment_lookups(features.environment_format)
+                                   if ENVIRONMENT else (None, None))
     perturb = make_perturb_normal(features.normal_map, features.bump_map, sample) if DETAIL else None
 
     @kernel(inline=True)

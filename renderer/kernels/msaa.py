@@ -7,7 +7,7 @@ the samples.
 """
 import functools
 
-from .gather import environment_row
+from .gather import make_environment_lookups
 from .jit import kernel
 from .layout import M_KA, M_KS
 from .setup import SUBPIXEL
@@ -38,9 +38,11 @@ def combine(n, y, xc, first, F, xs, mats, materials, ambient, reflected, weight,
 
 
 @functools.lru_cache(maxsize=None)
-def make_partial_background(has_environment: bool):
-    """partial_background compiled for a flat background or the environment."""
-    ENVIRONMENT = has_environment
+def make_partial_background(environment_format: int):
+    """partial_background compiled for a flat background (environment_format -1) or an
+    environment of that layout."""
+    ENVIRONMENT = environment_format >= 0
+    environment_row = make_environment_lookups(environment_format)[0] if ENVIRONMENT else None
 
     @kernel
     def partial_background(y, xc, xe, pass_sid, bg_w, grid, environment, background, color):

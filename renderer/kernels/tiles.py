@@ -70,7 +70,8 @@ def make_render_tiles(features):
     raster_tile = make_raster_tile(features.depth_test, features.hierarchical_z)
     gather_row = make_gather_row(features)
     combine = _make_combine(REFLECTED)
-    partial_background = make_partial_background(features.environment != ENV_NONE)
+    partial_background = make_partial_background(
+        features.environment_format if features.environment != ENV_NONE else -1)
 
     @kernel(nogil=True)
     def render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,

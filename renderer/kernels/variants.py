@@ -12,8 +12,8 @@ from __future__ import annotations
 from collections import OrderedDict
 from typing import NamedTuple
 
-from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, SHADE_FLAT,
-                     SHADE_GOURAUD, SHADE_PHONG)
+from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_CUBE, ENV_LATLONG, ENV_NONE,
+                     ENV_REFLECTED, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
 from .layout import FILTER_NAMES, FIRST_MIP_FILTER
 
 SHADING_NAMES = {SHADE_FLAT: "flat", SHADE_GOURAUD: "gouraud", SHADE_PHONG: "phong"}
@@ -26,7 +26,8 @@ class Features(NamedTuple):
     shading: SHADE_FLAT | SHADE_GOURAUD | SHADE_PHONG; filters: bit set (1 << FILTER_*) of the
     filters its textures are read with (0: no texture); diffuse_texture, normal_map, bump_map:
     whether some material has one (maps apply in Phong shading only); environment: ENV_NONE |
-    ENV_BACKGROUND | ENV_REFLECTED; msaa: more than one coverage sample per pixel; aovs: bit
+    ENV_BACKGROUND | ENV_REFLECTED, environment_format: its ENV_LATLONG | ENV_SPHEREMAP |
+    ENV_CUBE layout (ENV_LATLONG without one); msaa: more than one coverage sample per pixel; aovs: bit
     set of AOV_*; depth_test: z-buffer (False: the painter's order); hierarchical_z: skip
     triangles hidden behind a tile's depth bound; precision: "float32" or "float64".
     """
@@ -36,6 +37,7 @@ class Features(NamedTuple):
     normal_map: bool = False
     bump_map: bool = False
     environment: int = ENV_NONE
+    environment_format: int = ENV_LATLONG
     msaa: bool = False
     aovs: int = 0
     depth_test: bool = True
@@ -63,6 +65,8 @@ class Features(NamedTuple):
             parts.append("bump-map")
         if self.environment != ENV_NONE:
             parts.append("reflections" if self.environment == ENV_REFLECTED else "skybox")
+            parts[-1] += ({ENV_LATLONG: "(latlong)", ENV_CUBE: "(cube)"}
+                          .get(self.environment_format, "(spheremap)"))
         if self.msaa:
             parts.append("msaa")
         aovs = [name for bit, name in ((AOV_DEPTH, "depth"), (AOV_NORMAL, "normal"),
