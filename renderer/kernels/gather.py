@@ -164,21 +164,37 @@ def make_gather_row(features):
         """
         # Every field read once, here: reading a bundle's field counts a reference (an atomic
         # operation on memory the other workers share), far too slow inside the pixel loop.
+        # (Only the fields this variant uses: each read is a reference count, per call.)
         planes = bins.planes; sub_src = bins.sub_src
         faces = geometry.faces; rel_pos = geometry.rel_pos; normals = geometry.normals
-        uvs = geometry.uvs; face_normals = geometry.face_normals
-        tangents = geometry.tangents; face_material = geometry.face_material
-        face_light = geometry.face_light; vertex_light = geometry.vertex_light
-        table = materials.table; material_texture = materials.texture
-        map_tex = materials.map_tex; map_scale = materials.map_scale
-        texels = textures.texels; levels = textures.levels; tex_info = textures.info
-        tex_lod = textures.lod; max_aniso = textures.max_aniso
-        env_texels = environment.texels; env_levels = environment.levels
-        env_info = environment.info; env_params = environment.params
-        color = target.color; depth = target.depth; normal_out = target.normal
-        triangle_id = target.triangle_id
+        face_normals = geometry.face_normals; face_material = geometry.face_material
+        table = materials.table
+        color = target.color
         background = lights.background
         footprint = grid.footprint
+        if UVS:
+            uvs = geometry.uvs
+            texels = textures.texels; levels = textures.levels; tex_info = textures.info
+            tex_lod = textures.lod; max_aniso = textures.max_aniso
+        if TEXTURED:
+            material_texture = materials.texture
+        if DETAIL:
+            tangents = geometry.tangents; map_tex = materials.map_tex
+        if DETAIL or REFLECTED:
+            map_scale = materials.map_scale
+        if FLAT:
+            face_light = geometry.face_light
+        if GOURAUD:
+            vertex_light = geometry.vertex_light
+        if REFLECTED:
+            env_texels = environment.texels; env_levels = environment.levels
+            env_info = environment.info; env_params = environment.params
+        if AOV_D:
+            depth = target.depth
+        if AOV_N:
+            normal_out = target.normal
+        if AOV_I:
+            triangle_id = target.triangle_id
         py = y + 0.5
         n = 0
         x = x_begin

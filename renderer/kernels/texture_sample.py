@@ -41,10 +41,10 @@ EWA_CUTOFF = 9.0  # squared Mahalanobis radius
 HUGE_FOOTPRINT = 1e15
 
 
-# The helpers below are separate kernels, which LLVM inlines into their callers: inlining them
-# in Numba's IR instead (inline="always") deep-copies and re-types the callee at every call
-# site, and the dozens of sites of a trilinear lookup took seconds of every compile.
-@kernel
+# The lookups' helpers are inlined in Numba's IR: as separate kernels left to LLVM to inline,
+# they compiled 2-3 s faster but textured frames ran 15-30 % slower. Each inlined copy costs
+# compile time, so trilinear calls bilinear_level from one site per level.
+@kernel(inline=True)
 def wrap_index(i, n, mode):
     """Integer texel index i wrapped into [0, n)."""
     if mode == WRAP_REPEAT:
@@ -55,7 +55,7 @@ def wrap_index(i, n, mode):
     return m if m < n else 2 * n - 1 - m
 
 
-@kernel
+@kernel(inline=True)
 def _reduce(t, mode):
     """A texture coordinate (u or v) brought into one period of its wrap mode before it is
     scaled to texels: [0, 1) for repeat, [0, 2) for mirror, [-1, 2] for clamp (beyond which
@@ -72,7 +72,7 @@ def _reduce(t, mode):
     return min(max(t, -1.0), 2.0)
 
 
-@kernel
+@kernel(inline=True)
 def _wrap_near(i, n, mode):
     """wrap_index for the tap indices of a reduced coordinate (within a few n of [0, n))."""
     if mode == WRAP_REPEAT:
@@ -90,7 +90,7 @@ def _wrap_near(i, n, mode):
     return i if i < n else 2 * n - 1 - i
 
 
-@kernel
+@kernel(inline=True)
 def nearest_level(texels, levels, lv, ws, wt, u, v):
     """GL NEAREST on packed level lv: the texel containing (u, v)."""
     offset = levels[lv, 0]
@@ -102,7 +102,7 @@ def nearest_level(texels, levels, lv, ws, wt, u, v):
     return np.float64(texels[p, 0]), np.float64(texels[p, 1]), np.float64(texels[p, 2])
 
 
-@kernel
+@kernel(inline=True)
 def bilinear_level(texels, levels, lv, ws, wt, u, v):
     """GL LINEAR on packed level lv: taps floor(u w - 0.5) and the next, in each axis."""
     offset = levels[lv, 0]
@@ -134,7 +134,7 @@ def bilinear_level(texels, levels, lv, ws, wt, u, v):
     return r, g, b
 
 
-@kernel
+@kernel(inline=True)
 def _catmull_rom(t):
     """Catmull-Rom weights (B = 0, C = 1/2, as VK_EXT_filter_cubic) of the taps at -1, 0, 1, 2
     for a sample t in [0, 1) past tap 0."""
@@ -174,7 +174,7 @@ def bicubic_level(texels, levels, lv, ws, wt, u, v):
     return r, g, b
 
 
-@kernel
+@kernel(inline=True)
 def clamp_lod(tex_lod, tex, lam):
     """GL's lambda' = clamp(lambda + bias, min lod, max lod); NaN (no footprint) counts as -inf."""
     lam = lam + tex_lod[tex, TL_BIAS]
