@@ -13,7 +13,7 @@ from .work_queue import next_unit
 from .jit import kernel
 
 
-@kernel(nogil=True)
+@kernel(nogil=True, parallel="passes")
 def count_tiles(worker, counter, bbox, tile_size, tiles_x, n_chunks, counts):
     """Run by several workers at once (worker: the worker's number, counter: the (1,) int64
     work queue they share, zero at the start; renderer/tile_threads.py). bbox (k, 4) int32 from setup; counts (n_chunks, n_tiles) int32, zeroed, output."""
@@ -30,7 +30,7 @@ def count_tiles(worker, counter, bbox, tile_size, tiles_x, n_chunks, counts):
                     counts[chunk, ty * tiles_x + tx] += 1
 
 
-@kernel(nogil=True)
+@kernel(nogil=True, parallel="passes")
 def fill_tiles(worker, counter, bbox, tile_size, tiles_x, n_chunks, offsets, bins):
     """Workers as in count_tiles. offsets (n_chunks, n_tiles) int64: where chunk c starts writing in tile t's range of
     bins (an exclusive prefix sum of counts, tile-major). bins (total,) int32 output: sub-triangle

@@ -128,7 +128,7 @@ def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
     return n
 
 
-@kernel(nogil=True)
+@kernel(nogil=True, parallel="passes")
 def count_subtriangles(worker, counter, clip, faces, order, cull_back, znear, zfar, gx, gy,
                        n_chunks, sub_count, clipped_count):
     """Pass 1, run by several workers at once (renderer/tile_threads.py; worker: the worker's
@@ -157,7 +157,7 @@ def count_subtriangles(worker, counter, clip, faces, order, cull_back, znear, zf
                 clipped_count[i] = -1
 
 
-@kernel(nogil=True)
+@kernel(nogil=True, parallel="passes")
 def fill_subtriangles(worker, counter, clip, faces, order, znear, zfar, gx, gy, n_chunks,
                       sub_count, clipped_count, sub_offset, clipped_offset, sub_src, sub_slot,
                       clipped_clip, clipped_bary):

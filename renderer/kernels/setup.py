@@ -90,7 +90,7 @@ def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, inv_det):
     planes[k, p, 2] = f0 - ga * x0 - gb * y0
 
 
-@kernel(nogil=True)
+@kernel(nogil=True, parallel="passes")
 def setup_triangles(worker, counter, clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary,
                     width, height, cull_back, margin, corners, bbox, planes):
     """Run by several workers at once (worker: the worker's number, counter: the (1,) int64

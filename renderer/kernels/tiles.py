@@ -73,7 +73,7 @@ def make_render_tiles(features):
     partial_background = make_partial_background(
         features.environment_format if features.environment != ENV_NONE else -1)
 
-    @kernel(nogil=True)
+    @kernel(nogil=True, parallel="passes")
     def render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,
                      environment, lights, target):
         """Rasterise, shade and write the tiles of the frame that worker `worker` takes.

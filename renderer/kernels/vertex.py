@@ -9,7 +9,7 @@ from .work_queue import next_unit
 VERTEX_CHUNK = 4096  # vertices per work unit
 
 
-@kernel(nogil=True)
+@kernel(nogil=True, parallel="passes")
 def project_vertices(worker, counter, world_positions, eye, view_projection, rel_positions, clip):
     """Transform points to camera-relative and clip space, run by several workers at once
     (worker: the worker's number, counter: the (1,) int64 work queue they share, zero at the

@@ -1,0 +1,62 @@
+"""The worker kernels run side by side in Python threads (renderer/tile_threads.py), so none of
+them may hold a Numba parallel region: two threads launching parallel regions at once would
+share Numba's thread pool, which its work-queue layer does not allow. They are compiled with
+Numba's parallel pipeline and every parallel transformation off (renderer/kernels/jit.py);
+this checks that no loop or array expression became a parallel region anyway.
+
+A kernel loaded from the on-disk cache carries no compile metadata, so each is compiled afresh
+here (uncached) from its own function, options and signatures."""
+import numba as nb
+
+import renderer as rd
+from renderer.kernels import binning, clip, setup, variants, vertex
+from renderer.warmup import _scene
+
+
+def _parallel_regions(kernel) -> int:
+    fresh = nb.njit(**kernel.targetoptions)(kernel.py_func)
+    regions = 0
+    for sig in kernel.signatures:
+        fresh.compile(sig)
+        diagnostics = fresh.get_metadata(sig)["parfor_diagnostics"]
+        regions += len(diagnostics.initial_parfors)
+    return regions
+
+
+def test_worker_kernels_hold_no_parallel_region():
+    variants.clear_variants()
+    scene, camera = _scene(texture=True)
+    frame = rd.render(scene, camera, 24, 16, aovs=())
+    assert frame.stats["variant"] == "phong+trilinear"
+    workers = [vertex.project_vertices, clip.count_subtriangles, clip.fill_subtriangles,
+               setup.setup_triangles, binning.count_tiles, binning.fill_tiles]
+    workers += list(variants._variants.values())
+    assert len(workers) == 7
+    for kernel in workers:
+        assert kernel.targetoptions["nogil"], kernel
+        assert kernel.targetoptions["parallel"].enabled, kernel
+        assert kernel.signatures, kernel
+        assert _parallel_regions(kernel) == 0, kernel.py_func.__qualname__
+
+
+def test_a_prange_would_be_seen():
+    """The check above can fail: the same options with prange switched on make a region."""
+    from numba.core.cpu_options import ParallelOptions
+
+    options = dict(vertex.project_vertices.targetoptions)
+    passes = options["parallel"]
+    assert isinstance(passes, ParallelOptions) and not (passes.prange or passes.numpy)
+    options["parallel"] = ParallelOptions({name: getattr(passes, name) for name in
+                                           ParallelOptions.__slots__ if name != "enabled"})
+    options["parallel"].prange = True
+
+    def with_prange(out):
+        for i in nb.prange(out.shape[0]):
+            out[i] = i
+
+    import numpy as np
+
+    fresh = nb.njit(**options)(with_prange)
+    fresh(np.zeros(4))
+    sig = fresh.signatures[0]
+    assert len(fresh.get_metadata(sig)["parfor_diagnostics"].initial_parfors) == 1
