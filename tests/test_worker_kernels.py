@@ -14,7 +14,8 @@ from renderer.warmup import _scene
 
 
 def _parallel_regions(kernel) -> int:
-    fresh = nb.njit(**kernel.targetoptions)(kernel.py_func)
+    options = {k: v for k, v in kernel.targetoptions.items() if k != "nopython"}
+    fresh = nb.njit(**options)(kernel.py_func)
     regions = 0
     for sig in kernel.signatures:
         fresh.compile(sig)
@@ -43,7 +44,7 @@ def test_a_prange_would_be_seen():
     """The check above can fail: the same options with prange switched on make a region."""
     from numba.core.cpu_options import ParallelOptions
 
-    options = dict(vertex.project_vertices.targetoptions)
+    options = {k: v for k, v in vertex.project_vertices.targetoptions.items() if k != "nopython"}
     passes = options["parallel"]
     assert isinstance(passes, ParallelOptions) and not (passes.prange or passes.numpy)
     options["parallel"] = ParallelOptions({name: getattr(passes, name) for name in
