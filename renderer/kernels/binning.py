@@ -7,10 +7,9 @@ write one location, whichever thread takes the chunk from the shared counter
 contiguous and laid out chunk by chunk) -- the z-test's tie rule and the painter's algorithm
 depend on that order.
 """
-import numpy as np
 
-from .work_queue import next_unit
 from .jit import kernel
+from .work_queue import next_unit
 
 
 @kernel(nogil=True, parallel="passes")

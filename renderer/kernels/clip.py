@@ -18,8 +18,8 @@ Clipping planes, as distances that are >= 0 inside:
 """
 import numpy as np
 
-from .work_queue import next_unit
 from .jit import kernel
+from .work_queue import next_unit
 from .layout import CLIP_DROPPED, CLIP_INSIDE, CLIP_NEEDED
 
 MAX_POLY = 12  # 3 vertices + at most one more per clipping plane (6 planes)

@@ -58,7 +58,6 @@ A direction that is zero or not finite reads black (0, 0, 0).
 import functools
 import math
 
-import numba as nb
 import numpy as np
 
 from .jit import kernel

@@ -16,8 +16,8 @@ for a few integer operations saved per triangle and tile.
 """
 import numpy as np
 
-from .work_queue import next_unit
 from .jit import kernel
+from .work_queue import next_unit
 
 SUBPIXEL_BITS = 8
 SUBPIXEL = 1 << SUBPIXEL_BITS

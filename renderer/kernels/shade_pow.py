@@ -10,7 +10,6 @@ integer bit fields (exponent and mantissa) and two short polynomials, in float64
 The relative error is below 1e-12 for |p log2 x| < 1000 and grows as 1e-15 |p log2 x| beyond
 (tests/test_kernel_shade_pow.py checks it against math.pow). Results under 2^-1022 flush to 0.
 """
-import numba as nb
 import numpy as np
 from .jit import kernel
 

@@ -16,7 +16,6 @@ data.
 import functools
 import math
 
-import numba as nb
 
 from .texture_sample import TI_FIRST, sample_texture
 from .jit import kernel

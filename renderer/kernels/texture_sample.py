@@ -19,7 +19,6 @@ u and v, which the gather pass computes analytically from the triangle's plane e
 import functools
 import math
 
-import numba as nb
 import numpy as np
 
 from .jit import kernel
