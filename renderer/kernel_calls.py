@@ -27,7 +27,6 @@ class CompileLog:
         self.done = 0
         self.compile_s = 0.0
         self.load_s = 0.0
-        self.compiled: list[tuple[str, float]] = []
         self._bar = None
 
     def call(self, kernel, label: str, *args):
@@ -65,7 +64,6 @@ class CompileLog:
             self.load_s += seconds
         else:
             self.compile_s += seconds
-            self.compiled.append((label, seconds))
             self._finished(label, seconds)
             log = os.environ.get("RENDERER_COMPILE_LOG")
             if log:  # for measuring which variants a workload (the test suite) compiles
