@@ -68,7 +68,8 @@ class CompileLog:
             log = os.environ.get("RENDERER_COMPILE_LOG")
             if log:  # for measuring which variants a workload (the test suite) compiles
                 with open(log, "a") as out:
-                    out.write(f"{seconds:.2f}\t{label}\t{self.variant}\n")
+                    test = os.environ.get("PYTEST_CURRENT_TEST", "")
+                    out.write(f"{seconds:.2f}\t{label}\t{self.variant}\t{test}\n")
 
     def _notice(self, label: str) -> None:
         if QUIET:
