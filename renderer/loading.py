@@ -450,203 +450,6 @@ def _simple_material_values(tmat) -> dict:
 # OBJ
 
 
-class _ObjInfo:
-    def __init__(self):
-        self.vertices = 0
-        self.texcoords = 0
-        self.normals = 0
-        self.triangles = 0
-        self.mtllibs: list[str] = []  # the text after each `mtllib`
-        self.usemtl: list[str] = []  # first-use order
-
-
-def _scan_obj(lines: list, path: str) -> _ObjInfo:
-    """Check an OBJ's statements (`lines` already stripped); raise SceneLoadError at the first error
-    with its line number. A vectorised pass handles regular files; anything irregular (or wrong)
-    goes through the line-by-line pass, which finds and names the error."""
-    info = _scan_obj_fast(lines)
-    if info is None:
-        info = _scan_obj_slow(lines, path)
-    return info
-
-
-def _obj_keyword_lines(lines: list) -> tuple:
-    v = [ln[2:] for ln in lines if ln[:2] == "v "]
-    vt = [ln[3:] for ln in lines if ln[:3] == "vt "]
-    vn = [ln[3:] for ln in lines if ln[:3] == "vn "]
-    f = [ln[2:] for ln in lines if ln[:2] == "f "]
-    return v, vt, vn, f
-
-
-def _scan_obj_fast(lines: list) -> _ObjInfo | None:
-    """The regular case in numpy: None when anything needs the careful pass."""
-    v, vt, vn, f = _obj_keyword_lines(lines)
-    info = _ObjInfo()
-
-    def numbers(rows, need):
-        if not rows:
-            return 0
-        counts = np.fromiter(map(len, map(str.split, rows)), dtype=np.int64, count=len(rows))
-        if counts.min() < need:
-            return None
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                vals = np.fromstring(" ".join(rows), sep=" ", dtype=np.float64)
-            except ValueError:
-                return None
-        if vals.size != counts.sum():
-            return None
-        if counts.min() == counts.max():
-            used = vals.reshape(len(rows), -1)[:, :need]
-        else:
-            starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-            used = vals[starts[:, None] + np.arange(need)[None, :]]
-        if not np.all(np.isfinite(used)):
-            return None
-        return len(rows)
-
-    nv, nvt, nvn = numbers(v, 3), numbers(vt, 1), numbers(vn, 3)
-    if nv is None or nvt is None or nvn is None:
-        return None
-    if f:
-        corners = np.fromiter(map(len, map(str.split, f)), dtype=np.int64, count=len(f))
-        if corners.min() < 3:
-            return None
-        first = f[0].split()[0]
-        fields = first.count("/") + 1
-        double = "//" in first
-        if fields > 3:
-            return None
-        joined = " ".join(f)
-        total = int(corners.sum())
-        # every corner has the first corner's layout (a/b/c, a//c, a/b or a): checked on the totals
-        if joined.count("/") != total * (fields - 1) or (joined.count("//") != (total if double else 0)):
-            return None
-        joined = joined.replace("//", " ") if double else joined.replace("/", " ")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                idx = np.fromstring(joined, sep=" ", dtype=np.int64)
-            except ValueError:
-                return None
-        width = fields - 1 if double else fields
-        if idx.size != total * width:
-            return None
-        idx = idx.reshape(total, width)
-        if idx.size and idx.min() <= 0:
-            return None  # negative (relative) or zero indices: the careful pass
-        limits = [nv] + ([nvn] if double else [nvt, nvn][: width - 1])
-        for col, limit in enumerate(limits):
-            if idx[:, col].max() > limit:
-                return None
-        info.triangles = int((corners - 2).sum())
-    info.vertices, info.texcoords, info.normals = nv, nvt, nvn
-    seen = set()
-    for ln in lines:
-        if ln[:7] == "mtllib ":
-            info.mtllibs.append(ln[7:].strip())
-        elif ln[:7] == "usemtl ":
-            name = ln[7:].strip()
-            if name not in seen:
-                seen.add(name)
-                info.usemtl.append(name)
-    return info
-
-
-def _scan_obj_slow(lines: list, path: str) -> _ObjInfo:
-    info = _ObjInfo()
-    nv = nvt = nvn = 0
-    # positive indices may refer forward; check them against the final counts
-    max_v = (0, 0)
-    max_vt = (0, 0)
-    max_vn = (0, 0)
-    seen_mtl = set()
-
-    def fail(lineno, msg):
-        raise SceneLoadError(f"{path}: line {lineno}: {msg}")
-
-    for lineno, line in enumerate(lines, 1):
-        if not line or line[0] == "#":
-            continue
-        parts = line.split()
-        if not parts:
-            continue
-        key = parts[0]
-        if key == "v":
-            if len(parts) < 4:
-                fail(lineno, f"vertex with {len(parts) - 1} coordinates (need x y z)")
-            try:
-                x, y, z = float(parts[1]), float(parts[2]), float(parts[3])
-            except ValueError:
-                fail(lineno, f"vertex coordinate is not a number: {' '.join(parts[1:4])!r}")
-            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-                fail(lineno, f"vertex {nv + 1} has a NaN or Inf coordinate")
-            nv += 1
-        elif key == "vt":
-            if len(parts) < 2:
-                fail(lineno, "texture coordinate without values")
-            try:
-                vals = [float(p) for p in parts[1:3]]
-            except ValueError:
-                fail(lineno, f"texture coordinate is not a number: {' '.join(parts[1:3])!r}")
-            if not all(math.isfinite(t) for t in vals):
-                fail(lineno, "texture coordinate is NaN or Inf")
-            nvt += 1
-        elif key == "vn":
-            if len(parts) < 4:
-                fail(lineno, f"normal with {len(parts) - 1} components (need x y z)")
-            try:
-                [float(p) for p in parts[1:4]]
-            except ValueError:
-                fail(lineno, f"normal component is not a number: {' '.join(parts[1:4])!r}")
-            nvn += 1
-        elif key == "f":
-            corners = len(parts) - 1
-            if corners < 3:
-                fail(lineno, f"face with {corners} vertices (need at least 3)")
-            for ref in parts[1:]:
-                fields = ref.split("/")
-                if len(fields) > 3 or fields[0] == "":
-                    fail(lineno, f"malformed face vertex {ref!r}")
-                for slot, field in enumerate(fields):
-                    if field == "":
-                        if slot == 1:
-                            continue
-                        fail(lineno, f"malformed face vertex {ref!r}")
-                    try:
-                        idx = int(field)
-                    except ValueError:
-                        fail(lineno, f"face index is not an integer: {ref!r}")
-                    what, count = (("vertex", nv), ("texture coordinate", nvt), ("normal", nvn))[slot]
-                    if idx == 0:
-                        fail(lineno, f"{what} index 0 is invalid (OBJ indices start at 1)")
-                    if idx < 0:
-                        if -idx > count:
-                            fail(lineno, f"relative {what} index {idx} is out of range "
-                                         f"({count} defined before this line)")
-                    elif slot == 0 and idx > max_v[0]:
-                        max_v = (idx, lineno)
-                    elif slot == 1 and idx > max_vt[0]:
-                        max_vt = (idx, lineno)
-                    elif slot == 2 and idx > max_vn[0]:
-                        max_vn = (idx, lineno)
-            info.triangles += corners - 2
-        elif key == "mtllib" and len(parts) > 1:
-            info.mtllibs.append(line.split(None, 1)[1].strip())
-        elif key == "usemtl" and len(parts) > 1:
-            name = line.split(None, 1)[1].strip()
-            if name not in seen_mtl:
-                seen_mtl.add(name)
-                info.usemtl.append(name)
-    for (idx, lineno), what, count in ((max_v, "vertex", nv), (max_vt, "texture coordinate", nvt),
-                                       (max_vn, "normal", nvn)):
-        if idx > count:
-            fail(lineno, f"{what} index {idx} is out of range (the file has {_count(count, what)})")
-    info.vertices, info.texcoords, info.normals = nv, nvt, nvn
-    return info
-
-
 def _count(n: int, what: str) -> str:
     plural = {"vertex": "vertices"}.get(what, what + "s")
     return f"{n} {what if n == 1 else plural}"
@@ -730,33 +533,104 @@ def _decode_text(data: bytes) -> str:
 
 def _load_obj(path: str, source: list, default_material: Material | None) -> Scene:
     """The scene of the OBJ file at `path`, whose bytes are the one item of `source`. The item
-    is taken out, so that no copy of a big file's text outlives its use: the bytes, the text,
-    its lines and trimesh's parse of a 330k-triangle OBJ would otherwise be alive at once."""
-    import trimesh
-    from trimesh.resolvers import FilePathResolver
+    is taken out, so that no copy of a big file's text outlives its use."""
+    from .obj_reader import ObjError, parse_obj
 
     data = source.pop()
     if b"\x00" in data:
         raise SceneLoadError(f"{path}: binary data, not a text OBJ file")
     text = _decode_text(data)
     del data
-    # the same normalisation trimesh applies, plus stripped lines and tabs -> spaces (trimesh
-    # looks for "\nv "), so that trimesh reads exactly the statements checked here
     text = text.replace("\r\n", "\n").replace("\r", "\n").replace("\\\n", "").replace("\t", " ")
     lines = text.split("\n")
     del text
     for i, line in enumerate(lines):  # in place: a line with nothing to strip stays the same object
         lines[i] = line.strip()
-    info = _scan_obj(lines, path)
-    if info.triangles == 0:
+    try:
+        obj = parse_obj(lines, warn=lambda message: _warn(f"{path}: {message}"))
+    except ObjError as exc:
+        raise SceneLoadError(f"{path}: {exc}") from None
+    del lines
+    if obj.triangle_count == 0:
+        if obj.skipped_lines:
+            raise SceneLoadError(f"{path}: no triangles found (points or lines only)")
         raise SceneLoadError(f"{path}: no triangles found (no 'f' faces)")
 
     folder = os.path.dirname(os.path.abspath(path))
-    # Read every material library ourselves: trimesh reads only the first `mtllib` line.
+    mtl_defs, libraries, libraries_read = _read_material_libraries(path, folder, obj.mtllibs)
+    used = [g.material for g in obj.groups if g.material is not None]
+    undefined = [name for name in used if name not in mtl_defs]
+    if undefined and libraries_read:
+        _warn(f"{path}: material(s) {', '.join(map(repr, undefined))} not defined in "
+              f"{', '.join(libraries)}; the default material is used")
+    elif undefined and not obj.mtllibs:
+        _warn(f"{path}: 'usemtl' without a material library ('mtllib'); the default material is used")
+
+    converter = _Converter(path, default_material)
+    materials: dict = {}
+
+    def obj_material(name):
+        d = mtl_defs.get(name) if name is not None else None
+        if d is None:
+            return converter.default_material()
+        if name in materials:
+            return materials[name]
+        values = dict(d.values)
+        tex = _obj_texture(converter, d, d.map_kd, folder) if d.map_kd else None
+        if d.map_kd:
+            values.setdefault("diffuse", (1.0, 1.0, 1.0))
+        for kind, ref in d.maps.items():
+            values[f"{kind}_texture"] = _obj_texture(converter, d, ref, folder, kind, "linear")
+        try:
+            mat = Material(**{**DEFAULT_MATERIAL, **values}, diffuse_texture=tex, name=name)
+        except ValueError as exc:
+            raise SceneLoadError(f"{d.mtl_path}: material {name!r}: {_one_line(exc)}") from None
+        materials[name] = mat
+        return mat
+
+    scene = Scene()
+    for group in obj.groups:
+        material = obj_material(group.material)
+        mesh = _obj_mesh(path, obj, group, material)
+        scene.add(mesh)
+    return scene
+
+
+def _obj_mesh(path: str, obj, group, material: Material) -> Mesh:
+    """The Mesh of one material group: a vertex per distinct (position, texcoord, normal)
+    corner, in the order of the file's indices. UVs (normals) are kept when every corner of
+    the group has one."""
+    tri = group.triangles
+    used = np.unique(tri)
+    corners = group.corners[used]
+    has_uv = bool(len(obj.texcoords)) and bool((corners[:, 1] >= 0).all())
+    has_n = bool(len(obj.normals)) and bool((corners[:, 2] >= 0).all())
+    key = corners[:, 0].copy()
+    for slot, on, size in ((1, has_uv, len(obj.texcoords)), (2, has_n, len(obj.normals))):
+        if on:
+            key = key * size + corners[:, slot]  # below 2**63 for any file that fits in memory
+    unique_keys, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    remap = np.empty(len(group.corners), dtype=np.int64)
+    remap[used] = inverse.reshape(-1)
+    vert = corners[first]
+    # one mesh: named after the file, as trimesh and Blender's importer do; several: after their materials
+    name = os.path.basename(path) if len(obj.groups) == 1 else (group.material or "default")
+    try:
+        return Mesh(obj.positions[vert[:, 0]], remap[tri],
+                    normals=obj.normals[vert[:, 2]] if has_n else None,
+                    uvs=obj.texcoords[vert[:, 1]] if has_uv else None,
+                    material=material, name=name)
+    except ValueError as exc:
+        raise SceneLoadError(f"{path}: mesh {name!r}: {_one_line(exc)}") from None
+
+
+def _read_material_libraries(path: str, folder: str, mtllibs: list) -> tuple[dict, list, int]:
+    """Every `mtllib` library, read by us (name -> _MtlDef), the library names and how many
+    could be read; a missing or unreadable library is a warning."""
     mtl_defs: dict = {}
     libraries_read = 0
     libraries = []
-    for rest in info.mtllibs:  # "a.mtl b.mtl", or one name with spaces
+    for rest in mtllibs:  # "a.mtl b.mtl", or one name with spaces
         whole = os.path.isfile(os.path.join(folder, unquote(rest)))
         libraries.extend([rest] if whole else rest.split())
     for lib in libraries:
@@ -772,71 +646,7 @@ def _load_obj(path: str, source: list, default_material: Material | None) -> Sce
             continue
         mtl_defs.update(_scan_mtl(lib_path, mtl_text))
         libraries_read += 1
-    undefined = [name for name in info.usemtl if name not in mtl_defs]
-    if undefined and libraries_read:
-        _warn(f"{path}: material(s) {', '.join(map(repr, undefined))} not defined in "
-              f"{', '.join(libraries)}; the default material is used")
-    elif undefined and not info.mtllibs:
-        _warn(f"{path}: 'usemtl' without a material library ('mtllib'); the default material is used")
-
-    combined_name = "__renderer_combined__.mtl"
-
-    # trimesh only needs the names, to group faces by material; the values are ours
-    combined = "\n".join(f"newmtl {name}" for name in mtl_defs).encode("utf-8")
-
-    class _Resolver(FilePathResolver):
-        def get(self, name):
-            if name.strip() == combined_name:
-                return combined
-            return super().get(name)
-
-    # point trimesh at one combined library, on the first line: trimesh takes the first
-    # "mtllib" anywhere in the text (even in a comment) and reads only that one
-    for i, line in enumerate(lines if info.mtllibs else ()):
-        if line[:7] == "mtllib ":
-            lines[i] = "# (material library)"
-    if mtl_defs:
-        lines.insert(0, f"mtllib {combined_name}")
-    # Bytes, not a StringIO (which holds 4 bytes a character); the lines go before trimesh parses.
-    text = "\n".join(lines).encode("utf-8")
-    del lines
-
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            tscene = trimesh.load(io.BytesIO(text), file_type="obj",
-                                  resolver=_Resolver(path, allow_anywhere=True),
-                                  force="scene", process=False, maintain_order=True)
-    except (SceneLoadError, SceneFileNotFoundError):
-        raise
-    except Exception as exc:  # trimesh raises many types on malformed data
-        raise SceneLoadError(f"{path}: malformed OBJ: {_one_line(exc)}") from None
-
-    def obj_material(tmat, gname):
-        from trimesh.visual.material import SimpleMaterial
-
-        d = mtl_defs.get(str(tmat.name)) if isinstance(tmat, SimpleMaterial) else None
-        if d is None:  # trimesh's placeholder for faces with UVs but no material
-            return converter.default_material()
-        name = d.name
-        values = dict(d.values)
-        tex = _obj_texture(converter, d, d.map_kd, folder) if d.map_kd else None
-        if d.map_kd:
-            values.setdefault("diffuse", (1.0, 1.0, 1.0))
-        for kind, ref in d.maps.items():
-            values[f"{kind}_texture"] = _obj_texture(converter, d, ref, folder, kind, "linear")
-        try:
-            return Material(**{**DEFAULT_MATERIAL, **values}, diffuse_texture=tex, name=name)
-        except ValueError as exc:
-            raise SceneLoadError(f"{d.mtl_path}: material {name!r}: {_one_line(exc)}") from None
-
-    converter = _Converter(path, default_material, obj_material)
-    # trimesh builds the material groups in reverse order of first use; restore the file's order
-    nodes = list(tscene.graph.nodes_geometry)[::-1]
-    scene = converter.build(tscene, nodes)
-    if scene.triangle_count != info.triangles:
-        _warn(f"{path}: the file has {info.triangles} triangles but {scene.triangle_count} were read")
-    return scene
+    return mtl_defs, libraries, libraries_read
 
 
 def _obj_texture(converter: _Converter, d: _MtlDef, ref: str, obj_folder: str,
