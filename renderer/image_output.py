@@ -49,37 +49,38 @@ def encode_8bit(color: np.ndarray, linear: bool = False) -> np.ndarray:
     return out
 
 
+def _save(tmp: str, pixels: np.ndarray, fmt: str) -> None:
+    # Pillow itself: imageio's plugin lookup cost a warm command-line render about 40 ms
+    from PIL import Image
+
+    Image.fromarray(pixels).save(tmp, format=fmt)
+
+
 def write_color_image(path, color: np.ndarray, linear: bool = False) -> None:
     """Write (H, W, 3) float32 linear colour to a PNG or JPEG, chosen by the extension."""
-    import imageio.v3 as iio
-
     ext = os.path.splitext(os.fspath(path))[1].lower()
     if ext not in COLOR_EXTENSIONS:
         raise ValueError(f"unsupported image format {ext or '(none)'!r}: use .png, .jpg or .jpeg")
     pixels = encode_8bit(color, linear)
-    _atomic_write(path, lambda tmp: iio.imwrite(tmp, pixels, extension=ext))
+    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG" if ext == ".png" else "JPEG"))
 
 
 def write_depth_png(path, depth: np.ndarray) -> float:
     """Write (H, W) float depth as a 16-bit grey PNG, the drawn range [0, max] scaled to [0, 65535]
     (background stays 0). Returns the depth that 65535 stands for."""
-    import imageio.v3 as iio
-
     d = np.asarray(depth, dtype=np.float64)
     far = float(d.max()) if d.size and d.max() > 0 else 1.0
     pixels = np.round(np.clip(d / far, 0.0, 1.0) * 65535.0).astype(np.uint16)
-    _atomic_write(path, lambda tmp: iio.imwrite(tmp, pixels, extension=".png"))
+    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
     return far
 
 
 def write_normal_png(path, normal: np.ndarray) -> None:
     """Write (H, W, 3) unit normals as an 8-bit PNG mapping [-1, 1] to [0, 255]; background black."""
-    import imageio.v3 as iio
-
     n = np.asarray(normal, dtype=np.float64)
     drawn = np.any(n != 0, axis=2, keepdims=True)
     pixels = np.where(drawn, np.round((np.clip(n, -1, 1) * 0.5 + 0.5) * 255.0), 0).astype(np.uint8)
-    _atomic_write(path, lambda tmp: iio.imwrite(tmp, pixels, extension=".png"))
+    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
 
 
 def write_npy(path, array: np.ndarray) -> None:

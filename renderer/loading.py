@@ -1,17 +1,20 @@
-"""Loading scenes from files: Wavefront OBJ (with MTL), glTF 2.0 (.gltf + .bin) and GLB, through trimesh.
+"""Loading scenes from files: Wavefront OBJ (with MTL), read by `renderer.obj_reader`, and
+glTF 2.0 (.gltf + .bin) and GLB, through trimesh.
 
-`load_scene(path)` reads the file with ``trimesh.load(..., force="scene", process=False,
-maintain_order=True)`` so that one code path handles every format, and turns every mesh of the
-trimesh scene graph into ``scene.add(Mesh(...), pose=T)`` with its node's world transform T.
-Nothing is merged, welded or reordered.
+`load_scene(path)` reads a glTF with ``trimesh.load(..., force="scene", process=False,
+maintain_order=True)`` and turns every mesh of the trimesh scene graph into
+``scene.add(Mesh(...), pose=T)`` with its node's world transform T. Nothing is merged, welded
+or reordered.
 
 Geometry
     Vertex normals are passed on only when the file has them (trimesh leaves file normals in
     ``mesh._cache.cache["vertex_normals"]``); otherwise ``normals=None`` and the renderer computes
-    them. UVs are passed on when present, in trimesh's convention ((0, 0) is the bottom-left of the
-    image; trimesh flips glTF's V on load). OBJ files with several ``usemtl`` groups give one Mesh
-    per material, in the order the materials first appear in the file; triangles keep the file's
-    order within a material.
+    them. UVs are passed on when present, with (0, 0) the bottom-left of the image (trimesh
+    flips glTF's V on load). An OBJ file gives one Mesh per ``usemtl`` material, in the order
+    the materials are first used, triangles in the file's order within a material, and a vertex
+    for each distinct (v, vt, vn) corner; UVs and normals are kept for a mesh when all its
+    corners have them. A mesh is named after the file when it is the only one, else after its
+    material.
 
 OBJ / MTL materials (Blinn-Phong, mapped one to one)
     Ka -> ambient, Kd -> diffuse, Ks -> specular, Ns -> shininess, map_Kd -> diffuse_texture
@@ -92,9 +95,8 @@ Errors
     `SceneLoadError` (a ValueError) for an unsupported extension, an empty or malformed file, a
     file without triangles, face indices out of range, NaN or Inf coordinates and invalid material
     or camera values, and texture images that exist but cannot be used. Each message is one line
-    and names the file. OBJ files are checked line by line before trimesh sees them, because
-    trimesh silently accepts some of these errors (index 0, vertices with two coordinates,
-    out-of-range texture or normal indices).
+    and names the file; for OBJ files, also the line (`renderer.obj_reader` lists what is
+    accepted, what is skipped with a warning and what is an error).
 """
 from __future__ import annotations
 
