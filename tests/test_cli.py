@@ -29,7 +29,9 @@ def run(argv, capsys):
 
 
 def assert_one_error_line(err):
-    lines = err.splitlines()
+    # a kernel compiled on first use announces itself first; whether it does depends on which
+    # tests ran before in this process
+    lines = [ln for ln in err.splitlines() if not ln.startswith(("renderer: compiling ", "renderer: compiled "))]
     assert len(lines) == 1, err
     assert lines[0].startswith("renderer: error: "), err
     assert "Traceback" not in err
