@@ -115,9 +115,12 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
     offsets = np.cumsum([0] + [len(mesh.vertices) for mesh, *_ in parts])
 
     def joined(arrays, dtype):
-        # One mesh: its own array when the dtype already matches (no copy of 330k rows).
+        # One mesh: its own array when the dtype already matches (no copy of 330k rows), unless
+        # it is read-only (a Mesh's own arrays are): Numba types read-only arrays apart, so the
+        # kernels would be compiled a second time for the same features.
         if len(arrays) == 1:
-            return np.ascontiguousarray(arrays[0], dtype)
+            out = np.ascontiguousarray(arrays[0], dtype)
+            return out if out.flags.writeable else out.copy()
         return np.concatenate(arrays).astype(dtype, copy=False)
 
     if parts:

@@ -1,0 +1,71 @@
+"""A frame's features decide what is compiled, not the forms its inputs come in.
+
+Numba compiles a kernel once per argument types, and read-only arrays, int64 faces or float32
+UVs are other types. If any of them reached a kernel, two scenes with the same features would
+compile the same kernels twice: for users, another wait of many seconds; for this suite,
+minutes. The scenes below differ in every such form; each kernel must end with one
+signature. They run in a fresh process, so that kernels compiled by other tests (kernel unit
+tests call them with their own arguments) do not count.
+"""
+import json
+import os
+import subprocess
+import sys
+
+SCRIPT = r"""
+import json
+import numpy as np
+import renderer as rd
+
+rng = np.random.default_rng(1)
+n = 40
+verts = rng.normal(size=(n, 3))
+faces = rng.integers(0, n, size=(60, 3))
+faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
+uvs = rng.random((n, 2))
+image8 = rng.integers(0, 256, size=(16, 16, 3)).astype(np.uint8)
+
+def scene(v, f, uv, image, pose=np.eye(4), second=False):
+    s = rd.Scene(ambient=(0.2, 0.2, 0.2))
+    mat = rd.Material(diffuse_texture=rd.Texture(image))
+    s.add(rd.Mesh(v, f, uvs=uv, material=mat), pose=pose)
+    if second:
+        s.add(rd.Mesh(v, f, uvs=uv, material=rd.Material(diffuse_texture=rd.Texture(image8))),
+              pose=np.diag([0.5, 0.5, 0.5, 1.0]))
+        s.add(rd.DirectionalLight((0, -1, 0), (1, 1, 1)))
+    s.add(rd.PointLight((3, 3, 3), (30, 30, 30)))
+    return s
+
+forms = [
+    scene(verts, faces, uvs, image8),
+    scene(verts.astype(np.float32), faces.astype(np.int32), uvs.astype(np.float32), image8),
+    scene(verts, faces.astype(np.int32), uvs, image8, pose=np.diag([-1.0, 1.0, 1.0, 1.0])),
+    scene(verts, faces, uvs, rng.random((12, 20, 3)).astype(np.float32), second=True),
+    scene(verts, faces, uvs, rng.integers(0, 256, size=(9, 7, 4)).astype(np.uint8)),
+]
+cam = rd.Camera.look_at(eye=(0, 0, 6), target=(0, 0, 0), up=(0, 1, 0))
+variants = set()
+for s in forms:
+    frame = rd.render(s, cam, 32, 24, threads=2)
+    variants.add(frame.stats["variant"])
+# The kernels the driver calls. (Their callees are compiled into them, and appear as
+# dispatchers of their own only when compiled in this process, not when loaded from the cache.)
+from renderer.kernels import binning, clip, setup, variants as tile_variants, vertex
+called = [vertex.project_vertices, clip.count_subtriangles, clip.fill_subtriangles,
+          setup.setup_triangles, binning.count_tiles, binning.fill_tiles]
+called += list(tile_variants._variants.values())
+counts = {k.py_func.__module__ + "." + k.py_func.__qualname__: len(k.overloads) for k in called}
+print(json.dumps({"variants": sorted(variants), "counts": counts}))
+"""
+
+
+def test_same_features_compile_once_whatever_the_input_forms():
+    env = dict(os.environ, RENDERER_QUIET="1")
+    out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env,
+                         timeout=600)
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert result["variants"] == ["phong+trilinear+aov:depth,normal,id"]
+    assert result["counts"], "no kernel was seen"
+    twice = {name: n for name, n in result["counts"].items() if n > 1}
+    assert not twice, twice
