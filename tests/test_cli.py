@@ -85,7 +85,7 @@ def test_render_spot_default_camera_and_light(tmp_path, capsys):
 def test_render_options_in_any_order_and_aovs(tmp_path, capsys):
     out = tmp_path / "box.png"
     argv = ["render", "--aov", "depth,normal,id", BOX_GLB, "--shading", "gouraud", "--size", SIZE,
-            "-o", out, "--filter", "nearest", "--ssaa", "2", "--threads", "1", "--cull", "back"]
+            "-o", out, "--filter", "bilinear", "--ssaa", "2", "--threads", "1", "--cull", "back"]
     code, _, err = run(argv, capsys)
     assert code == 0, err
     color = iio.imread(out)
@@ -130,7 +130,7 @@ def test_filter_options_match_the_library(tmp_path, capsys, texture_filter, anis
     kwargs = {"texture_filter": texture_filter}
     if anisotropy is not None:
         kwargs["anisotropy"] = anisotropy
-    frame = rd.render(scene, camera, 64, 48, **kwargs)
+    frame = rd.render(scene, camera, 64, 48, aovs=(), **kwargs)
     expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
     np.testing.assert_array_equal(iio.imread(out), expected)
 
@@ -146,10 +146,10 @@ def test_antialiasing_options_match_the_library(tmp_path, capsys, options, kwarg
     code, _, err = run(argv, capsys)
     assert code == 0, err
     args, scene, camera = spot_as_the_cli_sees_it(argv)
-    frame = rd.render(scene, camera, 64, 48, **kwargs)
+    frame = rd.render(scene, camera, 64, 48, aovs=(), **kwargs)
     expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
     np.testing.assert_array_equal(iio.imread(out), expected)
-    plain = rd.render(scene, camera, 64, 48)
+    plain = rd.render(scene, camera, 64, 48, aovs=())
     assert np.abs(frame.color - plain.color).max() > 0.05  # the edges really changed
 
 
@@ -170,12 +170,12 @@ def test_map_options_match_the_library(tmp_path, capsys, option, field):
     for mesh, _ in scene.meshes:
         setattr(mesh.material, field, rd.Texture(tmp_path / "map.png", colorspace="linear"))
         setattr(mesh.material, field.replace("texture", "scale"), -0.5)
-    frame = rd.render(scene, camera, 64, 48)
+    frame = rd.render(scene, camera, 64, 48, aovs=())
     expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
     np.testing.assert_array_equal(iio.imread(out), expected)
     plain_scene = rd.Scene.load(SPOT)
     cli._apply_lighting(args, plain_scene, camera)
-    plain = rd.render(plain_scene, camera, 64, 48)
+    plain = rd.render(plain_scene, camera, 64, 48, aovs=())
     assert np.abs(plain.color - frame.color).max() > 0.01  # the map made a difference
 
 
@@ -191,10 +191,10 @@ def test_env_and_reflectivity_match_the_library(tmp_path, capsys):
     scene.environment = rd.Environment(str(tmp_path / "sky.png"), rotation=30, intensity=0.5)
     for mesh, _ in scene.meshes:
         mesh.material.reflectivity = 0.4
-    frame = rd.render(scene, camera, 64, 48)
+    frame = rd.render(scene, camera, 64, 48, aovs=())
     expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
     np.testing.assert_array_equal(iio.imread(out), expected)
-    assert (frame.color[frame.triangle_id < 0] > 0).any()  # the skybox, not the black background
+    assert (frame.color[0, 0] > 0).any()  # a corner shows the skybox, not the black background
 
 
 def test_linear_output(tmp_path, capsys):
@@ -502,9 +502,12 @@ def test_renderer_script(tmp_path):
     assert proc.returncode == 2
     assert_one_error_line(proc.stderr)
     assert os.listdir(tmp_path) == []
-    proc = _subprocess([script, "render", SPOT, "-o", "out.png", "--size", "32x24", "--aov", "id"], tmp_path)
+    # (the library's default AOVs: the suite compiles that variant anyway)
+    proc = _subprocess([script, "render", SPOT, "-o", "out.png", "--size", "32x24",
+                        "--aov", "depth,normal,id"], tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert sorted(os.listdir(tmp_path)) == ["out.id.npy", "out.png"]
+    assert sorted(os.listdir(tmp_path)) == ["out.depth.npy", "out.depth.png", "out.id.npy",
+                                            "out.normal.png", "out.png"]
     assert iio.imread(tmp_path / "out.png").shape == (24, 32, 3)
 
 

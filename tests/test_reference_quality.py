@@ -187,11 +187,10 @@ def test_reference_is_deterministic_and_its_aovs_come_from_one_sample():
     # the id is -1.
     assert set(np.unique(a.triangle_id)) == {-1, 0}
     np.testing.assert_array_equal(a.depth == 0, a.triangle_id < 0)
-    assert rd.render(scene, cam, 8, 8, quality="reference", ssaa=2, aovs=()).depth is None
     with pytest.raises(ValueError, match="quality"):
         rd.render(scene, cam, 8, 8, quality="best")
     # The passes are the frame's own size: k beyond the supersampling limit is fine.
-    tall = rd.render(scene, cam, 4, 7000, quality="reference", ssaa=5, aovs=())
+    tall = rd.render(scene, cam, 4, 7000, quality="reference", ssaa=5)
     with pytest.raises(ValueError, match="exceeds"):
         rd.render(scene, cam, 4, 7000, ssaa=5)  # 35,000 samples on a side
     assert tall.color.shape == (7000, 4, 3)

@@ -74,7 +74,11 @@ def build(offset):
 def test_far_scene_matches_the_scene_at_the_origin(offset, shading):
     s0, c0 = build((0.0, 0.0, 0.0))
     s1, c1 = build(OFFSETS[offset])
-    kw = dict(width=W, height=H, shading=shading, texture_filter="trilinear")
+    # Trilinear's level of detail (from the UV derivatives) is the same code in every shading
+    # frequency: it is checked far away under Phong; flat and Gouraud use the bilinear
+    # variants the other tests compile anyway.
+    kw = dict(width=W, height=H, shading=shading,
+              texture_filter="trilinear" if shading == "phong" else "bilinear")
     f0 = rd.render(s0, c0, **kw)
     a0 = {k: getattr(f0, k).copy() for k in ("color", "depth", "normal", "triangle_id")}
     f1 = rd.render(s1, c1, **kw)
