@@ -26,6 +26,7 @@ import warnings
 from pathlib import Path
 
 import numba as nb
+from numba.core import types
 from numba.core.caching import FunctionCache, NullCache
 from numba.core.cpu_options import ParallelOptions
 from numba.core.dispatcher import Dispatcher
@@ -107,6 +108,24 @@ def _enable_cache(dispatcher: Dispatcher) -> None:
         _warn_no_cache(error)
 
 
+def _compile_calls_unliteral(dispatcher: Dispatcher) -> None:
+    """Type calls to `dispatcher` from other kernels on the arguments' plain types.
+
+    Numba compiles a callee for the argument types it sees at the call site, literals included:
+    a count that starts as `n = 0` in the caller is first typed Literal[int](0), and the callee
+    compiled for that (then again for int64 once the caller's typing settles). That cost a
+    second compile of light_sums_span and combine in every Phong frame (1.5 s cold). Literal
+    values buy nothing here: Numba prunes branches on captured constants, not on argument
+    values (no kernel uses literally or literal_unroll)."""
+    get_call_template = dispatcher.get_call_template
+
+    def get_call_template_unliteral(args, kws):
+        return get_call_template(tuple(types.unliteral(a) for a in args),
+                                 {k: types.unliteral(v) for k, v in kws.items()})
+
+    dispatcher.get_call_template = get_call_template_unliteral
+
+
 def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool = False):
     """Compile `function` with Numba (nopython, numpy error model, cached as above).
 
@@ -125,6 +144,7 @@ def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool =
                              inline="always" if inline else "never")(func)
         if not nb.config.DISABLE_JIT:
             _enable_cache(dispatcher)
+            _compile_calls_unliteral(dispatcher)
         return dispatcher
 
     return wrap(function) if function is not None else wrap
