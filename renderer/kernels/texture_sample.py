@@ -59,7 +59,7 @@ def _reduce(t, mode):
     """A texture coordinate (u or v) brought into one period of its wrap mode before it is
     scaled to texels: [0, 1) for repeat, [0, 2) for mirror, [-1, 2] for clamp (beyond which
     clamping gives the same texels). Then every tap index lies within a texture's width of
-    [0, n), which `_wrap_near` maps without an integer division; the frequent 64-bit divisions
+    [0, n), which `_wrap_near` / `_wrap_periods` map without an integer division; the frequent 64-bit divisions
     of `wrap_index` were the largest cost of a bilinear lookup. Non-finite or absurd
     coordinates become 0, so that no float-to-int conversion is undefined."""
     if not (abs(t) < 1e15):
@@ -73,7 +73,23 @@ def _reduce(t, mode):
 
 @kernel(inline=True)
 def _wrap_near(i, n, mode):
-    """wrap_index for the tap indices of a reduced coordinate (within a few n of [0, n))."""
+    """wrap_index for a tap index within one period of [0, n): those of nearest and bilinear on
+    a reduced coordinate, [-1, n] for repeat and [-1, 2n] for mirror. Arithmetic on the
+    comparisons rather than loops or branches: Numba copies an inlined callee's scope once per
+    block, and bilinear_level inlines four of these (trilinear eight), so every block here
+    cost compile time many times over."""
+    if mode == WRAP_REPEAT:
+        return i + n * (i < 0) - n * (i >= n)
+    if mode == WRAP_CLAMP:
+        return min(max(i, 0), n - 1)
+    m = i + 2 * n * (i < 0) - 2 * n * (i >= 2 * n)
+    return m + (m >= n) * (2 * n - 1 - 2 * m)
+
+
+@kernel(inline=True)
+def _wrap_periods(i, n, mode):
+    """wrap_index for a tap index within a few periods of [0, n): bicubic's taps reach two
+    texels past the base of a reduced coordinate, two periods of a one-texel repeat."""
     if mode == WRAP_REPEAT:
         while i < 0:
             i += n
@@ -162,10 +178,10 @@ def bicubic_level(texels, levels, lv, ws, wt, u, v):
     b = 0.0
     for dj in range(4):
         wy = wy0 if dj == 0 else (wy1 if dj == 1 else (wy2 if dj == 2 else wy3))
-        row = offset + _wrap_near(iy + dj, h, wt) * w
+        row = offset + _wrap_periods(iy + dj, h, wt) * w
         for di in range(4):
             wx = wx0 if di == 0 else (wx1 if di == 1 else (wx2 if di == 2 else wx3))
-            p = row + _wrap_near(ix + di, w, ws)
+            p = row + _wrap_periods(ix + di, w, ws)
             k = wx * wy
             r += k * texels[p, 0]
             g += k * texels[p, 1]
