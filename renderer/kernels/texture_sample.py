@@ -212,7 +212,6 @@ def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
     weight lam - d overstates it by up to 6 % (over-blur). Both pick exactly level d at
     lam = d. Measured on the grazing checkerboard (tests/test_texture_filtering.py): RMSE
     against the box-filtered truth 0.0568 with this weight, 0.0587 with GL's."""
-    # One call site per level: each inlined copy of bilinear_level costs compile time.
     top = n_levels - 1
     f = 0.0
     if lam <= 0.0:
@@ -223,10 +222,16 @@ def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
         d = int(math.floor(lam))
         f = 2.0 ** (lam - d) - 1.0
         level = first + d
-    r0, g0, b0 = bilinear_level(texels, levels, level, ws, wt, u, v)
+    # One call site for both levels: each inlined copy of bilinear_level costs compile time.
+    r0 = 0.0; g0 = 0.0; b0 = 0.0; r1 = 0.0; g1 = 0.0; b1 = 0.0
+    for k in range(1 if f == 0.0 else 2):
+        r, g, b = bilinear_level(texels, levels, level + k, ws, wt, u, v)
+        if k == 0:
+            r0 = r; g0 = g; b0 = b
+        else:
+            r1 = r; g1 = g; b1 = b
     if f == 0.0:
         return r0, g0, b0
-    r1, g1, b1 = bilinear_level(texels, levels, level + 1, ws, wt, u, v)
     return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
 
 
