@@ -17,6 +17,17 @@ _loaded: set = set()  # (kernel, signature) pairs ready in this process
 QUIET = os.environ.get("RENDERER_QUIET", "") not in ("", "0")
 
 
+def worker_signature(kernel, args):
+    """The types a worker kernel (as CompileLog.run calls it) is compiled for with `args`, or
+    None (the JIT is disabled, or an argument has no Numba type)."""
+    if not hasattr(kernel, "typeof_pyval"):
+        return None
+    try:
+        return tuple(kernel.typeof_pyval(a) for a in (0, np.zeros(1, np.int64)) + tuple(args))
+    except Exception:
+        return None
+
+
 class CompileLog:
     """Per-frame record of the time spent compiling and loading kernels, and the notice shown
     while they compile."""
@@ -39,6 +50,18 @@ class CompileLog:
         compiled or loaded first as `call` does."""
         self.prepare(kernel, label, (0, np.zeros(1, np.int64)) + args)
         run_workers(kernel, n_workers, *args)
+
+    def wait(self, finish, child, label: str) -> None:
+        """finish(child): wait for a child process compiling `label` (renderer/compile_ahead.py,
+        None: there is none), timed as compiling."""
+        if child is None:
+            return
+        start = time.perf_counter()
+        self._notice(label)
+        finish(child)
+        seconds = time.perf_counter() - start
+        self.compile_s += seconds
+        self._finished(label, seconds)
 
     def prepare(self, kernel, label: str, args) -> None:
         """Compile or load `kernel` for the types of `args` unless this process holds it."""

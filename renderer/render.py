@@ -216,7 +216,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     # The kernels (and Numba) are imported by the first frame: `import renderer` stays quick.
     import numba
 
-    from .kernel_calls import CompileLog
+    from . import compile_ahead
+    from .kernel_calls import CompileLog, worker_signature
     from .kernels import binning, clip, resolve, setup, shade, vertex
     from .kernels.variants import tile_kernel
 
@@ -260,6 +261,42 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     # Clip space is float64 at every quality: a vertex 1e7 away keeps its place to 1e-9, where
     # float32 would move a huge triangle's plane (and its depth and barycentrics) visibly.
     clip_pos = scratch("clip_pos", (n_vertices, 4), np.float64)
+    tiles_x = (W + tile_size - 1) // tile_size
+    tiles_y = (H + tile_size - 1) // tile_size
+    n_tiles = tiles_x * tiles_y
+    n_workers = min(n_threads, n_tiles)
+    sample_offsets = np.array(MSAA_PATTERNS[msaa], np.int64) * (setup.SUBPIXEL // 16)
+    # The view direction of NDC (x, y) is forward + x * right + y * up (world space).
+    half_h = np.tan(camera.yfov / 2.0)
+    env_camera = np.stack([camera.pose[:3, 0] * half_h * (W / H), camera.pose[:3, 1] * half_h,
+                           -camera.pose[:3, 2]]).astype(np.float64)
+    env_camera[2] += (2.0 * offset[0] / W) * env_camera[0] - (2.0 * offset[1] / H) * env_camera[1]
+    specular = bool((flat.materials[:, M_KS:M_KS + 3] != 0).any())
+
+    def tile_args(bins, vertex_light, face_light, color, depth, normal, triangle_id, hidden):
+        """The tile kernel's arguments after (worker, counter): specular and the bundles."""
+        return (specular, bins,
+                Grid(W, H, tile_size, tiles_x, n_workers, float(footprint), sample_offsets),
+                Geometry(flat.faces, rel_pos, flat.normals, flat.uvs, flat.face_normals,
+                         flat.face_material, flat.tangents, vertex_light, face_light),
+                Materials(flat.materials, flat.material_texture, flat.map_tex, flat.map_scale),
+                Textures(flat.texels, flat.levels, flat.tex_info, flat.tex_lod, float(anisotropy)),
+                Environment(flat.env_texels, flat.env_levels, flat.env_info, flat.env_params,
+                            env_camera),
+                Lights(flat.light_vec, flat.light_rgb, flat.light_kind, flat.ambient,
+                       flat.background),
+                Target(color, depth, normal, triangle_id, hidden))
+
+    # A child process compiles the tile kernel meanwhile when it is not ready
+    # (renderer/compile_ahead.py), for the types of stand-ins of the arrays the stages below
+    # make: the same dtypes and ranks.
+    tiles = tile_kernel(features)
+    ahead = compile_ahead.start(tiles, features, worker_signature(tiles, tile_args(
+        Bins(np.zeros((0, 3, 2), np.int32), np.zeros((0, 4), np.int32), np.zeros((0, 3, 3)),
+             np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64)),
+        np.zeros((1, 6), precision), np.zeros((1, 6), precision), np.zeros((1, 1, 3), precision),
+        np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
+        np.zeros(1, np.int64))))
     workers = kernels.run
     workers(vertex.project_vertices, "vertex", n_threads, flat.positions, camera.position,
             view_projection, rel_pos, clip_pos)
@@ -307,16 +344,12 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     corners = scratch("corners", (k, 3, 2), np.int32)
     bbox = scratch("bbox", (k, 4), np.int32)
     planes = scratch("planes", (k, 3, 3), np.float64)
-    sample_offsets = np.array(MSAA_PATTERNS[msaa], np.int64) * (setup.SUBPIXEL // 16)
     workers(setup.setup_triangles, "setup", n_threads, clip_pos, flat.faces, sub_src, sub_slot,
             clipped_clip, clipped_bary, W, H, cull_back, int(np.abs(sample_offsets).max()),
             corners, bbox, planes)
     lap("setup")
 
     # Bin.
-    tiles_x = (W + tile_size - 1) // tile_size
-    tiles_y = (H + tile_size - 1) // tile_size
-    n_tiles = tiles_x * tiles_y
     bin_chunks = max(1, min(MAX_CHUNKS, k // MIN_CHUNK))
     counts = np.zeros((bin_chunks, n_tiles), np.int32)
     workers(binning.count_tiles, "bin (count)", n_threads, bbox, tile_size, tiles_x, bin_chunks,
@@ -355,26 +388,11 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     depth = aov(take, "depth", (H, W), np.float32, AOV_DEPTH)
     normal = aov(take, "normal", (H, W, 3), np.float32, AOV_NORMAL)
     triangle_id = aov(take, "triangle_id", (H, W), np.int32, AOV_ID)
-    n_workers = min(n_threads, n_tiles)
-    # The view direction of NDC (x, y) is forward + x * right + y * up (world space).
-    half_h = np.tan(camera.yfov / 2.0)
-    env_camera = np.stack([camera.pose[:3, 0] * half_h * (W / H), camera.pose[:3, 1] * half_h,
-                           -camera.pose[:3, 2]]).astype(np.float64)
-    env_camera[2] += (2.0 * offset[0] / W) * env_camera[0] - (2.0 * offset[1] / H) * env_camera[1]
     hidden = np.zeros(n_workers, np.int64)
-    args = (Bins(corners, bbox, planes, sub_src, bins, tile_start),
-            Grid(W, H, tile_size, tiles_x, n_workers, float(footprint), sample_offsets),
-            Geometry(flat.faces, rel_pos, flat.normals, flat.uvs, flat.face_normals,
-                     flat.face_material, flat.tangents, vertex_light, face_light),
-            Materials(flat.materials, flat.material_texture, flat.map_tex, flat.map_scale),
-            Textures(flat.texels, flat.levels, flat.tex_info, flat.tex_lod, float(anisotropy)),
-            Environment(flat.env_texels, flat.env_levels, flat.env_info, flat.env_params,
-                        env_camera),
-            Lights(flat.light_vec, flat.light_rgb, flat.light_kind, flat.ambient, flat.background),
-            Target(color, depth, normal, triangle_id, hidden))
-    specular = bool((flat.materials[:, M_KS:M_KS + 3] != 0).any())
-    worker_args = (specular,) + args
-    workers(tile_kernel(features), "raster and shade", n_workers, *worker_args)
+    worker_args = tile_args(Bins(corners, bbox, planes, sub_src, bins, tile_start), vertex_light,
+                            face_light, color, depth, normal, triangle_id, hidden)
+    kernels.wait(compile_ahead.finish, ahead, "raster and shade")
+    workers(tiles, "raster and shade", n_workers, *worker_args)
     lap("raster_shade")
 
     if ssaa > 1:

@@ -1,0 +1,100 @@
+"""Compiling a frame's tile kernel in a second process while this one compiles the rest.
+
+On a cold cache most of a first frame's wait is compiling: the per-triangle kernels (vertex,
+clip, setup, bin) and the tile kernel of its variant (raster and shade, the larger half). The
+two are independent, and compiling runs on one core, so a child process compiles the tile
+kernel into the on-disk cache on another core while the frame compiles and runs its
+per-triangle stages; the frame then loads the tile kernel from the cache.
+
+Only when it can pay and cannot go wrong: the JIT is on, the kernel cache has a writable
+folder, the process has two cores or more, the kernel is not compiled or cached yet and no
+other child is running (two children writing entries of one kernel's cache index at once could
+pair an entry with the other's code). Whatever happens to the child (it fails, is killed,
+compiles another signature, outlives WAIT_LIMIT), the frame compiles what it still lacks
+itself, as without it. RENDERER_COMPILE_AHEAD=0 turns it off.
+
+Child: python -m renderer.compile_ahead, reading (features, signature, cache folder) pickled
+on stdin.
+"""
+from __future__ import annotations
+
+import os
+import pickle
+import subprocess
+import sys
+from pathlib import Path
+
+WAIT_LIMIT = 600.0  # seconds a frame waits for the child before compiling in-process
+_child = None  # the latest child, reaped by finish (or by the next start, after an error)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def start(kernel, features, sig):
+    """A child compiling `kernel` (tile_kernel(features)) for `sig` (a tuple of Numba types,
+    None: unknown), or None when compiling ahead does not apply (the module docstring says when)."""
+    from .kernels.jit import SourceKeyedCache, cache_folder
+
+    if os.environ.get("RENDERER_COMPILE_AHEAD", "1") == "0" or _cores() < 2:
+        return None
+    if not Path(sys.executable).name.lower().startswith("python"):
+        return None  # an embedding program: `-m` might not mean what it does to Python
+    cache = getattr(kernel, "_cache", None)
+    if sig is None or not isinstance(cache, SourceKeyedCache) or sig in kernel.overloads:
+        return None
+    try:
+        if cache._index_key(sig, kernel.targetctx.codegen()) in cache._cache_file._load_index():
+            return None
+        payload = pickle.dumps((features, sig, cache_folder()))
+    except Exception:
+        return None
+    global _child
+    if _child is not None:
+        if _child.poll() is None:
+            return None  # one at a time
+        _child = None
+    # The child imports this very package, whatever put it on this process's path.
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parents[1])
+    env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in [env.get("PYTHONPATH")] if p])
+    try:
+        child = subprocess.Popen([sys.executable, "-m", "renderer.compile_ahead"], env=env,
+                                 stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL)
+        child.stdin.write(payload)
+        child.stdin.close()
+    except Exception:
+        return None
+    _child = child
+    return child
+
+
+def finish(child) -> None:
+    """Wait for `child` (from start, or None) to end, at most WAIT_LIMIT seconds."""
+    if child is None:
+        return
+    try:
+        child.wait(timeout=WAIT_LIMIT)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        child.wait()
+
+
+def _main() -> int:
+    features, sig, folder = pickle.loads(sys.stdin.buffer.read())
+    from .kernels.jit import cache_folder
+    from .kernels.variants import tile_kernel
+
+    if cache_folder() != folder:  # not the parent's cache: compiling here would not help it
+        return 2
+    tile_kernel(features).compile(sig)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_main())

@@ -1,0 +1,54 @@
+"""Compiling the tile kernel ahead in a child process (renderer/compile_ahead.py): the frame
+predicts the tile kernel's signature from stand-ins before its stages make the real arrays, so
+the prediction must match the call exactly, or the child's work is wasted; and the child's
+failure must leave the frame as it was."""
+import pytest
+
+import renderer as rd
+from renderer import compile_ahead
+from renderer.kernels import variants
+from renderer.warmup import _scene
+
+CASES = (
+    ({"texture": True}, {"aovs": ()}),
+    ({}, {}),
+    ({"texture": True}, {"aovs": (), "shading": "gouraud"}),
+    ({"texture": True}, {"aovs": (), "shading": "flat"}),
+    ({"texture": True}, {"aovs": (), "msaa": 4}),
+    ({"texture": True}, {"quality": "reference", "ssaa": 2}),
+)
+
+
+@pytest.mark.parametrize("scene_kw, render_kw", CASES)
+def test_predicted_signature_is_the_calls(monkeypatch, scene_kw, render_kw):
+    predicted = []
+
+    def record(kernel, features, sig):
+        predicted.append((kernel, sig))
+        return None
+
+    monkeypatch.setattr(compile_ahead, "start", record)
+    scene, camera = _scene(**scene_kw)
+    rd.render(scene, camera, 24, 16, **render_kw)
+    assert predicted
+    for kernel, sig in predicted:
+        assert sig is not None
+        assert sig in kernel.overloads, (sig, list(kernel.overloads))
+
+
+def test_failed_child_is_waited_for_and_harmless(monkeypatch, tmp_path):
+    from numba.core import types
+
+    fake = tmp_path / "python-that-fails"
+    fake.write_text("#!/bin/sh\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setattr(compile_ahead.sys, "executable", str(fake))
+    monkeypatch.setattr(compile_ahead, "_cores", lambda: 2)
+    kernel = variants.tile_kernel(variants.Features())
+    child = compile_ahead.start(kernel, variants.Features(), (types.int64,))  # never cached
+    if child is None:
+        pytest.skip("no writable kernel cache here")
+    compile_ahead.finish(child)
+    assert child.returncode == 1
+    scene, camera = _scene(texture=True)
+    assert rd.render(scene, camera, 24, 16, aovs=()).stats["variant"] == "phong+trilinear"
