@@ -7,8 +7,9 @@ kernel into the on-disk cache on another core while the frame compiles and runs 
 per-triangle stages; the frame then loads the tile kernel from the cache.
 
 Only when it can pay and cannot go wrong: the JIT is on, the kernel cache has a writable
-folder, the process has two cores or more, the kernel is not compiled or cached yet and no
-other child is running (two children writing entries of one kernel's cache index at once could
+folder, the process has two cores or more, the kernel is not compiled or cached yet, the frame
+has per-triangle kernels of its own to compile meanwhile (a process's first frame on a cold
+cache), and no other child is running (two children writing entries of one kernel's cache index at once could
 pair an entry with the other's code). Whatever happens to the child (it fails, is killed,
 compiles another signature, outlives WAIT_LIMIT), the frame compiles what it still lacks
 itself, as without it. RENDERER_COMPILE_AHEAD=0 turns it off.
@@ -24,7 +25,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-WAIT_LIMIT = 600.0  # seconds a frame waits for the child before compiling in-process
+WAIT_LIMIT = 300.0  # seconds a frame waits for the child before compiling in-process
 _child = None  # the latest child, reaped by finish (or by the next start, after an error)
 
 

@@ -219,6 +219,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     from . import compile_ahead
     from .kernel_calls import CompileLog, worker_signature
     from .kernels import binning, clip, resolve, setup, shade, vertex
+    from .kernels.jit import is_ready
     from .kernels.variants import tile_kernel
 
     n_threads = numba.get_num_threads()
@@ -291,7 +292,13 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     # (renderer/compile_ahead.py), for the types of stand-ins of the arrays the stages below
     # make: the same dtypes and ranks.
     tiles = tile_kernel(features)
-    ahead = compile_ahead.start(tiles, features, worker_signature(tiles, tile_args(
+    # Only while this frame has kernels of its own to compile (the per-triangle ones are
+    # shared by every variant, so the vertex kernel stands for them): with nothing to do
+    # meanwhile, waiting for a child would only add its start-up.
+    overlap = not is_ready(vertex.project_vertices, (0, np.zeros(1, np.int64), flat.positions,
+                                                     camera.position, view_projection, rel_pos,
+                                                     clip_pos))
+    ahead = None if not overlap else compile_ahead.start(tiles, features, worker_signature(tiles, tile_args(
         Bins(np.zeros((0, 3, 2), np.int32), np.zeros((0, 4), np.int32), np.zeros((0, 3, 3)),
              np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64)),
         np.zeros((1, 6), precision), np.zeros((1, 6), precision), np.zeros((1, 1, 3), precision),

@@ -6,7 +6,7 @@ import pytest
 
 import renderer as rd
 from renderer import compile_ahead
-from renderer.kernels import variants
+from renderer.kernels import jit, variants
 from renderer.warmup import _scene
 
 CASES = (
@@ -28,6 +28,8 @@ def test_predicted_signature_is_the_calls(monkeypatch, scene_kw, render_kw):
         return None
 
     monkeypatch.setattr(compile_ahead, "start", record)
+    # as on a cold cache, where the frame has per-triangle kernels to compile meanwhile
+    monkeypatch.setattr(jit, "is_ready", lambda kernel, args: False)
     scene, camera = _scene(**scene_kw)
     rd.render(scene, camera, 24, 16, **render_kw)
     assert predicted
@@ -52,3 +54,13 @@ def test_failed_child_is_waited_for_and_harmless(monkeypatch, tmp_path):
     assert child.returncode == 1
     scene, camera = _scene(texture=True)
     assert rd.render(scene, camera, 24, 16, aovs=()).stats["variant"] == "phong+trilinear"
+
+
+def test_no_child_when_the_frame_has_nothing_to_compile_meanwhile(monkeypatch):
+    calls = []
+    monkeypatch.setattr(compile_ahead, "start", lambda *a: calls.append(a))
+    scene, camera = _scene(texture=True)
+    rd.render(scene, camera, 24, 16, aovs=())  # the per-triangle kernels are ready after this
+    calls.clear()
+    rd.render(scene, camera, 24, 16, aovs=(), shading="gouraud")
+    assert calls == []
