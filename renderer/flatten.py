@@ -115,13 +115,15 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
     offsets = np.cumsum([0] + [len(mesh.vertices) for mesh, *_ in parts])
 
     def joined(arrays, dtype):
-        # One mesh: its own array when the dtype already matches (no copy of 330k rows), unless
-        # it is read-only (a Mesh's own arrays are): Numba types read-only arrays apart, so the
-        # kernels would be compiled a second time for the same features.
+        # One mesh: its own array when the dtype already matches (no copy of 330k rows). The
+        # result is always read-only (a Mesh's own arrays are): Numba types read-only arrays
+        # apart, and a mix would compile the kernels again for the same features.
         if len(arrays) == 1:
-            out = np.ascontiguousarray(arrays[0], dtype)
-            return out if out.flags.writeable else out.copy()
-        return np.concatenate(arrays).astype(dtype, copy=False)
+            out = np.ascontiguousarray(arrays[0], dtype).view()
+        else:
+            out = np.concatenate(arrays).astype(dtype, copy=False)
+        out.flags.writeable = False
+        return out
 
     if parts:
         positions = joined([p for _, p, _, _ in parts], np.float64)
@@ -133,11 +135,11 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
         face_mesh = np.concatenate([np.full(len(mesh.faces), i, np.int32) for i, (mesh, *_) in enumerate(parts)])
         vertex_mesh = np.concatenate([np.full(len(mesh.vertices), i, np.int32) for i, (mesh, *_) in enumerate(parts)])
     else:
-        positions = np.zeros((0, 3))
-        normals = np.zeros((0, 3), np.float32)
-        uvs = np.zeros((0, 2), np.float32)
-        faces = np.zeros((0, 3), np.int32)
-        fnormals = np.zeros((0, 3), np.float32)
+        positions = joined([np.zeros((0, 3))], np.float64)
+        normals = joined([np.zeros((0, 3))], np.float32)
+        uvs = joined([np.zeros((0, 2))], np.float32)
+        faces = joined([np.zeros((0, 3))], np.int32)
+        fnormals = joined([np.zeros((0, 3))], np.float32)
         face_mesh = np.zeros(0, np.int32)
         vertex_mesh = np.zeros(0, np.int32)
     geometry = FlatGeometry(positions, normals, uvs, faces, fnormals, face_mesh, vertex_mesh, meshes)

@@ -57,7 +57,9 @@ def test_one_mesh_frame_uses_the_mesh_arrays_without_copies():
     scene = rd.Scene()
     scene.add(mesh)
     geo = flatten_geometry(scene)
-    assert geo.positions is mesh.vertices and geo.faces is mesh.faces
+    # read-only views of them (every flat array is read-only, so the kernels see one type)
+    assert geo.positions.base is mesh.vertices and geo.faces.base is mesh.faces
+    assert not geo.positions.flags.writeable and not geo.faces.flags.writeable
     moved = rd.Scene()
     moved.add(mesh, pose=np.diag([2.0, 1.0, 1.0, 1.0]))
     assert np.array_equal(flatten_geometry(moved).positions[:, 0], 2 * mesh.vertices[:, 0])

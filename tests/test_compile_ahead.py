@@ -46,10 +46,12 @@ def test_failed_child_is_waited_for_and_harmless(monkeypatch, tmp_path):
     fake.chmod(0o755)
     monkeypatch.setattr(compile_ahead.sys, "executable", str(fake))
     monkeypatch.setattr(compile_ahead, "_cores", lambda: 2)
+    if jit.cache_folder() is None:
+        pytest.skip("no writable kernel cache here")
+    compile_ahead.finish(compile_ahead._child)  # one child at a time: an earlier frame's first
     kernel = variants.tile_kernel(variants.Features())
     child = compile_ahead.start(kernel, variants.Features(), (types.int64,))  # never cached
-    if child is None:
-        pytest.skip("no writable kernel cache here")
+    assert child is not None
     compile_ahead.finish(child)
     assert child.returncode == 1
     scene, camera = _scene(texture=True)
