@@ -211,14 +211,14 @@ def build_parser() -> argparse.ArgumentParser:
     from .displacement import RELATIVE_SCALE
 
     parser = _Parser(prog=PROG, description="A JIT-compiled, tile-based CPU renderer "
-                     "(Blinn-Phong shading of OBJ/MTL, glTF and GLB scenes).")
+                     "(Blinn-Phong shading of OBJ/MTL, glTF, GLB, PLY, STL and OFF scenes).")
     parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="{render,info,warmup}", parser_class=_Parser)
     sub.required = True
 
     r = sub.add_parser("render", help="render a scene to an image",
-                       description="Render SCENE (.obj, .gltf or .glb) to OUT (.png, .jpg).")
-    r.add_argument("scene", metavar="SCENE", help="scene file: .obj (with .mtl), .gltf or .glb")
+                       description="Render SCENE (.obj, .gltf, .glb, .ply, .stl or .off) to OUT (.png, .jpg).")
+    r.add_argument("scene", metavar="SCENE", help="scene file: .obj (with .mtl), .gltf, .glb, .ply, .stl or .off")
     r.add_argument("-o", "--output", metavar="OUT", required=True, help="output image: .png, .jpg or .jpeg")
     r.add_argument("--size", type=_size, default=(700, 700), metavar="WxH", help="image size (default 700x700)")
     r.add_argument("--shading", choices=tuple(SHADINGS), default="phong", help="shading frequency (default phong)")
@@ -277,7 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     i = sub.add_parser("info", help="describe a scene file",
                        description="Print the meshes, materials, textures, cameras and bounds of SCENE.")
-    i.add_argument("scene", metavar="SCENE", help="scene file: .obj, .gltf or .glb")
+    i.add_argument("scene", metavar="SCENE", help="scene file: .obj, .gltf, .glb, .ply, .stl or .off")
 
     w = sub.add_parser("warmup", help="compile the kernels ahead of time",
                        description="Compile (or load from the cache) the kernels that renders use, "
@@ -564,7 +564,7 @@ def main(argv=None) -> int:
         print(f"usage: {PROG} COMMAND [options]\n"
               "\n"
               "commands:\n"
-              "  render SCENE -o OUT.png   render a scene (.obj, .gltf, .glb) to an image\n"
+              "  render SCENE -o OUT.png   render a scene (.obj, .gltf, .glb, .ply, .stl, .off)\n"
               "  info SCENE                describe a scene file\n"
               "  warmup [--all]            compile the kernels ahead of time\n"
               "\n"

@@ -1,5 +1,5 @@
-"""Loading scenes from files: Wavefront OBJ (with MTL), read by `renderer.obj_reader`, and
-glTF 2.0 (.gltf + .bin) and GLB, through trimesh.
+"""Loading scenes from files: Wavefront OBJ (with MTL), read by `renderer.obj_reader`; glTF 2.0
+(.gltf + .bin) and GLB, and the geometry formats PLY, STL and OFF, through trimesh.
 
 `load_scene(path)` reads a glTF with ``trimesh.load(..., force="scene", process=False,
 maintain_order=True)`` and turns every mesh of the trimesh scene graph into
@@ -114,7 +114,8 @@ from .camera import Camera
 from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
 from .texture import Texture
 
-SUPPORTED_EXTENSIONS = (".obj", ".gltf", ".glb")
+SUPPORTED_EXTENSIONS = (".obj", ".gltf", ".glb", ".ply", ".stl", ".off")
+_TRIMESH_FORMATS = {".ply": "ply", ".stl": "stl", ".off": "off"}  # geometry only, read by trimesh
 
 #: Values for faces that have no material.
 DEFAULT_MATERIAL = dict(ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
@@ -225,7 +226,41 @@ def load_scene(path, *, default_material: Material | None = None, lights: bool =
         source = [data]
         del data  # _load_obj takes the bytes out of `source`, so it can drop them when decoded
         return _load_obj(path, source, default_material)
+    if ext in _TRIMESH_FORMATS:
+        return _load_geometry_file(path, data, _TRIMESH_FORMATS[ext], default_material)
     return _load_gltf(path, data, default_material, lights, ext == ".glb")
+
+
+def _load_geometry_file(path: str, data: bytes, file_type: str,
+                        default_material: Material | None) -> Scene:
+    """PLY (ASCII and binary), STL (ASCII and binary) and OFF, through trimesh: triangles (its
+    polygons triangulated by trimesh), file normals when PLY has them, the default material.
+    A file of points or lines only is a SceneLoadError saying so."""
+    import trimesh
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            loaded = trimesh.load(io.BytesIO(data), file_type=file_type, process=False,
+                                  maintain_order=True)
+    except Exception as exc:  # trimesh raises many types on malformed data
+        raise SceneLoadError(f"{path}: malformed {file_type.upper()}: {_one_line(exc)}") from None
+    if isinstance(loaded, trimesh.Trimesh):
+        tscene = trimesh.Scene()
+        tscene.add_geometry(loaded, geom_name=os.path.basename(path))
+    elif isinstance(loaded, trimesh.Scene):
+        tscene = loaded
+    else:  # a PointCloud or Path
+        raise SceneLoadError(f"{path}: no triangles found (points or lines only)")
+    for geom in tscene.geometry.values():
+        if isinstance(geom, trimesh.Trimesh) and len(geom.vertices) and \
+                not np.all(np.isfinite(np.asarray(geom.vertices))):
+            raise SceneLoadError(f"{path}: vertex coordinates include NaN or Inf")
+        if isinstance(geom, trimesh.Trimesh) and len(geom.faces) and \
+                (geom.faces.min() < 0 or geom.faces.max() >= len(geom.vertices)):
+            raise SceneLoadError(f"{path}: face indices out of range")
+    converter = _Converter(path, default_material)
+    return converter.build(tscene, tscene.graph.nodes_geometry)
 
 
 def scene_from_trimesh(obj, *, source: str | None = None,

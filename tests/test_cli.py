@@ -361,7 +361,7 @@ def _bad_files(tmp_path):
     write_text(tmp_path / "nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")
     write_text(tmp_path / "junk.obj", "v 0 0 0\nv one 0 0\nv 0 1 0\nf 1 2 3\n")
     write_text(tmp_path / "bad.gltf", '{"asset": {"version": "2.0"}, "meshes": [')
-    write_text(tmp_path / "scene.stl", "solid\nendsolid\n")
+    write_text(tmp_path / "scene.3ds", "solid\nendsolid\n")
     write_gltf(tmp_path / "inf.glb", positions=[[0, 0, 0], [np.inf, 0, 0], [0, 1, 0]], glb=True)
     write_gltf(tmp_path / "cams.gltf", **TWO_CAMERAS)
     iio.imwrite(tmp_path / "sky.png", np.full((30, 70, 3), 128, np.uint8))
@@ -369,7 +369,7 @@ def _bad_files(tmp_path):
 
 BAD_ARGS = {
     "missing_scene": (["render", "{d}/nothing.obj", "-o", "{out}"], "not found"),
-    "unknown_extension": (["render", "{d}/scene.stl", "-o", "{out}"], "unsupported file type"),
+    "unknown_extension": (["render", "{d}/scene.3ds", "-o", "{out}"], "unsupported file type"),
     "empty_obj": (["render", "{d}/empty.obj", "-o", "{out}"], "empty"),
     "no_faces": (["render", "{d}/noface.obj", "-o", "{out}"], "no triangles"),
     "index_out_of_range": (["render", "{d}/oor.obj", "-o", "{out}"], "out of range"),

@@ -610,8 +610,8 @@ def test_missing_file_and_unknown_extension(tmp_path):
     with pytest.raises(FileNotFoundError) as info:
         load_scene(tmp_path / "nothing.obj")
     assert str(tmp_path / "nothing.obj") in str(info.value)
-    other = write_text(tmp_path / "mesh.stl", "solid x\nendsolid x\n")
-    with pytest.raises(SceneLoadError, match=r"unsupported file type '\.stl'"):
+    other = write_text(tmp_path / "mesh.3ds", "solid x\nendsolid x\n")
+    with pytest.raises(SceneLoadError, match=r"unsupported file type '\.3ds'"):
         load_scene(other)
     with pytest.raises(SceneLoadError, match="folder"):
         load_scene(tmp_path)
