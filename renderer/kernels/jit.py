@@ -26,11 +26,34 @@ import warnings
 from pathlib import Path
 
 import numba as nb
-from numba.core import types
-from numba.core.caching import FunctionCache, NullCache
-from numba.core.cpu_options import ParallelOptions
-from numba.core.dispatcher import Dispatcher
-from numba.core.errors import NumbaPerformanceWarning
+
+
+def _import_numba_math_without_the_blas_probe() -> None:
+    """Import numba.np.arraymath with SciPy's linear algebra out of reach.
+
+    The module probes for a BLAS when first imported, by importing scipy.linalg: 0.1-0.2 s of
+    every process that loads a kernel, when SciPy is installed. No kernel here uses BLAS. The
+    probe's only effect is which inner product Numba's np.correlate and np.convolve use (a loop
+    instead of BLAS); np.dot and np.linalg look for SciPy again when they are compiled, and
+    scipy.linalg imports normally afterwards. Skipped when scipy.linalg is already imported
+    (then the probe costs nothing)."""
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
+        return
+    sys.modules["scipy.linalg"] = None  # makes `import scipy.linalg...` raise ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        if sys.modules.get("scipy.linalg", 0) is None:
+            del sys.modules["scipy.linalg"]
+
+
+_import_numba_math_without_the_blas_probe()
+
+from numba.core import types  # noqa: E402
+from numba.core.caching import FunctionCache, NullCache  # noqa: E402
+from numba.core.cpu_options import ParallelOptions  # noqa: E402
+from numba.core.dispatcher import Dispatcher  # noqa: E402
+from numba.core.errors import NumbaPerformanceWarning  # noqa: E402
 
 _KERNEL_DIR = Path(__file__).resolve().parent
 _warned = False
