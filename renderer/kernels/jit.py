@@ -178,3 +178,31 @@ def cache_folder() -> str | None:
     if not isinstance(cache, SourceKeyedCache):
         return None
     return cache.cache_path
+
+
+@nb.extending.intrinsic
+def borrowed(typingctx, bundle):
+    """`bundle` (a tuple or namedtuple of arrays and scalars) with every array's reference
+    count detached: the same arrays, seen through views without an owner (a null meminfo).
+
+    Numba counts a reference to an array each time a kernel passes it to a kernel it calls
+    (or reads it out of a bundle), and the count is an atomic add on memory every worker
+    shares: per pixel (the texture sampler's four arrays), two workers spent a quarter of
+    the tile stage bouncing those cache lines between the cores. A view without an owner
+    makes each count a test of a null pointer. Only for a kernel's own arguments: its caller
+    keeps them alive for the whole call (a view of an array the kernel allocated itself would
+    not keep that array alive)."""
+    if not isinstance(bundle, types.BaseTuple):
+        return None
+
+    def codegen(context, builder, signature, args):
+        value = args[0]
+        for i, field in enumerate(signature.args[0].types):
+            if isinstance(field, types.Array):
+                array = builder.extract_value(value, i)
+                meminfo = builder.extract_value(array, 0)  # the array struct's first field
+                array = builder.insert_value(array, meminfo.type(None), 0)
+                value = builder.insert_value(value, array, i)
+        return value
+
+    return bundle(bundle), codegen

@@ -20,7 +20,7 @@ import functools
 import numpy as np
 
 from .gather import make_gather_row
-from .jit import kernel
+from .jit import borrowed, kernel
 from .layout import ENV_NONE, ENV_REFLECTED, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
 from .msaa import make_partial_background, sort_passes
@@ -99,6 +99,11 @@ def make_render_tiles(features):
         its AOVs are those of the triangle covering most samples, background only where no
         sample is covered.
         """
+        # Views without reference counts (jit.borrowed): the shared arrays' counts are atomic
+        # adds that the workers would contend for, per pixel in the texture sampler.
+        bins = borrowed(bins); grid = borrowed(grid); geometry = borrowed(geometry)
+        materials = borrowed(materials); textures = borrowed(textures)
+        environment = borrowed(environment); lights = borrowed(lights); target = borrowed(target)
         width = grid.width; height = grid.height; tile_size = grid.tile_size
         tiles_x = grid.tiles_x; sample_offsets = grid.sample_offsets
         tile_start = bins.tile_start
