@@ -204,7 +204,7 @@ def cache_folder() -> str | None:
 
 
 @nb.extending.intrinsic
-def borrowed(typingctx, bundle):
+def _borrowed(typingctx, bundle):
     """`bundle` (a tuple or namedtuple of arrays and scalars) with every array's reference
     count detached: the same arrays, seen through views without an owner (a null meminfo).
 
@@ -229,3 +229,7 @@ def borrowed(typingctx, bundle):
         return value
 
     return bundle(bundle), codegen
+
+
+# Without the JIT (NUMBA_DISABLE_JIT, the stability tests' pure-Python run) there are no counts.
+borrowed = (lambda bundle: bundle) if nb.config.DISABLE_JIT else _borrowed
