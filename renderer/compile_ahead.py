@@ -67,9 +67,14 @@ def start(kernel, features, sig):
         child = subprocess.Popen([sys.executable, "-m", "renderer.compile_ahead"], env=env,
                                  stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                                  stderr=subprocess.DEVNULL)
+    except Exception:
+        return None
+    try:
         child.stdin.write(payload)
         child.stdin.close()
-    except Exception:
+    except Exception:  # the child ended before reading its task (a broken pipe): reap it
+        child.kill()
+        child.wait()
         return None
     _child = child
     return child

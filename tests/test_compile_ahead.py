@@ -42,7 +42,7 @@ def test_failed_child_is_waited_for_and_harmless(monkeypatch, tmp_path):
     from numba.core import types
 
     fake = tmp_path / "python-that-fails"
-    fake.write_text("#!/bin/sh\nexit 1\n")
+    fake.write_text("#!/bin/sh\ncat > /dev/null\nexit 1\n")  # reads its task, then fails
     fake.chmod(0o755)
     monkeypatch.setattr(compile_ahead.sys, "executable", str(fake))
     monkeypatch.setattr(compile_ahead, "_cores", lambda: 2)
@@ -66,3 +66,20 @@ def test_no_child_when_the_frame_has_nothing_to_compile_meanwhile(monkeypatch):
     calls.clear()
     rd.render(scene, camera, 24, 16, aovs=(), shading="gouraud")
     assert calls == []
+
+
+def test_child_that_ends_before_reading_its_task_is_reaped(monkeypatch, tmp_path):
+    from numba.core import types
+
+    if jit.cache_folder() is None:
+        pytest.skip("no writable kernel cache here")
+    fake = tmp_path / "python-that-ends"
+    fake.write_text("#!/bin/sh\nexit 3\n")
+    fake.chmod(0o755)
+    monkeypatch.setattr(compile_ahead.sys, "executable", str(fake))
+    monkeypatch.setattr(compile_ahead, "_cores", lambda: 2)
+    big = (types.int64,) * 2  # a payload the pipe cannot take before the child has ended
+    monkeypatch.setattr(compile_ahead.pickle, "dumps", lambda obj: b"x" * (1 << 20))
+    compile_ahead.finish(compile_ahead._child)
+    child = compile_ahead.start(variants.tile_kernel(variants.Features()), variants.Features(), big)
+    assert child is None  # the frame compiles in-process
