@@ -62,7 +62,10 @@ def test_one_texel_per_pixel_reproduces_the_texels(texture_filter):
     # exact check).
     tex = random_texture(32, seed=1)
     scene, camera = screen_quad_scene(tex, 16, 48)
-    frame = rd.render(scene, camera, SIZE, SIZE, texture_filter=texture_filter)
+    # colour only, as the command line renders: the same variants as its tests (bilinear
+    # keeps the AOVs, the variant the accuracy tests compile)
+    aovs = {} if texture_filter == "bilinear" else {"aovs": ()}
+    frame = rd.render(scene, camera, SIZE, SIZE, texture_filter=texture_filter, **aovs)
     got = covered(frame, 16, 48)
     if texture_filter == "ewa":
         assert np.abs(got - tex.texels).mean() < 0.2
@@ -191,11 +194,15 @@ def grazing():
 def test_grazing_checkerboard_error_ordering(grazing, record_property):
     scene, camera, size, truth, mask = grazing
     errors = {}
-    for name, kwargs in (("bilinear", {}), ("trilinear", {}), ("anisotropic", {"anisotropy": 16}),
-                         ("ewa", {"anisotropy": 16})):
+    drawn = None  # the plane's pixels: the same raster under every filter, so taken once
+    for name, kwargs in (("bilinear", {}), ("trilinear", {"aovs": ()}),
+                         ("anisotropic", {"anisotropy": 16, "aovs": ()}),
+                         ("ewa", {"anisotropy": 16, "aovs": ()})):
         frame = rd.render(scene, camera, size, size, texture_filter=name, **kwargs)
         assert np.isfinite(frame.color).all()
-        errors[name] = rmse(frame.color, truth, mask & (frame.triangle_id >= 0))
+        if drawn is None:
+            drawn = frame.triangle_id >= 0
+        errors[name] = rmse(frame.color, truth, mask & drawn)
         record_property(f"rmse_{name}", errors[name])
     print("grazing 512x512 RMSE against the 16x16 box truth:", errors)
     assert mask.mean() > 0.5

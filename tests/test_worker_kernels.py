@@ -26,9 +26,11 @@ def _parallel_regions(kernel) -> int:
 
 def test_worker_kernels_hold_no_parallel_region():
     variants.clear_variants()
-    scene, camera = _scene(texture=True)
+    # Untextured: the pipeline options are the same for every variant, and this one compiles
+    # in half the time of a textured one (compiled afresh here, uncached).
+    scene, camera = _scene()
     frame = rd.render(scene, camera, 24, 16, aovs=())
-    assert frame.stats["variant"] == "phong+trilinear"
+    assert frame.stats["variant"] == "phong"
     workers = [vertex.project_vertices, clip.count_subtriangles, clip.fill_subtriangles,
                setup.setup_triangles, binning.count_tiles, binning.fill_tiles]
     workers += list(variants._variants.values())
