@@ -36,6 +36,18 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
+def has_own_work(vertex_kernel, vertex_args) -> bool:
+    """Whether the frame has kernels of its own to compile while a child compiles its tile
+    kernel: the per-triangle ones, which every variant shares, so the vertex kernel (called
+    with `vertex_args`) stands for them. Without such work, waiting for a child would only add
+    its start-up. Once a process has loaded the vertex kernel, always False (cheap per frame)."""
+    from .kernels.jit import is_ready
+
+    if getattr(vertex_kernel, "overloads", None):
+        return False
+    return not is_ready(vertex_kernel, vertex_args)
+
+
 def start(kernel, features, sig):
     """A child compiling `kernel` (tile_kernel(features)) for `sig` (a tuple of Numba types,
     None: unknown), or None when compiling ahead does not apply (the module docstring says when)."""

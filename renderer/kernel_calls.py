@@ -14,6 +14,20 @@ from .kernels.jit import is_ready
 from .tile_threads import run_workers
 
 _loaded: set = set()  # (kernel, signature) pairs ready in this process
+_seen: set = set()  # (kernel, argument fingerprint) pairs known ready: the per-call check
+
+
+def _fingerprint(value):
+    """What decides an argument's Numba type, cheaply: typing every argument of every call
+    with Numba's typeof cost a frame over half a millisecond. Arrays: dtype, rank, layout,
+    writeability and alignment; tuples: their type and items; anything else: its type."""
+    if isinstance(value, np.ndarray):
+        flags = value.flags
+        return (value.dtype.str, value.ndim, flags.c_contiguous, flags.f_contiguous,
+                flags.writeable, flags.aligned)
+    if isinstance(value, tuple):
+        return (type(value),) + tuple(_fingerprint(item) for item in value)
+    return type(value)
 QUIET = os.environ.get("RENDERER_QUIET", "") not in ("", "0")
 
 
@@ -68,6 +82,9 @@ class CompileLog:
         self.done += 1
         if not hasattr(kernel, "typeof_pyval"):  # the JIT is disabled
             return
+        seen = (id(kernel), tuple(_fingerprint(a) for a in args))
+        if seen in _seen:
+            return
         try:
             sig = tuple(kernel.typeof_pyval(a) for a in args)
         except Exception:
@@ -75,6 +92,7 @@ class CompileLog:
         key = (id(kernel), sig)
         if key in _loaded or sig in kernel.overloads:
             _loaded.add(key)
+            _seen.add(seen)
             return
         cached = is_ready(kernel, args)
         start = time.perf_counter()
@@ -83,6 +101,7 @@ class CompileLog:
         kernel.compile(sig)
         seconds = time.perf_counter() - start
         _loaded.add(key)
+        _seen.add(seen)
         if cached:
             self.load_s += seconds
         else:

@@ -33,6 +33,10 @@ MAX_SIDE = 1 << 15
 MAX_PIXELS = 1 << 28
 MAX_CHUNKS = 64
 MIN_CHUNK = 1024
+# Below this many vertices or triangles a per-triangle pass runs on the calling thread alone:
+# handing work to a second thread costs more than the pass itself (Spot's 5,856 triangles
+# take a fraction of a millisecond a pass).
+PARALLEL_MIN_ITEMS = 16384
 
 
 def _check_choice(name, value, choices):
@@ -219,7 +223,6 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     from . import compile_ahead
     from .kernel_calls import CompileLog, worker_signature
     from .kernels import binning, clip, resolve, setup, shade, vertex
-    from .kernels.jit import is_ready
     from .kernels.variants import tile_kernel
 
     n_threads = numba.get_num_threads()
@@ -292,12 +295,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     # (renderer/compile_ahead.py), for the types of stand-ins of the arrays the stages below
     # make: the same dtypes and ranks.
     tiles = tile_kernel(features)
-    # Only while this frame has kernels of its own to compile (the per-triangle ones are
-    # shared by every variant, so the vertex kernel stands for them): with nothing to do
-    # meanwhile, waiting for a child would only add its start-up.
-    overlap = not is_ready(vertex.project_vertices, (0, np.zeros(1, np.int64), flat.positions,
-                                                     camera.position, view_projection, rel_pos,
-                                                     clip_pos))
+    overlap = compile_ahead.has_own_work(vertex.project_vertices, (
+        0, np.zeros(1, np.int64), flat.positions, camera.position, view_projection, rel_pos,
+        clip_pos))
     ahead = None if not overlap else compile_ahead.start(tiles, features, worker_signature(tiles, tile_args(
         Bins(np.zeros((0, 3, 2), np.int32), np.zeros((0, 4), np.int32), np.zeros((0, 3, 3)),
              np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64)),
@@ -305,7 +305,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
         np.zeros(1, np.int64))))
     workers = kernels.run
-    workers(vertex.project_vertices, "vertex", n_threads, flat.positions, camera.position,
+    pass_workers = n_threads if max(n_vertices, len(flat.faces)) >= PARALLEL_MIN_ITEMS else 1
+    workers(vertex.project_vertices, "vertex", pass_workers, flat.positions, camera.position,
             view_projection, rel_pos, clip_pos)
     lap("vertex")
 
@@ -326,7 +327,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     n_chunks = max(1, min(MAX_CHUNKS, m // MIN_CHUNK))
     sub_count = scratch("sub_count", (m,), np.int32)
     clipped_count = scratch("clipped_count", (m,), np.int32)
-    workers(clip.count_subtriangles, "clip (count)", n_threads, clip_pos, flat.faces, order,
+    workers(clip.count_subtriangles, "clip (count)", pass_workers, clip_pos, flat.faces, order,
             cull_back, znear, zfar, gx, gy, n_chunks, sub_count, clipped_count)
     sub_offset = scratch("sub_offset", (m + 1,), np.int64)
     sub_offset[0] = 0
@@ -342,7 +343,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     sub_slot = scratch("sub_slot", (k,), np.int32)
     clipped_clip = scratch("clipped_clip", (c, 3, 4), np.float64)
     clipped_bary = scratch("clipped_bary", (c, 3, 3), np.float64)
-    workers(clip.fill_subtriangles, "clip (fill)", n_threads, clip_pos, flat.faces, order, znear,
+    workers(clip.fill_subtriangles, "clip (fill)", pass_workers, clip_pos, flat.faces, order, znear,
             zfar, gx, gy, n_chunks, sub_count, clipped_count, sub_offset, clipped_offset, sub_src,
             sub_slot, clipped_clip, clipped_bary)
     lap("clip")
@@ -351,7 +352,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     corners = scratch("corners", (k, 3, 2), np.int32)
     bbox = scratch("bbox", (k, 4), np.int32)
     planes = scratch("planes", (k, 3, 3), np.float64)
-    workers(setup.setup_triangles, "setup", n_threads, clip_pos, flat.faces, sub_src, sub_slot,
+    workers(setup.setup_triangles, "setup", pass_workers, clip_pos, flat.faces, sub_src, sub_slot,
             clipped_clip, clipped_bary, W, H, cull_back, int(np.abs(sample_offsets).max()),
             corners, bbox, planes)
     lap("setup")
@@ -359,14 +360,14 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     # Bin.
     bin_chunks = max(1, min(MAX_CHUNKS, k // MIN_CHUNK))
     counts = np.zeros((bin_chunks, n_tiles), np.int32)
-    workers(binning.count_tiles, "bin (count)", n_threads, bbox, tile_size, tiles_x, bin_chunks,
+    workers(binning.count_tiles, "bin (count)", pass_workers, bbox, tile_size, tiles_x, bin_chunks,
             counts)
     per_tile = counts.sum(axis=0, dtype=np.int64)
     tile_start = np.zeros(n_tiles + 1, np.int64)
     np.cumsum(per_tile, out=tile_start[1:])
     offsets = tile_start[:-1][None, :] + np.cumsum(counts, axis=0, dtype=np.int64) - counts
     bins = scratch("bins", (int(tile_start[-1]),), np.int32)
-    workers(binning.fill_tiles, "bin (fill)", n_threads, bbox, tile_size, tiles_x, bin_chunks,
+    workers(binning.fill_tiles, "bin (fill)", pass_workers, bbox, tile_size, tiles_x, bin_chunks,
             offsets, bins)
     lap("bin")
 

@@ -29,7 +29,7 @@ def test_predicted_signature_is_the_calls(monkeypatch, scene_kw, render_kw):
 
     monkeypatch.setattr(compile_ahead, "start", record)
     # as on a cold cache, where the frame has per-triangle kernels to compile meanwhile
-    monkeypatch.setattr(jit, "is_ready", lambda kernel, args: False)
+    monkeypatch.setattr(compile_ahead, "has_own_work", lambda kernel, args: True)
     scene, camera = _scene(**scene_kw)
     rd.render(scene, camera, 24, 16, **render_kw)
     assert predicted
