@@ -49,11 +49,15 @@ def encode_8bit(color: np.ndarray, linear: bool = False) -> np.ndarray:
     return out
 
 
+PNG_COMPRESS_LEVEL = 1  # zlib level: half the time of Pillow's default 6, files ~25 % larger
+
+
 def _save(tmp: str, pixels: np.ndarray, fmt: str) -> None:
     # Pillow itself: imageio's plugin lookup cost a warm command-line render about 40 ms
     from PIL import Image
 
-    Image.fromarray(pixels).save(tmp, format=fmt)
+    options = {"compress_level": PNG_COMPRESS_LEVEL} if fmt == "PNG" else {}
+    Image.fromarray(pixels).save(tmp, format=fmt, **options)
 
 
 def write_color_image(path, color: np.ndarray, linear: bool = False) -> None:
