@@ -642,11 +642,16 @@ def _obj_mesh(path: str, obj, group, material: Material) -> Mesh:
     corners = group.corners[used]
     has_uv = bool(len(obj.texcoords)) and bool((corners[:, 1] >= 0).all())
     has_n = bool(len(obj.normals)) and bool((corners[:, 2] >= 0).all())
-    key = corners[:, 0].copy()
-    for slot, on, size in ((1, has_uv, len(obj.texcoords)), (2, has_n, len(obj.normals))):
-        if on:
-            key = key * size + corners[:, slot]  # below 2**63 for any file that fits in memory
-    unique_keys, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    slots = [0] + ([1] if has_uv else []) + ([2] if has_n else [])
+    sizes = [len(obj.positions), len(obj.texcoords), len(obj.normals)]
+    if math.prod(sizes[k] for k in slots) < 2 ** 62:  # one int64 key per corner: the fast way
+        key = corners[:, 0].copy()
+        for slot in slots[1:]:
+            key = key * sizes[slot] + corners[:, slot]
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    else:  # the key would overflow: rows of indices
+        _, first, inverse = np.unique(corners[:, slots], axis=0, return_index=True,
+                                      return_inverse=True)
     remap = np.empty(len(group.corners), dtype=np.int64)
     remap[used] = inverse.reshape(-1)
     vert = corners[first]
