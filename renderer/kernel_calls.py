@@ -13,8 +13,8 @@ import numpy as np
 from .kernels.jit import is_ready
 from .tile_threads import run_workers
 
-_loaded: set = set()  # (kernel, signature) pairs ready in this process
-_seen: set = set()  # (kernel, argument fingerprint) pairs known ready: the per-call check
+QUIET = os.environ.get("RENDERER_QUIET", "") not in ("", "0")
+_seen: set = set()  # (kernel, argument fingerprint) pairs known ready in this process
 
 
 def _fingerprint(value):
@@ -28,7 +28,6 @@ def _fingerprint(value):
     if isinstance(value, tuple):
         return (type(value),) + tuple(_fingerprint(item) for item in value)
     return type(value)
-QUIET = os.environ.get("RENDERER_QUIET", "") not in ("", "0")
 
 
 def worker_signature(kernel, args):
@@ -89,9 +88,7 @@ class CompileLog:
             sig = tuple(kernel.typeof_pyval(a) for a in args)
         except Exception:
             return  # let the call itself report the bad argument
-        key = (id(kernel), sig)
-        if key in _loaded or sig in kernel.overloads:
-            _loaded.add(key)
+        if sig in kernel.overloads:
             _seen.add(seen)
             return
         cached = is_ready(kernel, args)
@@ -100,7 +97,6 @@ class CompileLog:
             self._notice(label)
         kernel.compile(sig)
         seconds = time.perf_counter() - start
-        _loaded.add(key)
         _seen.add(seen)
         if cached:
             self.load_s += seconds
