@@ -51,7 +51,7 @@ def has_own_work(vertex_kernel, vertex_args) -> bool:
 def start(kernel, features, sig):
     """A child compiling `kernel` (tile_kernel(features)) for `sig` (a tuple of Numba types,
     None: unknown), or None when compiling ahead does not apply (the module docstring says when)."""
-    from .kernels.jit import SourceKeyedCache, cache_folder
+    from .kernels.jit import SourceKeyedCache, cache_folder, is_cached
 
     if os.environ.get("RENDERER_COMPILE_AHEAD", "1") == "0" or _cores() < 2:
         return None
@@ -60,9 +60,9 @@ def start(kernel, features, sig):
     cache = getattr(kernel, "_cache", None)
     if sig is None or not isinstance(cache, SourceKeyedCache) or sig in kernel.overloads:
         return None
+    if is_cached(kernel, sig):
+        return None
     try:
-        if cache._index_key(sig, kernel.targetctx.codegen()) in cache._cache_file._load_index():
-            return None
         payload = pickle.dumps((features, sig, cache_folder()))
     except Exception:
         return None

@@ -182,9 +182,12 @@ def is_ready(dispatcher, args) -> bool:
         sig = tuple(dispatcher.typeof_pyval(a) for a in args)
     except Exception:
         return False
-    if sig in dispatcher.overloads:
-        return True
-    cache = dispatcher._cache
+    return sig in dispatcher.overloads or is_cached(dispatcher, sig)
+
+
+def is_cached(dispatcher, sig) -> bool:
+    """Whether the on-disk cache holds `dispatcher` compiled for `sig` (a tuple of Numba types)."""
+    cache = getattr(dispatcher, "_cache", None)
     if not isinstance(cache, SourceKeyedCache):
         return False
     try:
