@@ -35,6 +35,7 @@ class FlatGeometry:
     face_normals: np.ndarray  # (m, 3) float32 unit, zero for degenerate triangles
     face_mesh: np.ndarray     # (m,) int32 index of the mesh in scene.meshes
     vertex_mesh: np.ndarray   # (n,) int32
+    colors: np.ndarray | None  # (n, 4) float32 linear RGBA, ones where a mesh has none; None: no mesh has colours
     meshes: list              # the (mesh, pose) drawn: displaced meshes in place of their sources
 
 
@@ -58,6 +59,8 @@ class FlatScene:
     map_tex: np.ndarray          # (q, 2) int32 normal and bump map texture per material, -1 = none
     map_scale: np.ndarray        # (q, 3) float32 normal scale, bump scale, reflectivity
     tangents: np.ndarray         # (n, 4) float32 world tangent xyz, handedness; zeros where unused
+    colors: np.ndarray           # (n, 4) float32 linear vertex RGBA; (1, 4) ones when no mesh has any
+    vertex_colors: bool          # whether some mesh has vertex colours
     env_texels: np.ndarray       # the environment, packed as renderer/kernels/environment_sample.py says
     env_levels: np.ndarray
     env_info: np.ndarray
@@ -134,6 +137,10 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
         fnormals = joined([face_normals(p, f).astype(np.float32) for _, p, f, _ in parts], np.float32)
         face_mesh = np.concatenate([np.full(len(mesh.faces), i, np.int32) for i, (mesh, *_) in enumerate(parts)])
         vertex_mesh = np.concatenate([np.full(len(mesh.vertices), i, np.int32) for i, (mesh, *_) in enumerate(parts)])
+        colors = None
+        if any(mesh.colors is not None for mesh, *_ in parts):
+            colors = joined([mesh.colors if mesh.colors is not None else np.ones((len(mesh.vertices), 4))
+                             for mesh, *_ in parts], np.float32)
     else:
         positions = joined([np.zeros((0, 3))], np.float64)
         normals = joined([np.zeros((0, 3))], np.float32)
@@ -142,7 +149,9 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
         fnormals = joined([np.zeros((0, 3))], np.float32)
         face_mesh = np.zeros(0, np.int32)
         vertex_mesh = np.zeros(0, np.int32)
-    geometry = FlatGeometry(positions, normals, uvs, faces, fnormals, face_mesh, vertex_mesh, meshes)
+        colors = None
+    geometry = FlatGeometry(positions, normals, uvs, faces, fnormals, face_mesh, vertex_mesh, colors,
+                            meshes)
     scene.__dict__["_geometry_cache"] = (key, geometry)
     return geometry
 
@@ -259,6 +268,8 @@ def _scene_tangents(geo: FlatGeometry, needs: np.ndarray) -> np.ndarray:
 
 
 _NO_TANGENTS = np.zeros((1, 4), np.float32)
+_NO_COLORS = np.ones((1, 4), np.float32)
+_NO_COLORS.flags.writeable = False  # read-only like real colours: one kernel type for both
 _NO_ENVIRONMENT = dict(env_texels=np.zeros((1, 3), np.float32), env_levels=np.array([[0, 1, 1]], np.int64),
                        env_info=np.array([0, 1], np.int64), env_params=np.array([1.0, 0.0, 0.0]),
                        env_mode=0)
@@ -360,6 +371,8 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         map_scale=np.array(map_scales, np.float32).reshape(-1, 3),
         **_environment(scene, map_scales),
         tangents=_scene_tangents(geo, needs_tangents),
+        colors=geo.colors if geo.colors is not None else _NO_COLORS,
+        vertex_colors=geo.colors is not None,
         light_vec=light_vec.astype(np.float32), light_rgb=light_rgb.astype(np.float32),
         light_kind=light_kind, ambient=scene.ambient.astype(np.float32),
         background=scene.background.astype(np.float32))

@@ -202,6 +202,7 @@ def _features(flat, mode, aov_bits, msaa, visibility, hierarchical_z, precision)
     return Features(
         shading=mode, filters=filters,
         diffuse_texture=bool((flat.material_texture >= 0).any()),
+        vertex_colors=bool(flat.vertex_colors),
         normal_map=bool((flat.map_tex[:, 0] >= 0).any()),
         bump_map=bool((flat.map_tex[:, 1] >= 0).any()),
         environment=int(flat.env_mode), environment_format=int(flat.env_info[EI_FORMAT]),
@@ -282,7 +283,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         return (specular, bins,
                 Grid(W, H, tile_size, tiles_x, n_workers, float(footprint), sample_offsets),
                 Geometry(flat.faces, rel_pos, flat.normals, flat.uvs, flat.face_normals,
-                         flat.face_material, flat.tangents, vertex_light, face_light),
+                         flat.face_material, flat.tangents, vertex_light, face_light, flat.colors),
                 Materials(flat.materials, flat.material_texture, flat.map_tex, flat.map_scale),
                 Textures(flat.texels, flat.levels, flat.tex_info, flat.tex_lod, float(anisotropy)),
                 Environment(flat.env_texels, flat.env_levels, flat.env_info, flat.env_params,

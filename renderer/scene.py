@@ -104,6 +104,19 @@ def _per_vertex(values, n: int, columns: int, name: str) -> np.ndarray:
     return a
 
 
+def vertex_colors(values, n: int) -> np.ndarray:
+    """(n, 4) float64 linear RGBA from (n, 3) or (n, 4) per-vertex colours (alpha 1 where only
+    RGB is given), checked for shape and finiteness."""
+    a = np.array(values, dtype=np.float64)
+    if a.ndim != 2 or a.shape[0] != n or a.shape[1] not in (3, 4):
+        raise ValueError(f"colors must have shape ({n}, 3) or ({n}, 4), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("colors contain NaN or Inf")
+    if a.shape[1] == 3:
+        a = np.concatenate([a, np.ones((n, 1))], axis=1)
+    return a
+
+
 def _finite(value, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.number)) or not np.isfinite(value):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
@@ -117,12 +130,15 @@ class Mesh:
     int32), optional normals (n, 3) and uvs (n, 2) (trimesh's convention: (0, 0) is the bottom-left of the texture), and optional
     tangents (n, 4): unit tangent xyz and handedness w = +-1, bitangent = cross(normal, tangent) w
     (glTF's TANGENT); generated from the UVs when a normal or bump map needs them.
+    Optional colors (n, 3) or (n, 4): per-vertex linear RGB(A), kept as (n, 4) float64 (alpha 1
+    where not given). They multiply the material's diffuse colour kd (and its texture), as glTF's
+    COLOR_0 does, interpolated perspective-correct across each triangle at every shading frequency.
     Missing normals are computed at render time from the world-space faces with `normal_weighting`
     ("uniform" as the lecture notes, "area" or "angle").
     """
 
     def __init__(self, vertices, faces, normals=None, uvs=None, material: Material | None = None,
-                 name: str = "", normal_weighting: str = "uniform", tangents=None):
+                 name: str = "", normal_weighting: str = "uniform", tangents=None, colors=None):
         v = np.array(vertices, dtype=np.float64)
         if v.ndim != 2 or v.shape[1] != 3:
             raise ValueError(f"vertices must have shape (n, 3), got {v.shape}")
@@ -163,8 +179,9 @@ class Mesh:
         self.normal_weighting = normal_weighting
         self.name = name
         self.tangents = None if tangents is None else _per_vertex(tangents, len(v), 4, "tangents")
+        self.colors = None if colors is None else vertex_colors(colors, len(v))
         # The renderer caches world-space geometry per mesh, so the arrays are frozen.
-        for arr in (self.vertices, self.faces, self.normals, self.uvs, self.tangents):
+        for arr in (self.vertices, self.faces, self.normals, self.uvs, self.tangents, self.colors):
             if arr is not None:
                 arr.setflags(write=False)
 

@@ -3,7 +3,8 @@
 It shares no code with `renderer/kernels/` or `renderer/flatten.py` / `renderer/render.py`; it only reads
 the public attributes of the scene objects (duck typing: anything with the same attributes works):
 
-    scene.meshes      list of (mesh, pose 4x4)      mesh.vertices, .faces, .normals, .uvs, .material
+    scene.meshes      list of (mesh, pose 4x4)      mesh.vertices, .faces, .normals, .uvs, .material,
+                                                    .colors (n, 3|4) linear, multiplying kd (optional)
     scene.lights      PointLight(.position, .intensity) / DirectionalLight(.direction, .intensity)
     scene.ambient     Ia (3,)        scene.background (3,)
     material          .ambient, .diffuse, .specular, .shininess, .diffuse_texture
@@ -40,8 +41,9 @@ def _normalize(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _gather_scene(scene):
     """World-space triangle soup: positions (T,3,3), corner normals (T,3,3), face normals (T,3)
     (unit cross(v1 - v0, v2 - v0), negated under a mirroring pose; zero when degenerate),
-    uvs (T,3,2) or None per triangle (has_uv mask), and per-triangle material index."""
-    pos, cnorm, fnorm, uvs, has_uv, mat_id = [], [], [], [], [], []
+    uvs (T,3,2) or None per triangle (has_uv mask), per-triangle material index, the materials,
+    and corner colours (T,3,3) (ones for meshes without vertex colours)."""
+    pos, cnorm, fnorm, uvs, has_uv, mat_id, colors = [], [], [], [], [], [], []
     materials = []
     for mesh, pose in scene.meshes:
         faces = np.asarray(mesh.faces, dtype=np.int64).reshape(-1, 3)
@@ -94,13 +96,17 @@ def _gather_scene(scene):
         else:
             uvs.append(np.zeros((len(faces), 3, 2)))
             has_uv.append(np.zeros(len(faces), bool))
+        vc = getattr(mesh, "colors", None)
+        colors.append(np.asarray(vc, dtype=np.float64)[:, :3][faces] if vc is not None
+                      else np.ones((len(faces), 3, 3)))
         materials.append(mesh.material)
         mat_id.append(np.full(len(faces), len(materials) - 1, np.int64))
     if not pos:
         z3 = np.zeros((0, 3, 3))
-        return z3, z3, np.zeros((0, 3)), np.zeros((0, 3, 2)), np.zeros(0, bool), np.zeros(0, np.int64), []
+        return (z3, z3, np.zeros((0, 3)), np.zeros((0, 3, 2)), np.zeros(0, bool), np.zeros(0, np.int64),
+                [], z3)
     return (np.concatenate(pos), np.concatenate(cnorm), np.concatenate(fnorm), np.concatenate(uvs),
-            np.concatenate(has_uv), np.concatenate(mat_id), materials)
+            np.concatenate(has_uv), np.concatenate(mat_id), materials, np.concatenate(colors))
 
 
 def pixel_rays(camera, width: int, height: int) -> np.ndarray:
@@ -292,7 +298,7 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
     if shading not in ("flat", "gouraud", "phong"):
         raise ValueError(f"unknown shading {shading!r}")
     W, H = int(width), int(height)
-    pos, cnorm, fnorm, uvs, has_uv, mat_id, materials = _gather_scene(scene)
+    pos, cnorm, fnorm, uvs, has_uv, mat_id, materials, corner_colors = _gather_scene(scene)
     pose = np.asarray(camera.pose, dtype=np.float64)
     view = np.linalg.inv(pose)
     eye = pose[:3, 3].copy()
@@ -329,6 +335,8 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
         if sel.any():
             uv = np.einsum("nk,nkc->nc", b[sel], uvs[ids[sel]])
             tex_factor[sel] = sample_bilinear(tex, uv)
+    # Vertex colours: interpolated with the hit's (perspective-correct) barycentrics.
+    tex_factor *= np.einsum("nk,nkc->nc", b, corner_colors[ids])
 
     fn = fnorm[ids]
     if shading == "flat":

@@ -135,6 +135,7 @@ def make_gather_row(features):
     GOURAUD = features.shading == SHADE_GOURAUD
     PHONG = features.shading == SHADE_PHONG
     TEXTURED = features.diffuse_texture
+    COLORS = features.vertex_colors
     DETAIL = features.detail
     UVS = TEXTURED or DETAIL
     DERIVATIVES = features.derivatives
@@ -178,6 +179,8 @@ def make_gather_row(features):
             tex_lod = textures.lod; max_aniso = textures.max_aniso
         if TEXTURED:
             material_texture = materials.texture
+        if COLORS:
+            colors = geometry.colors
         if DETAIL:
             tangents = geometry.tangents; map_tex = materials.map_tex
         if DETAIL or REFLECTED:
@@ -256,6 +259,10 @@ def make_gather_row(features):
             if UVS and (tex >= 0 or detail):
                 u0 = np.float64(uvs[i0, 0]); u1 = np.float64(uvs[i1, 0]); u2 = np.float64(uvs[i2, 0])
                 v0 = np.float64(uvs[i0, 1]); v1 = np.float64(uvs[i1, 1]); v2 = np.float64(uvs[i2, 1])
+            if COLORS:
+                c0r = np.float64(colors[i0, 0]); c0g = np.float64(colors[i0, 1]); c0b = np.float64(colors[i0, 2])
+                c1r = np.float64(colors[i1, 0]); c1g = np.float64(colors[i1, 1]); c1b = np.float64(colors[i1, 2])
+                c2r = np.float64(colors[i2, 0]); c2g = np.float64(colors[i2, 1]); c2b = np.float64(colors[i2, 2])
             fnx = np.float64(face_normals[t, 0]); fny = np.float64(face_normals[t, 1]); fnz = np.float64(face_normals[t, 2])
             # Vertex attributes in locals: the stores below could alias them as far as LLVM knows.
             n0x = np.float64(normals[i0, 0]); n0y = np.float64(normals[i0, 1]); n0z = np.float64(normals[i0, 2])
@@ -279,6 +286,10 @@ def make_gather_row(features):
                 b2 = (pa2 * px + q2) * w
                 b0 = 1.0 - b1 - b2
                 kr = kr0; kg = kg0; kb = kb0
+                if COLORS:  # vertex colours multiply kd, at every shading frequency
+                    kr *= b0 * c0r + b1 * c1r + b2 * c2r
+                    kg *= b0 * c0g + b1 * c1g + b2 * c2g
+                    kb *= b0 * c0b + b1 * c1b + b2 * c2b
                 u = 0.0; v = 0.0
                 dudx = 0.0; dvdx = 0.0; dudy = 0.0; dvdy = 0.0
                 d1x = 0.0; d2x = 0.0; d1y = 0.0; d2y = 0.0

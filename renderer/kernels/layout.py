@@ -105,9 +105,10 @@ Grid = namedtuple("Grid", "width height tile_size tiles_x n_workers footprint sa
 # Geometry in the precision of the frame (float32, or float64 for the reference): faces (m, 3)
 # int32, rel_pos (n, 3) camera-relative positions, normals (n, 3), uvs (n, 2), face_normals
 # (m, 3), face_material (m,) int32, tangents (n, 4) (xyz, handedness; (1, 4) when no map needs
-# them), vertex_light (n, 6) / face_light (m, 6) light sums for Gouraud / flat ((1, 6) otherwise).
+# them), vertex_light (n, 6) / face_light (m, 6) light sums for Gouraud / flat ((1, 6) otherwise),
+# colors (n, 4) float32 linear vertex RGBA ((1, 4) when no mesh has vertex colours).
 Geometry = namedtuple("Geometry", "faces rel_pos normals uvs face_normals face_material tangents "
-                                  "vertex_light face_light")
+                                  "vertex_light face_light colors")
 
 # Materials: table (q, MATERIAL_FIELDS) float32, texture (q,) int32 diffuse texture (-1: none),
 # map_tex (q, 2) int32 and map_scale (q, 3) float32 (the MAP_* columns).

@@ -25,7 +25,8 @@ class Features(NamedTuple):
 
     shading: SHADE_FLAT | SHADE_GOURAUD | SHADE_PHONG; filters: bit set (1 << FILTER_*) of the
     filters its textures are read with (0: no texture); diffuse_texture, normal_map, bump_map:
-    whether some material has one (maps apply in Phong shading only); environment: ENV_NONE |
+    whether some material has one (maps apply in Phong shading only); vertex_colors: whether some
+    mesh has per-vertex colours (multiplying kd); environment: ENV_NONE |
     ENV_BACKGROUND | ENV_REFLECTED, environment_format: its ENV_LATLONG | ENV_SPHEREMAP |
     ENV_CUBE layout (ENV_LATLONG without one); msaa: more than one coverage sample per pixel; aovs: bit
     set of AOV_*; depth_test: z-buffer (False: the painter's order); hierarchical_z: skip
@@ -36,6 +37,7 @@ class Features(NamedTuple):
     diffuse_texture: bool = False
     normal_map: bool = False
     bump_map: bool = False
+    vertex_colors: bool = False
     environment: int = ENV_NONE
     environment_format: int = ENV_LATLONG
     msaa: bool = False
@@ -63,6 +65,8 @@ class Features(NamedTuple):
             parts.append("normal-map")
         if self.bump_map and self.shading == SHADE_PHONG:
             parts.append("bump-map")
+        if self.vertex_colors:
+            parts.append("vertex-colors")
         if self.environment != ENV_NONE:
             parts.append("reflections" if self.environment == ENV_REFLECTED else "skybox")
             parts[-1] += ({ENV_LATLONG: "(latlong)", ENV_CUBE: "(cube)"}
