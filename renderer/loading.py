@@ -111,6 +111,7 @@ from urllib.parse import unquote
 import numpy as np
 
 from .camera import Camera
+from .colorspace import srgb_to_linear
 from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
 from .texture import Texture
 
@@ -301,8 +302,12 @@ def scene_from_trimesh(obj, *, source: str | None = None,
 class _Converter:
     """Shared by every format: trimesh geometry + material objects -> Mesh / Material."""
 
-    def __init__(self, label: str, default_material: Material | None, material_hook=None):
+    def __init__(self, label: str, default_material: Material | None, material_hook=None,
+                 trimesh_colors: bool = True):
         self.label = label
+        # False for glTF, whose COLOR_0 is read exactly from its accessor (_attach_gltf_attributes)
+        # rather than from trimesh's 8-bit copy
+        self.trimesh_colors = trimesh_colors
         self.default = default_material
         self.material_hook = material_hook  # callable(trimesh material, geometry name) -> Material | None
         self._materials: dict = {}
@@ -441,11 +446,39 @@ class _Converter:
         if uvs is None and material.diffuse_texture is not None:
             _warn(f"{self.label}: mesh {gname!r} has a textured material {material.name!r} "
                   "but no texture coordinates; the flat colour is used")
+        faces = np.asarray(geom.faces)
+        colors = None
+        kind = getattr(visual, "kind", None) if self.trimesh_colors else None
+        if kind == "vertex":
+            colors = _rgba8_to_linear(visual.vertex_colors, len(vertices))
+        elif kind == "face":
+            # a colour per face: each face gets corners of its own, so that colours do not blend
+            face_colors = _rgba8_to_linear(visual.face_colors, len(faces))
+            if face_colors is not None:
+                corners = faces.reshape(-1)
+                vertices = vertices[corners]
+                normals = normals[corners] if normals is not None else None
+                uvs = uvs[corners] if uvs is not None else None
+                colors = np.repeat(face_colors, 3, axis=0)
+                faces = np.arange(len(corners)).reshape(-1, 3)
         try:
-            return Mesh(vertices, np.asarray(geom.faces), normals=normals, uvs=uvs,
-                        material=material, name=str(gname))
+            return Mesh(vertices, faces, normals=normals, uvs=uvs,
+                        material=material, name=str(gname), colors=colors)
         except ValueError as exc:
             raise SceneLoadError(f"{self.label}: mesh {gname!r}: {_one_line(exc)}") from None
+
+
+def _rgba8_to_linear(rgba, n: int) -> np.ndarray | None:
+    """trimesh's (n, 4) uint8 sRGB colours -> (n, 4) float64 linear RGBA (alpha stays linear),
+    or None when they do not have that shape."""
+    a = np.asarray(rgba)
+    if a.ndim != 2 or a.shape[0] != n or a.shape[1] not in (3, 4):
+        return None
+    out = np.ones((n, 4))
+    out[:, :3] = srgb_to_linear(a[:, :3] / 255.0)
+    if a.shape[1] == 4:
+        out[:, 3] = a[:, 3] / 255.0
+    return out
 
 
 def pbr_to_blinn_phong(base, metallic=None, roughness=None, texture: Texture | None = None,
@@ -657,11 +690,13 @@ def _obj_mesh(path: str, obj, group, material: Material) -> Mesh:
     vert = corners[first]
     # one mesh: named after the file, as trimesh and Blender's importer do; several: after their materials
     name = os.path.basename(path) if len(obj.groups) == 1 else (group.material or "default")
+    # `v x y z r g b` colours are display (sRGB-encoded) values, as MeshLab and Blender write them
+    colors = srgb_to_linear(np.clip(obj.colors[vert[:, 0]], 0.0, 1.0)) if obj.colors is not None else None
     try:
         return Mesh(obj.positions[vert[:, 0]], remap[tri],
                     normals=obj.normals[vert[:, 2]] if has_n else None,
                     uvs=obj.texcoords[vert[:, 1]] if has_uv else None,
-                    material=material, name=name)
+                    material=material, name=name, colors=colors)
     except ValueError as exc:
         raise SceneLoadError(f"{path}: mesh {name!r}: {_one_line(exc)}") from None
 
@@ -1140,6 +1175,56 @@ def _attach_gltf_tangents(path: str, header: dict, buffers: _GltfBuffers, scene:
         mesh.tangents = _gltf_tangents(path, mesh, primitive, buffers) if primitive is not None else None
 
 
+def _gltf_colors(path: str, mesh: Mesh, primitive: dict, buffers: _GltfBuffers) -> np.ndarray | None:
+    """The primitive's COLOR_0 as (n, 4) float64 linear RGBA aligned with mesh.vertices (VEC3:
+    alpha 1; normalized unsigned bytes and shorts decoded as glTF says, c / 255 and c / 65535), or
+    None (with a SceneLoadWarning saying why) when it cannot be used; None without a warning when
+    it has none."""
+    attributes = primitive.get("attributes")
+    if not isinstance(attributes, dict) or "COLOR_0" not in attributes:
+        return None
+    where = f"{path}: mesh {mesh.name!r}: COLOR_0 ignored"
+    try:
+        index = attributes["COLOR_0"]
+        accessors = buffers.header.get("accessors", [])
+        kind = accessors[index].get("type") if _is_index(index, accessors) and \
+            isinstance(accessors[index], dict) else None
+        width = {"VEC3": 3, "VEC4": 4}.get(kind)
+        if width is None:
+            raise ValueError(f"accessor {index!r} is {kind!r}, not VEC3 or VEC4")
+        positions = buffers.accessor(attributes.get("POSITION"), 3, normalize=False)
+        if positions.shape != mesh.vertices.shape or not np.array_equal(positions, mesh.vertices):
+            raise ValueError("the loaded vertices are not the file's POSITION values in file order")
+        colors = buffers.accessor(index, width, normalize=True, kinds=(5126, 5121, 5123))
+    except (ValueError, TypeError, OSError) as exc:  # OSError: a buffer file that cannot be read
+        _warn(f"{where}: {_one_line(exc)}")
+        return None
+    if len(colors) != len(mesh.vertices) or not np.all(np.isfinite(colors)):
+        _warn(f"{where}: {len(colors)} colours for {len(mesh.vertices)} vertices, or NaN / Inf values")
+        return None
+    out = np.ones((len(colors), 4))
+    out[:, :width] = np.clip(colors, 0.0, 1.0)  # glTF: colour components lie in [0, 1]
+    return out
+
+
+def _attach_gltf_colors(path: str, header: dict, buffers: _GltfBuffers, scene: Scene) -> None:
+    """Set ``mesh.colors`` on every mesh of `scene` from its glTF primitive's COLOR_0, or None."""
+    from .scene import vertex_colors
+
+    primitives = _gltf_primitives_by_name(header)
+    seen = set()
+    for mesh, _ in scene.meshes:
+        if id(mesh) in seen:
+            continue
+        seen.add(id(mesh))
+        primitive = primitives.get(mesh.name)
+        colors = _gltf_colors(path, mesh, primitive, buffers) if primitive is not None else None
+        if colors is not None:
+            colors = vertex_colors(colors, len(mesh.vertices))
+            colors.setflags(write=False)  # frozen, like the mesh's other arrays
+        mesh.colors = colors
+
+
 def _load_gltf(path: str, data: bytes, default_material: Material | None, want_lights: bool,
                glb_name: bool) -> Scene:
     import trimesh
@@ -1324,9 +1409,11 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
         material.normal_texture = tex
         material.normal_scale = float(scale)
 
-    converter = _Converter(path, default_material, gltf_material)
+    converter = _Converter(path, default_material, gltf_material, trimesh_colors=False)
     scene = converter.build(tscene, tscene.graph.nodes_geometry)
-    _attach_gltf_tangents(path, header, _GltfBuffers(header, data, is_glb, folder), scene)
+    buffers = _GltfBuffers(header, data, is_glb, folder)  # each buffer read once for both
+    _attach_gltf_tangents(path, header, buffers, scene)
+    _attach_gltf_colors(path, header, buffers, scene)
     cameras, lights = _gltf_cameras_and_lights(path, header, want_lights)
     scene.cameras.extend(cameras)
     scene.lights.extend(lights)
