@@ -19,8 +19,10 @@ light
     When the scene has no lights and no --light is given: `headlight` (renderer/headlight.py),
     one white point light up and to the right of the eye, with I / r² = 1 at the bounds' centre.
 ambient
-    The scene's ambient intensity Ia, or 1 when the scene has none (files carry none; Ka is
-    usually small, so Ia = 1 makes Ka the fraction of ambient light).
+    The scene's ambient intensity Ia, or DEFAULT_AMBIENT when the scene has none (files carry
+    none). It is small, as in mesh viewers: files often say Ka 1 (Blender's exporter,
+    photogrammetry tools), which then makes a dim ambient term rather than a white surface;
+    glTF materials and meshes without a material have ka = kd (renderer/loading.py).
 """
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ from .options import (CLI_AOVS, CULLS, MSAA_COUNTS, QUALITIES, SHADINGS, SSAA_FI
 
 PROG = "renderer"
 COLOR_EXTENSIONS = (".png", ".jpg", ".jpeg")
+DEFAULT_AMBIENT = 0.1  # Ia when neither the scene nor --ambient gives one (see "ambient" above)
 
 
 class UsageError(Exception):
@@ -237,7 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
     light.add_argument("--light", type=_light, action="append", metavar="point:X,Y,Z:R,G,B|dir:X,Y,Z:R,G,B",
                        help="a point light at X,Y,Z or a directional light travelling along X,Y,Z, "
                             "with intensity R,G,B; repeatable; replaces the file's lights")
-    light.add_argument("--ambient", type=_color, metavar="R,G,B", help="ambient intensity Ia (default: the scene's, else 1)")
+    light.add_argument("--ambient", type=_color, metavar="R,G,B", help=f"ambient intensity Ia (default: the scene's, else {DEFAULT_AMBIENT:g})")
     light.add_argument("--background", type=_color, metavar="R,G,B", help="background colour, linear (default 0,0,0)")
     d = r.add_argument_group("surface detail (applied to every mesh's material; maps need UVs)")
     d.add_argument("--bump-map", metavar="FILE", help="height map (linear, first channel) for bump mapping")
@@ -393,7 +396,7 @@ def _apply_lighting(args, scene, camera) -> None:
     if args.ambient is not None:
         scene.ambient = np.asarray(args.ambient, dtype=np.float64)
     elif not np.any(scene.ambient):
-        scene.ambient = np.ones(3)
+        scene.ambient = np.full(3, DEFAULT_AMBIENT)
     if args.background is not None:
         scene.background = np.asarray(args.background, dtype=np.float64)
 

@@ -40,7 +40,7 @@ glTF PBR materials -> Blinn-Phong (a documented approximation, not a PBR rendere
         shininess p  = clamp(2 / alpha² - 2, 1, 1e4) with alpha = r²
                        (the Blinn-Phong exponent whose lobe matches a Beckmann lobe of roughness
                        alpha, Walter et al. 2007)
-        ambient   ka = 0.1 base
+        ambient   ka = base                  (ambient light lights the base colour, as in three.js)
 
     kd is not darkened by metalness, so that a textured metal keeps its texture (the renderer
     has no reflections for a metal's colour to show in). The texture's sampler (read from the JSON:
@@ -88,7 +88,9 @@ glTF cameras and lights
     I, one to one), range ignored.
 
 The loaded Scene has ambient 0 and a black background: files carry no ambient intensity; the
-command line supplies one.
+command line supplies a small one (DEFAULT_AMBIENT in renderer/cli.py), so that an MTL's
+`Ka 1 1 1`, as Blender and photogrammetry tools write it, is a dim ambient term and not white.
+Meshes without a material get DEFAULT_MATERIAL, whose ka = kd for the same reason.
 
 Errors
     `SceneFileNotFoundError` (a FileNotFoundError) for a missing scene file or a missing glTF buffer;
@@ -119,7 +121,7 @@ SUPPORTED_EXTENSIONS = (".obj", ".gltf", ".glb", ".ply", ".stl", ".off")
 _TRIMESH_FORMATS = {".ply": "ply", ".stl": "stl", ".off": "off"}  # geometry only, read by trimesh
 
 #: Values for faces that have no material.
-DEFAULT_MATERIAL = dict(ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
+DEFAULT_MATERIAL = dict(ambient=(0.8, 0.8, 0.8), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
                         shininess=32.0)
 
 _GL_WRAP = {10497: "repeat", 33648: "mirror", 33071: "clamp"}
@@ -495,7 +497,7 @@ def pbr_to_blinn_phong(base, metallic=None, roughness=None, texture: Texture | N
     alpha = r * r
     shininess = 1e4 if alpha == 0.0 else 2.0 / (alpha * alpha) - 2.0
     shininess = min(max(shininess, 1.0), 1e4)
-    return Material(ambient=0.1 * base, diffuse=base, specular=specular, shininess=shininess,
+    return Material(ambient=base, diffuse=base, specular=specular, shininess=shininess,
                     diffuse_texture=texture, name=name)
 
 

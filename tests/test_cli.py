@@ -331,7 +331,7 @@ def test_headlight_gives_unit_irradiance_at_the_centre():
     assert local[0] > 0 and local[1] > 0 and abs(local[2]) < 1e-9  # up and to the right of the eye
     args = _args()
     cli._apply_lighting(args, scene, cam)
-    assert len(scene.lights) == 1 and scene.ambient.tolist() == [1.0, 1.0, 1.0]
+    assert len(scene.lights) == 1 and scene.ambient.tolist() == [cli.DEFAULT_AMBIENT] * 3
 
 
 def test_file_lights_are_kept_unless_light_is_given(tmp_path):

@@ -194,7 +194,7 @@ def test_box_textured(path):
     assert mat.diffuse.tolist() == [1.0, 1.0, 1.0]
     np.testing.assert_allclose(mat.specular, [0.04] * 3)
     assert mat.shininess == 1.0
-    np.testing.assert_allclose(mat.ambient, [0.1] * 3)
+    np.testing.assert_allclose(mat.ambient, [1.0] * 3)  # ka = kd
 
 
 def test_box_sampler_wrap_modes():
@@ -453,7 +453,7 @@ def test_gltf_material_values_are_exact(tmp_path):
     np.testing.assert_allclose(mat.specular, [0.04 * 0.5 + 0.3 * 0.5, 0.04 * 0.5 + 0.2 * 0.5,
                                               0.04 * 0.5 + 0.1 * 0.5])
     assert mat.shininess == pytest.approx(2.0 / 0.25 ** 2 - 2.0)  # alpha = 0.25 -> 30
-    np.testing.assert_allclose(mat.ambient, [0.03, 0.02, 0.01])
+    np.testing.assert_allclose(mat.ambient, [0.3, 0.2, 0.1])  # ka = kd
 
 
 def test_pbr_mapping_limits():
