@@ -2,6 +2,7 @@
 
 The public names are those of docs/conventions.md#public-api.
 """
+from .caches import cache_sizes, clear_caches
 from .camera import Camera
 from .environment import Environment
 from .frame import Frame
@@ -10,4 +11,4 @@ from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
 from .texture import Texture
 
 __all__ = ["Camera", "DirectionalLight", "Environment", "Frame", "Material", "Mesh", "PointLight", "Scene",
-           "Texture", "render"]
+           "Texture", "cache_sizes", "clear_caches", "render"]

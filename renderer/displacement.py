@@ -101,19 +101,21 @@ proportion.
 
 Caching
 -------
-`displace` keeps its results in `mesh.__dict__["_displacement_cache"]`, keyed by the texture
-object, the scale, the target, the limit and the mesh's weighting, and checked against the
-mesh's current arrays; a new scale or texture computes a new mesh (the cache holds the four
-most recent). A mesh without a displacement texture, with scale 0 or without UVs is returned
+`displace` keeps its results in the renderer's caches (renderer/caches.py), keyed by the mesh,
+the texture object, the scale, the target, the limit and the mesh's weighting, and checked
+against the mesh's current arrays; a new scale or texture computes a new mesh (the cache holds
+the most recent ones, within its bound). A mesh without a displacement texture, with scale 0 or without UVs is returned
 itself, untouched; so is a mesh that `displace` produced (it is not displaced twice).
 """
 from __future__ import annotations
 
 import math
 import warnings
+import weakref
 
 import numpy as np
 
+from .caches import BoundedCache
 from .normals import vertex_normals
 from .scene import Mesh
 
@@ -122,9 +124,8 @@ __all__ = ["displace", "displacement_scale", "tessellate", "sample_height", "Tes
 
 RELATIVE_SCALE = 0.005  # the default height of a map value of 1, per unit of bounding-box diagonal
 
-_CACHE_ATTR = "_displacement_cache"
-_CACHE_SIZE = 4
-_DISPLACED_ATTR = "_is_displaced"
+_RESULTS = BoundedCache("displaced meshes", max_items=16)
+_DISPLACED = weakref.WeakSet()  # the meshes displace made: never displaced twice
 _BLOCK = 1 << 18  # faces per block of the normal computation
 _DEGENERATE = 1e-6  # relative edge length (and sine of an angle) below which a triangle is degenerate
 
@@ -558,7 +559,7 @@ def _displace(mesh: Mesh, target_edge, max_triangles) -> Mesh:
     normals = _welded_normals(positions, g.faces, g.wid, direction, mesh.normal_weighting)
     out = Mesh(positions, g.faces, normals=normals, uvs=g.uvs, material=material,
                name=mesh.name, normal_weighting=mesh.normal_weighting)
-    out.__dict__[_DISPLACED_ATTR] = True
+    _DISPLACED.add(out)
     return out
 
 
@@ -569,7 +570,7 @@ def displace(mesh: Mesh, target_edge: float | None = None, max_triangles: int = 
     map along the surface, per triangle. max_triangles: the refinement stops at the finest
     round within this count, with a TessellationLimitWarning. The height of a map value of 1 is
     `displacement_scale(mesh)`: the material's scale, by default (None) RELATIVE_SCALE of the
-    mesh's bounding-box diagonal. Returns a new Mesh (cached on `mesh`), or `mesh` itself when
+    mesh's bounding-box diagonal. Returns a new Mesh (cached), or `mesh` itself when
     it has no displacement texture, a scale of 0 or no UVs, or is itself a result of
     `displace`."""
     target_edge, max_triangles = _check_args(target_edge, max_triangles)
@@ -577,17 +578,12 @@ def displace(mesh: Mesh, target_edge: float | None = None, max_triangles: int = 
     texture = material.displacement_texture
     scale = material.displacement_scale
     if (texture is None or scale == 0.0 or mesh.uvs is None
-            or mesh.__dict__.get(_DISPLACED_ATTR, False)):
+            or mesh in _DISPLACED):
         return mesh
-    sources = (texture, mesh.vertices, mesh.faces, mesh.normals, mesh.uvs)
-    key = (id(texture), scale, target_edge, max_triangles, mesh.normal_weighting)
-    cache = mesh.__dict__.setdefault(_CACHE_ATTR, {})
-    entry = cache.get(key)
-    if entry is not None and all(x is y for x, y in zip(entry[0], sources)):
-        return entry[1]
-    result = _displace(mesh, target_edge, max_triangles)
-    cache.pop(key, None)
-    cache[key] = (sources, result)  # the entry holds the texture, so its id is not reused
-    while len(cache) > _CACHE_SIZE:
-        cache.pop(next(iter(cache)))
-    return result
+    sources = (mesh, texture, mesh.vertices, mesh.faces, mesh.normals, mesh.uvs)
+    key = tuple(map(id, sources)) + (scale, target_edge, max_triangles, mesh.normal_weighting)
+    hit = _RESULTS.get(key)
+    if hit is not None:
+        return hit
+    # the entry holds the sources, so their ids are not reused while it lives
+    return _RESULTS.put(key, _displace(mesh, target_edge, max_triangles), owners=sources)

@@ -2,7 +2,7 @@
 kernels see.
 
 World-space geometry is computed in float64 and cached per mesh and pose (mesh arrays are
-read-only after construction); the per-frame work is subtracting the eye position, still in
+read-only after construction) in the renderer's caches (renderer/caches.py); the per-frame work is subtracting the eye position, still in
 float64, before the cast to float32 -- so a scene far from the origin keeps its precision.
 """
 from __future__ import annotations
@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .caches import BoundedCache
 from .displacement import displace
 from .normals import face_normals, vertex_normals
 from .scene import DirectionalLight, PointLight, Scene
@@ -23,6 +24,23 @@ from .kernels.layout import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FI
 DEFAULT_FILTER = "trilinear"
 TEXTURE_FILTER_CODES = {name: code for code, name in enumerate(FILTERS)}
 MATERIAL_FIELDS = 10  # ka rgb, kd rgb, ks rgb, shininess
+
+# Keyed by (id(mesh), pose bytes), by the (id(mesh), pose) pairs of a whole scene, or by id(texels).
+_WORLD = BoundedCache("world geometry", max_items=256)
+_TANGENTS = BoundedCache("tangents", max_items=256)
+_SCENE_GEOMETRY = BoundedCache("scene geometry", max_items=8)
+_GREYSCALE = BoundedCache("greyscale check", max_items=256)
+_PACKED = BoundedCache("packed textures", max_items=1)  # one scene's textures at a time
+
+
+def _mesh_arrays(mesh) -> tuple:
+    """The arrays a mesh's derived data comes from: a mesh whose attribute is replaced by a new
+    array (mesh.colors = ...) gets new derived data."""
+    return (mesh.vertices, mesh.faces, mesh.normals, mesh.uvs, mesh.tangents, mesh.colors)
+
+
+def _mesh_key(mesh, pose: np.ndarray) -> tuple:
+    return (id(mesh),) + tuple(map(id, _mesh_arrays(mesh))) + (pose.tobytes(),)
 
 
 @dataclass
@@ -81,9 +99,8 @@ def _mesh_world(mesh, pose: np.ndarray):
     specifies, the winding is then reversed so that front faces, face normals and computed vertex
     normals keep facing outwards.
     """
-    key = pose.tobytes()
-    cache = mesh.__dict__.setdefault("_world_cache", {})
-    hit = cache.get(key)
+    key = _mesh_key(mesh, pose)
+    hit = _WORLD.get(key)
     if hit is not None:
         return hit
     identity = np.array_equal(pose, np.eye(4))
@@ -100,20 +117,20 @@ def _mesh_world(mesh, pose: np.ndarray):
             n[missing] = vertex_normals(positions, faces, mesh.normal_weighting)[missing]
     else:
         n = vertex_normals(positions, faces, mesh.normal_weighting)
-    cache.clear()  # keep one pose per mesh: an animated mesh must not grow the cache
-    cache[key] = (positions, faces, n.astype(np.float32))  # float32: what the kernels read
-    return cache[key]
+    # float32: what the kernels read
+    return _WORLD.put(key, (positions, faces, n.astype(np.float32)), owners=(mesh,) + _mesh_arrays(mesh))
 
 
 def flatten_geometry(scene: Scene) -> FlatGeometry:
-    """Concatenate every mesh's world-space geometry (cached on the scene while it is unchanged)."""
+    """Concatenate every mesh's world-space geometry (cached while the meshes and poses are the same)."""
     # Meshes with a displacement map are drawn tessellated and displaced (cached per mesh and
     # parameters by renderer.displacement); the others are used as they are.
     meshes = [(displace(mesh), pose) for mesh, pose in scene.meshes]
-    key = tuple((id(mesh), pose.tobytes()) for mesh, pose in meshes)
-    cached = scene.__dict__.get("_geometry_cache")
-    if cached is not None and cached[0] == key:
-        return cached[1]
+    # per scene: the entry holds the meshes, and goes with the scene
+    key = (id(scene),) + tuple(_mesh_key(mesh, pose) for mesh, pose in meshes)
+    cached = _SCENE_GEOMETRY.get(key)
+    if cached is not None:
+        return cached
     parts = [(mesh,) + _mesh_world(mesh, pose) for mesh, pose in meshes]
     offsets = np.cumsum([0] + [len(mesh.vertices) for mesh, *_ in parts])
 
@@ -152,8 +169,8 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
         colors = None
     geometry = FlatGeometry(positions, normals, uvs, faces, fnormals, face_mesh, vertex_mesh, colors,
                             meshes)
-    scene.__dict__["_geometry_cache"] = (key, geometry)
-    return geometry
+    owners = (scene,) + tuple(x for mesh, _ in meshes for x in (mesh,) + _mesh_arrays(mesh))
+    return _SCENE_GEOMETRY.put(key, geometry, owners=owners)
 
 
 def _pack_textures(textures: list, filters: list):
@@ -166,7 +183,7 @@ def _pack_textures(textures: list, filters: list):
     """
     with_pyramid = [f >= FIRST_MIP_FILTER for f in filters]
     key = tuple((id(t._image), p) for t, p in zip(textures, with_pyramid))
-    hit = _pack_textures.cache.get(key)
+    hit = _PACKED.get(key)
     if hit is None:
         chunks = []
         level_rows = []
@@ -187,7 +204,7 @@ def _pack_textures(textures: list, filters: list):
         # reused by new images (which would otherwise be handed these stale texels).
         hit = (texels, levels, [len(tex.pyramid()) if p else 1 for tex, p in zip(textures, with_pyramid)],
                [t._image for t in textures])
-        _pack_textures.cache = {key: hit}  # one scene's textures at a time
+        _PACKED.put(key, hit)
     texels, levels, counts, _ = hit
     info = np.zeros((max(len(textures), 1), TEX_INFO_FIELDS), np.int64)
     info[:, TI_LEVELS] = 1
@@ -206,18 +223,15 @@ def _pack_textures(textures: list, filters: list):
     return texels, levels, info, lod
 
 
-_pack_textures.cache = {}
-
-
 def _check_normal_map(texture) -> None:
     """A tangent-space normal map needs three channels: a greyscale image (R = G = B everywhere)
     would tilt every normal along (1, 1, 1). Height maps may have any channels (the first is
     used). Checked once per texture image."""
-    grey = texture.__dict__.get("_grey")
+    t = texture.texels
+    grey = _GREYSCALE.get(id(t))
     if grey is None:
-        t = texture.texels
         grey = bool(np.array_equal(t[..., 0], t[..., 1]) and np.array_equal(t[..., 1], t[..., 2]))
-        texture.__dict__["_grey"] = grey
+        _GREYSCALE.put(id(t), grey, owners=(t,))
     if grey:
         name = texture.path or "array"
         raise ValueError(f"normal map {name}: a tangent-space normal map needs three channels (RGB), "
@@ -228,9 +242,9 @@ def _mesh_tangents(mesh, pose: np.ndarray) -> np.ndarray:
     """(n, 4) float64 world-space tangents of a mesh placed by pose, cached per pose: the file's
     (glTF TANGENT) carried by the model matrix, or generated from the UVs
     (renderer.tangents.vertex_tangents). A mirroring pose flips the handedness."""
-    key = pose.tobytes()
-    cache = mesh.__dict__.setdefault("_tangent_cache", {})
-    if key not in cache:
+    key = _mesh_key(mesh, pose)
+    t = _TANGENTS.get(key)
+    if t is None:
         positions, faces, normals = _mesh_world(mesh, pose)
         if mesh.tangents is not None:
             t = np.empty((len(mesh.tangents), 4))
@@ -242,9 +256,8 @@ def _mesh_tangents(mesh, pose: np.ndarray) -> np.ndarray:
             from .tangents import vertex_tangents
 
             t = np.asarray(vertex_tangents(positions, faces, normals, mesh.uvs), np.float64)
-        cache.clear()
-        cache[key] = t
-    return cache[key]
+        _TANGENTS.put(key, t, owners=(mesh,) + _mesh_arrays(mesh))
+    return t
 
 
 def _scene_tangents(geo: FlatGeometry, needs: np.ndarray) -> np.ndarray:

@@ -11,6 +11,7 @@ import os
 
 import numpy as np
 
+from .caches import BoundedCache
 from .image_decode import check_size, read_image, to_linear
 from .image_decode import MAX_DECODED_BYTES, MAX_SIDE  # noqa: F401 (renderer.loading's limits)
 from .texture_pyramid import build_pyramid, level_count, pyramid_storage
@@ -19,7 +20,8 @@ WRAP_MODES = {"repeat": 0, "clamp": 1, "mirror": 2}
 FILTERS = ("nearest", "bilinear", "bicubic", "trilinear", "anisotropic", "ewa")
 MIP_FILTERS = ("trilinear", "anisotropic", "ewa")
 
-_cache: dict = {}
+# Decoded image files by (path, modification time and size, colour space).
+_DECODED = BoundedCache("decoded images", max_items=64, max_bytes=2 << 30)
 
 
 class _Image:
@@ -76,10 +78,10 @@ class Texture:
             self.path = os.path.abspath(os.fspath(image_or_path))
             stat = os.stat(self.path) if os.path.exists(self.path) else None
             key = (self.path, (stat.st_mtime_ns, stat.st_size) if stat else None, colorspace)
-            image = _cache.get(key)
+            image = _DECODED.get(key)
             if image is None:
                 image = _Image(*_flip(*to_linear(read_image(self.path), colorspace, self.path)))
-                _cache[key] = image
+                _DECODED.put(key, image)
         else:
             self.path = None
             img = image_or_path

@@ -444,7 +444,7 @@ def test_results_are_cached_per_texture_scale_and_target():
 def test_meshes_without_displacement_are_returned_untouched():
     plain = unit_icosphere(1, None)
     assert displace(plain) is plain
-    assert "_displacement_cache" not in plain.__dict__
+    assert vars(plain).keys() == vars(unit_icosphere(1, None)).keys()  # nothing stored on it
     zero = unit_icosphere(1, height_texture(np.ones((4, 4))), scale=0.0)
     assert displace(zero) is zero
     ico = trimesh.creation.icosphere(subdivisions=1)
