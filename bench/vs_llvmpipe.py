@@ -323,7 +323,7 @@ def measure_memory() -> list:
     width, height = MEMORY_SIZE
     # Fill the Numba cache for both AOV sets here, so the children load kernels and never
     # compile them (compiling would add LLVM's memory to the figure).
-    for aovs in ((), tuple(render_module.AOVS)):
+    for aovs in ((), render_module.DEFAULT_AOVS):
         rd.render(scene, camera, width, height, texture_filter=TEXTURE_FILTER, threads=THREADS,
                   aovs=aovs)
     del scene, camera

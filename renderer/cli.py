@@ -273,8 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reference: float64, 8 x 8 (or --ssaa K) jittered samples, EWA; slow (default fast)")
     q.add_argument("--threads", type=_positive_int, metavar="N", help="worker threads (default: all cores)")
     q.add_argument("--tile-size", type=_positive_int, metavar="N", help="screen tile side in pixels (default 64)")
-    q.add_argument("--aov", type=_aovs, default=(), metavar="depth,normal,id",
-                   help="also write OUT.depth.png (16-bit) + OUT.depth.npy, OUT.normal.png, OUT.id.npy")
+    q.add_argument("--aov", type=_aovs, default=(), metavar="depth,normal,id,instance,label",
+                   help="also write OUT.depth.png (16-bit) + OUT.depth.npy, OUT.normal.png, OUT.id.npy, "
+                        "OUT.instance.png (16-bit, instance + 1, 0 = background), OUT.label.png (16-bit)")
     q.add_argument("--linear", action="store_true", help="write linear values clipped to [0, 1] instead of sRGB")
     q.add_argument("--stats", action="store_true", help="print per-stage timings to stderr")
 
@@ -353,7 +354,8 @@ def _check_output(path: str) -> None:
 def _aov_paths(out: str) -> dict:
     stem = os.path.splitext(out)[0]
     return {"depth": [f"{stem}.depth.png", f"{stem}.depth.npy"], "normal": [f"{stem}.normal.png"],
-            "id": [f"{stem}.id.npy"]}
+            "id": [f"{stem}.id.npy"], "instance": [f"{stem}.instance.png"],
+            "label": [f"{stem}.label.png"]}
 
 
 def _camera(args, scene, width: int, height: int):
@@ -497,7 +499,8 @@ def _cmd_render(args) -> int:
             _print_warnings(caught)
     t_render = time.perf_counter() - t1
 
-    from .image_output import write_color_image, write_depth_png, write_normal_png, write_npy
+    from .image_output import (write_color_image, write_depth_png, write_normal_png, write_npy,
+                               write_uint16_png)
 
     t2 = time.perf_counter()
     written = []
@@ -514,6 +517,12 @@ def _cmd_render(args) -> int:
         if "id" in args.aov:
             write_npy(aov["id"][0], np.asarray(frame.triangle_id, dtype=np.int32))
             written.append(aov["id"][0])
+        if "instance" in args.aov:
+            write_uint16_png(aov["instance"][0], frame.instance_id + 1, "instance id + 1")
+            written.append(aov["instance"][0])
+        if "label" in args.aov:
+            write_uint16_png(aov["label"][0], frame.label, "label")
+            written.append(aov["label"][0])
         write_color_image(out, frame.color, linear=args.linear)
         written.append(out)
     except BaseException:

@@ -11,14 +11,18 @@ class Frame:
 
     color (H, W, 3) float32 linear; depth (H, W) float32 eye-space depth (-z_eye), 0 = background;
     normal (H, W, 3) float32 world-space shading normal, 0 = background; triangle_id (H, W) int32
-    index into the scene's triangles in the order added, -1 = background; stats: per-stage seconds.
+    index into the scene's triangles in the order added, -1 = background; instance_id (H, W) int32
+    index into scene.meshes, -1 = background; label (H, W) int32 the instance's scene.labels entry,
+    0 = background; stats: per-stage seconds. The buffers a render was not asked for are None.
     """
 
-    def __init__(self, color, depth, normal, triangle_id, stats=None):
+    def __init__(self, color, depth, normal, triangle_id, stats=None, instance_id=None, label=None):
         self.color = color
         self.depth = depth
         self.normal = normal
         self.triangle_id = triangle_id
+        self.instance_id = instance_id
+        self.label = label
         self.stats = stats or {}
 
     @property

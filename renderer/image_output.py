@@ -87,6 +87,16 @@ def write_normal_png(path, normal: np.ndarray) -> None:
     _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
 
 
+def write_uint16_png(path, values: np.ndarray, what: str) -> None:
+    """Write (H, W) integers in [0, 65535] as a 16-bit grey PNG, exactly (e.g. instance ids);
+    ValueError naming `what` for values outside that range."""
+    v = np.asarray(values)
+    if v.size and (v.min() < 0 or v.max() > 65535):
+        raise ValueError(f"{what} values {int(v.min())}..{int(v.max())} do not fit a 16-bit PNG")
+    pixels = v.astype(np.uint16)
+    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
+
+
 def write_npy(path, array: np.ndarray) -> None:
     """Write an array as .npy."""
     def write(tmp):

@@ -34,9 +34,13 @@ MSAA_PATTERNS = {
 }
 MSAA_COUNTS = tuple(MSAA_PATTERNS)
 
-# The buffers a frame can carry beside colour: library name -> kernel AOV_* bit.
-AOVS = {"depth": AOV_DEPTH, "normal": AOV_NORMAL, "triangle_id": AOV_ID}
+# The buffers a frame can carry beside colour: library name -> kernel AOV_* bit. Instance ids and
+# labels are looked up from the triangle ids, so they are exact wherever those are.
+AOVS = {"depth": AOV_DEPTH, "normal": AOV_NORMAL, "triangle_id": AOV_ID, "instance": AOV_ID,
+        "label": AOV_ID}
+DEFAULT_AOVS = ("depth", "normal", "triangle_id")
 
 # The command line's shorter AOV names (`--aov depth,normal,id`, files OUT.id.npy) -> the
 # library's.
-CLI_AOVS = {"depth": "depth", "normal": "normal", "id": "triangle_id"}
+CLI_AOVS = {"depth": "depth", "normal": "normal", "id": "triangle_id", "instance": "instance",
+            "label": "label"}

@@ -12,13 +12,13 @@ import numpy as np
 
 from .buffers import output, scratch
 from .camera import Camera
-from .flatten import flatten_scene
+from .flatten import flatten_geometry, flatten_scene
 from .frame import Frame
 from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, EI_FORMAT, M_KS, SHADE_FLAT, SHADE_GOURAUD,
                              SHADE_PHONG, TI_FILTER, Bins, Environment, Geometry, Grid, Lights,
                              Materials, Target, Textures)
 from .kernels.variants import Features
-from .options import (AOVS, CULLS, MSAA_PATTERNS, QUALITIES, SHADINGS, SSAA_FILTERS,
+from .options import (AOVS, CULLS, DEFAULT_AOVS, MSAA_PATTERNS, QUALITIES, SHADINGS, SSAA_FILTERS,
                       TEXTURE_FILTERS, VISIBILITIES)
 from .scene import Scene
 
@@ -74,7 +74,7 @@ def _check_args(scene, camera, width, height, shading, texture_filter, anisotrop
 def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, shading: str = "phong",
            texture_filter: str | None = None, anisotropy: float = 16, ssaa: int = 1,
            visibility: str = "zbuffer", cull: str = "none", threads: int | None = None,
-           tile_size: int = 64, aovs=tuple(AOVS), quality: str = "fast",
+           tile_size: int = 64, aovs=DEFAULT_AOVS, quality: str = "fast",
            ssaa_filter: str = "box", msaa: int = 1, hierarchical_z: bool = True) -> Frame:
     """Render `scene` seen by `camera` into a width x height Frame.
 
@@ -91,8 +91,11 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     visibility: "zbuffer" or "painter" (triangles sorted far to near by centroid depth, drawn
     without a depth test); cull: "none" | "back" (counter-clockwise in NDC is front); threads:
     worker threads (default: all); tile_size: the side of a screen tile in pixels; aovs: the
-    buffers to fill beside colour, any of "depth", "normal", "triangle_id" (default all three);
-    the Frame's others are None, and a frame that needs none of them does not pay for them.
+    buffers to fill beside colour, any of "depth", "normal", "triangle_id" (the default: these
+    three), "instance" (the index in scene.meshes of the instance seen, -1 for background) and
+    "label" (its scene.labels entry, 0 for background); instance and label are looked up from
+    the triangle ids, so they are exact (never antialiased) and agree with triangle_id on every
+    pixel. The Frame's others are None, and a frame that needs none of them does not pay for them.
     hierarchical_z: skip triangles hidden behind a tile's depth bound (the image is the same
     either way; off is for benchmarks and tests).
 
@@ -112,6 +115,7 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     if isinstance(msaa, bool) or not isinstance(msaa, (int, np.integer)) or msaa not in MSAA_PATTERNS:
         raise ValueError(f"msaa must be one of {', '.join(map(str, MSAA_PATTERNS))}; got {msaa!r}")
     aov_bits = _aov_bits(aovs)
+    names = _aov_names(aovs)
     if quality == "reference":
         k = REFERENCE_SAMPLES if ssaa == 1 else ssaa
 
@@ -125,16 +129,37 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
                            ssaa_filter=ssaa_filter, msaa=msaa,
                            hierarchical_z=bool(hierarchical_z))
     if threads is None:
-        return draw()
+        return _with_instances(draw(), scene, names)
     import numba
 
     # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
     previous = numba.get_num_threads()
     numba.set_num_threads(int(threads))
     try:
-        return draw()
+        return _with_instances(draw(), scene, names)
     finally:
         numba.set_num_threads(previous)
+
+
+def _with_instances(frame: Frame, scene: Scene, names: set) -> Frame:
+    """The frame with its instance and label buffers (those asked for), looked up from its
+    triangle ids through the geometry the frame drew; triangle_id dropped if not asked for."""
+    if not names & {"instance", "label"}:
+        return frame
+    tid = frame.triangle_id
+    face_mesh = flatten_geometry(scene).face_mesh  # cached: the frame's own geometry
+    instance = np.where(tid >= 0, face_mesh[np.maximum(tid, 0)] if len(face_mesh) else 0, -1)
+    instance = instance.astype(np.int32)
+    if "instance" in names:
+        frame.instance_id = instance
+    if "label" in names:
+        labels = np.zeros(len(scene.meshes) + 1, np.int32)  # the last entry: the background's 0
+        given = np.asarray(scene.labels[:len(scene.meshes)], np.int32)
+        labels[:len(given)] = given
+        frame.label = labels[instance]  # -1 picks the background's entry
+    if "triangle_id" not in names:
+        frame.triangle_id = None
+    return frame
 
 
 def _render_reference(scene, camera, width, height, shading, k, visibility, cull, tile_size,
@@ -176,6 +201,10 @@ def _in_precision(flat, dtype):
         flat, normals=flat.normals.astype(dtype), uvs=flat.uvs.astype(dtype),
         face_normals=flat.face_normals.astype(dtype), tangents=flat.tangents.astype(dtype),
         light_vec=flat.light_vec.astype(dtype))
+
+
+def _aov_names(aovs) -> set:
+    return {aovs} if isinstance(aovs, str) else set(aovs)
 
 
 def _aov_bits(aovs) -> int:

@@ -219,27 +219,37 @@ class DirectionalLight:
 class Scene:
     """Meshes placed by 4x4 model-to-world poses, lights, cameras, ambient intensity Ia and a background colour.
 
-    `scene.meshes` is a list of (Mesh, (4, 4) float64 pose); triangles are numbered in that order
-    (`Frame.triangle_id`).
+    `scene.meshes` is a list of (Mesh, (4, 4) float64 pose): the mesh instances, numbered in
+    that order (`Frame.instance_id`), as their triangles are (`Frame.triangle_id`).
+    `scene.labels[i]` is the user's integer label of instance i (`Frame.label`; 0 where not given).
     """
 
     def __init__(self, ambient=(0.0, 0.0, 0.0), background=(0.0, 0.0, 0.0)):
         self.ambient = _rgb(ambient, "ambient")
         self.background = _rgb(background, "background")
         self.meshes: list[tuple[Mesh, np.ndarray]] = []
+        self.labels: list[int] = []  # per instance of self.meshes; missing entries count as 0
         self.lights: list[PointLight | DirectionalLight] = []
         self.cameras: list = []
         # An rd.Environment: the background where nothing is drawn, and what reflective
         # materials (Material.reflectivity) mirror.
         self.environment = None
 
-    def add(self, obj, pose=None):
-        """Add a Mesh, PointLight, DirectionalLight or Camera; `pose` (4, 4) places it in the world."""
+    def add(self, obj, pose=None, label: int = 0):
+        """Add a Mesh, PointLight, DirectionalLight or Camera; `pose` (4, 4) places it in the world.
+        `label` (meshes only): an integer in [0, 65535] that the "label" AOV shows on the
+        instance's pixels (0 is also the background's)."""
         from .camera import Camera
 
         pose = _pose(pose)
+        if label != 0 and not isinstance(obj, Mesh):
+            raise TypeError("label applies to meshes only")
         if isinstance(obj, Mesh):
+            if isinstance(label, bool) or not isinstance(label, (int, np.integer)) or not 0 <= label <= 65535:
+                raise ValueError(f"label must be an integer in [0, 65535], got {label!r}")
+            self.labels.extend([0] * (len(self.meshes) - len(self.labels)))
             self.meshes.append((obj, pose))
+            self.labels.append(int(label))
         elif isinstance(obj, PointLight):
             pos = pose @ np.append(obj.position, 1.0)
             self.lights.append(PointLight(pos[:3] / pos[3], obj.intensity))

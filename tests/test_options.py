@@ -38,13 +38,15 @@ def test_codes_are_the_kernels():
     assert [layout.FILTER_NAMES[code] for code in options.TEXTURE_FILTERS.values()] == \
         list(options.TEXTURE_FILTERS)
     assert options.AOVS == {"depth": layout.AOV_DEPTH, "normal": layout.AOV_NORMAL,
-                            "triangle_id": layout.AOV_ID}
+                            "triangle_id": layout.AOV_ID, "instance": layout.AOV_ID,
+                            "label": layout.AOV_ID}
+    assert options.DEFAULT_AOVS == ("depth", "normal", "triangle_id")
     assert options.MSAA_COUNTS == (1, 2, 4, 8)
     assert all(len(options.MSAA_PATTERNS[n]) == n for n in options.MSAA_COUNTS)
 
 
 def test_cli_aov_names_map_onto_the_library_names():
-    assert list(options.CLI_AOVS) == ["depth", "normal", "id"]
+    assert list(options.CLI_AOVS) == ["depth", "normal", "id", "instance", "label"]
     assert list(options.CLI_AOVS.values()) == list(options.AOVS)
 
 
