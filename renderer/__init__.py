@@ -2,13 +2,14 @@
 
 The public names are those of docs/conventions.md#public-api.
 """
+from . import views
 from .caches import cache_sizes, clear_caches
 from .camera import Camera
 from .environment import Environment
 from .frame import Frame
-from .render import render
+from .render import render, render_views
 from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
 from .texture import Texture
 
 __all__ = ["Camera", "DirectionalLight", "Environment", "Frame", "Material", "Mesh", "PointLight", "Scene",
-           "Texture", "cache_sizes", "clear_caches", "render"]
+           "Texture", "cache_sizes", "clear_caches", "render", "render_views", "views"]

@@ -141,6 +141,21 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
         numba.set_num_threads(previous)
 
 
+def render_views(scene: Scene, cameras, width: int = 700, height: int = 700, **options):
+    """Render `scene` from each of `cameras` (an iterable of `Camera`, e.g. from `rd.views`),
+    yielding one `Frame` per camera, in order; `options` are `render`'s keywords.
+
+    The work that does not depend on the camera is done once for all the views: the world-space
+    geometry, displaced meshes, decoded textures, their pyramids and packed texels are cached by
+    the first frame and reused by the others (renderer/caches.py), and the kernels compile once.
+    Each frame's buffers are its own, so frames kept by the caller stay as they were rendered.
+    """
+    for k, camera in enumerate(cameras):
+        if not isinstance(camera, Camera):
+            raise TypeError(f"cameras[{k}] is a {type(camera).__name__}, not a renderer.Camera")
+        yield render(scene, camera, width, height, **options)
+
+
 def _with_instances(frame: Frame, scene: Scene, names: set) -> Frame:
     """The frame with its instance and label buffers (those asked for), looked up from its
     triangle ids through the geometry the frame drew; triangle_id dropped if not asked for."""
