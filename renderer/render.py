@@ -37,6 +37,7 @@ MIN_CHUNK = 1024
 # handing work to a second thread costs more than the pass itself (Spot's 5,856 triangles
 # take a fraction of a millisecond a pass).
 PARALLEL_MIN_ITEMS = 16384
+DEFAULT_SIZE = 700  # width and height when neither the call nor the camera gives them
 
 
 def _check_choice(name, value, choices):
@@ -53,6 +54,7 @@ def _check_args(scene, camera, width, height, shading, texture_filter, anisotrop
     for name, value in (("width", width), ("height", height), ("ssaa", ssaa), ("tile_size", tile_size)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    camera.check_image_size(width, height)
     if width * height * scale * scale > MAX_PIXELS:
         raise ValueError(f"{width}x{height} with ssaa={ssaa} exceeds {MAX_PIXELS} samples")
     if max(width, height) * scale > MAX_SIDE:
@@ -71,12 +73,17 @@ def _check_args(scene, camera, width, height, shading, texture_filter, anisotrop
         raise ValueError(f"threads must lie in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads!r}")
 
 
-def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, shading: str = "phong",
+def render(scene: Scene, camera: Camera, width: int | None = None, height: int | None = None,
+           shading: str = "phong",
            texture_filter: str | None = None, anisotropy: float = 16, ssaa: int = 1,
            visibility: str = "zbuffer", cull: str = "none", threads: int | None = None,
            tile_size: int = 64, aovs=tuple(AOVS), quality: str = "fast",
            ssaa_filter: str = "box", msaa: int = 1, hierarchical_z: bool = True) -> Frame:
     """Render `scene` seen by `camera` into a width x height Frame.
+
+    width, height: the image size; when not given, that of a camera made from intrinsics
+    (`Camera.from_intrinsics`), else 700. Such a camera renders at its own size or one of the
+    same aspect ratio (K scaled); another size is a ValueError.
 
     shading: "flat" | "gouraud" | "phong". texture_filter: "nearest" | "bilinear" | "bicubic"
     (base level only) | "trilinear" | "anisotropic" | "ewa" (mipmapped) for every texture, or
@@ -104,6 +111,11 @@ def render(scene: Scene, camera: Camera, width: int = 700, height: int = 700, sh
     there; colour is float64, the AOVs are those of the sample nearest the pixel's centre.
     """
     _check_choice("quality", quality, QUALITIES)
+    if isinstance(camera, Camera) and camera.intrinsics is not None:
+        width = camera.intrinsics[4] if width is None else width
+        height = camera.intrinsics[5] if height is None else height
+    width = DEFAULT_SIZE if width is None else width
+    height = DEFAULT_SIZE if height is None else height
     # The reference draws its k x k samples as passes of the frame's own size: no buffer is
     # k times larger, so the size limits apply to the frame alone.
     _check_args(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa,
@@ -210,6 +222,35 @@ def _features(flat, mode, aov_bits, msaa, visibility, hierarchical_z, precision)
         precision=np.dtype(precision).name)
 
 
+def clip_transform(camera: Camera, width: int, height: int, offset=(0.0, 0.0)) -> np.ndarray:
+    """(4, 4) float64: camera-relative world positions (world orientation, the camera's position
+    at the origin) to the kernels' clip space for a width x height grid of samples, each sampling
+    `offset` (x, y) pixels (y down) from its centre.
+
+    x and y are the camera's projection matrix's; w is -z_eye for a perspective camera and 1
+    for an orthographic one; z is replaced by the eye-space depth d = -z_eye, which the kernels
+    clip on (znear <= d <= zfar) and interpolate for the depth buffer (renderer/kernels/clip.py,
+    setup.py). For a perspective camera z = w exactly."""
+    view = np.eye(4)
+    view[:3, :3] = camera.pose[:3, :3].T
+    projection = camera.projection_matrix(width / height)
+    projection[2] = (0.0, 0.0, -1.0, 0.0)
+    # A sample offset shifts the image the other way: clip x' = x - (2 dx / W) w, y' = y + (2 dy / H) w.
+    shift = np.eye(4)
+    shift[0, 3] = -2.0 * offset[0] / width
+    shift[1, 3] = 2.0 * offset[1] / height
+    return shift @ projection @ view
+
+
+def shading_eye(camera: Camera) -> np.ndarray:
+    """The eye in homogeneous shading-space coordinates, (4,) float64, that view vectors point to
+    (layout.Lights): (0, 0, 0, 1), the camera's position, for a perspective camera; (b, 0) for
+    an orthographic one, b its unit back axis: a point at infinity, so every view vector is b."""
+    if camera.projection == "orthographic":
+        return np.append(camera.pose[:3, 2], 0.0)
+    return np.array([0.0, 0.0, 0.0, 1.0])
+
+
 def _render(scene, camera, width, height, shading, texture_filter, anisotropy, ssaa, visibility,
             cull, tile_size, aov_bits, precision=np.float32, offset=(0.0, 0.0),
             footprint=1.0, ssaa_filter="box", msaa=1, hierarchical_z=True) -> Frame:
@@ -253,13 +294,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     call = kernels.call
 
     # Vertex stage: world -> camera-relative (float64, then float32) -> clip space.
-    view = np.eye(4)
-    view[:3, :3] = camera.pose[:3, :3].T
-    # A sample offset shifts the image the other way: clip x' = x - (2 dx / W) w, y' = y + (2 dy / H) w.
-    shift = np.eye(4)
-    shift[0, 3] = -2.0 * offset[0] / W
-    shift[1, 3] = 2.0 * offset[1] / H
-    view_projection = shift @ camera.projection_matrix(W / H) @ view
+    view_projection = clip_transform(camera, W, H, offset)
     n_vertices = len(flat.positions)
     rel_pos = scratch("rel_pos", (n_vertices, 3), precision)
     # Clip space is float64 at every quality: a vertex 1e7 away keeps its place to 1e-9, where
@@ -270,11 +305,10 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     n_tiles = tiles_x * tiles_y
     n_workers = min(n_threads, n_tiles)
     sample_offsets = np.array(MSAA_PATTERNS[msaa], np.int64) * (setup.SUBPIXEL // 16)
-    # The view direction of NDC (x, y) is forward + x * right + y * up (world space).
-    half_h = np.tan(camera.yfov / 2.0)
-    env_camera = np.stack([camera.pose[:3, 0] * half_h * (W / H), camera.pose[:3, 1] * half_h,
-                           -camera.pose[:3, 2]]).astype(np.float64)
+    # The view direction of NDC (x, y) is x a + y b + c (world space; Camera.view_rays).
+    env_camera = camera.view_rays(W / H)
     env_camera[2] += (2.0 * offset[0] / W) * env_camera[0] - (2.0 * offset[1] / H) * env_camera[1]
+    eye = shading_eye(camera)
     specular = bool((flat.materials[:, M_KS:M_KS + 3] != 0).any())
 
     def tile_args(bins, vertex_light, face_light, color, depth, normal, triangle_id, hidden):
@@ -288,7 +322,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                 Environment(flat.env_texels, flat.env_levels, flat.env_info, flat.env_params,
                             env_camera),
                 Lights(flat.light_vec, flat.light_rgb, flat.light_kind, flat.ambient,
-                       flat.background),
+                       flat.background, eye),
                 Target(color, depth, normal, triangle_id, hidden))
 
     # A child process compiles the tile kernel meanwhile when it is not ready
@@ -299,7 +333,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         0, np.zeros(1, np.int64), flat.positions, camera.position, view_projection, rel_pos,
         clip_pos))
     ahead = None if not overlap else compile_ahead.start(tiles, features, worker_signature(tiles, tile_args(
-        Bins(np.zeros((0, 3, 2), np.int32), np.zeros((0, 4), np.int32), np.zeros((0, 3, 3)),
+        Bins(np.zeros((0, 3, 2), np.int32), np.zeros((0, 4), np.int32), np.zeros((0, 4, 3)),
              np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64)),
         np.zeros((1, 6), precision), np.zeros((1, 6), precision), np.zeros((1, 1, 3), precision),
         np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
@@ -313,8 +347,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     # Clip & cull.
     m = len(flat.faces)
     if visibility == "painter":
-        centroid_w = clip_pos[flat.faces, 3].mean(axis=1) if m else np.zeros(0)
-        order = np.argsort(-centroid_w, kind="stable").astype(np.int32)
+        # Clip z is the eye-space depth (clip_transform), w in perspective.
+        centroid_depth = clip_pos[flat.faces, 2].mean(axis=1) if m else np.zeros(0)
+        order = np.argsort(-centroid_depth, kind="stable").astype(np.int32)
     else:
         order = np.arange(m, dtype=np.int32)
     znear = np.float64(camera.znear)
@@ -351,7 +386,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     # Setup.
     corners = scratch("corners", (k, 3, 2), np.int32)
     bbox = scratch("bbox", (k, 4), np.int32)
-    planes = scratch("planes", (k, 3, 3), np.float64)
+    planes = scratch("planes", (k, 4, 3), np.float64)
     workers(setup.setup_triangles, "setup", pass_workers, clip_pos, flat.faces, sub_src, sub_slot,
             clipped_clip, clipped_bary, W, H, cull_back, int(np.abs(sample_offsets).max()),
             corners, bbox, planes)
@@ -377,12 +412,12 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     if mode == SHADE_GOURAUD:
         vertex_light = scratch("vertex_light", (n_vertices, 6), precision)
         call(shade.shade_vertices, "Gouraud lighting", rel_pos, flat.normals, flat.vertex_material,
-             flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind, vertex_light)
+             flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind, eye, vertex_light)
     elif mode == SHADE_FLAT:
         face_light = scratch("face_light", (m, 6), precision)
         call(shade.shade_faces, "flat lighting", rel_pos, flat.faces, flat.face_normals,
              flat.face_material, flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind,
-             face_light)
+             eye, face_light)
     lap("light")
 
     # With supersampling the full-size buffers are internal; the resolved ones are the output.

@@ -24,8 +24,11 @@ def perspective(yfov=math.radians(90), aspect=1.0, znear=ZNEAR, zfar=ZFAR):
 
 
 def to_clip(eye_points, **kw):
+    """The kernels' clip space: the OpenGL matrix's x, y and w, and z the eye-space depth
+    d = -z_eye, which the kernels clip on (renderer/render.py clip_transform): z = w here."""
     eye = np.asarray(eye_points, np.float64).reshape(-1, 3)
     h = np.concatenate([eye, np.ones((len(eye), 1))], axis=1) @ perspective(**kw).T
+    h[:, 2] = -eye[:, 2]
     return h
 
 

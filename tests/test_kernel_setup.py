@@ -47,7 +47,7 @@ def run_setup(clip, faces, width, height, cull_back=False, sub_slot=None, clippe
         clipped_bary = np.zeros((0, 3, 3), np.float64)
     corners = np.zeros((k, 3, 2), np.int32)
     bbox = np.full((k, 4), -99, np.int32)
-    planes = np.full((k, 3, 3), np.nan)
+    planes = np.full((k, 4, 3), np.nan)
     run_workers(ksetup.setup_triangles, 2, clip, faces, sub_src, np.asarray(sub_slot, np.int32),
                            np.asarray(clipped_clip, np.float64), np.asarray(clipped_bary, np.float64),
                            width, height, cull_back, margin, corners, bbox, planes)
@@ -362,7 +362,9 @@ def test_planes_at_the_snapped_vertices(seed):
     sy = rng.uniform(0, height, size=(n, 1)) + rng.uniform(-6, 6, size=(n, 3))
     w = rng.uniform(0.2, 50.0, size=(n, 3))
     ndc = np.stack([2 * sx / width - 1, 1 - 2 * sy / height], axis=-1)
-    clip = np.concatenate([ndc * w[..., None], np.zeros((n, 3, 1)), w[..., None]], axis=-1)
+    # z: the eye-space depth (clip_transform), here unrelated to w so that d/w is a plane of its own.
+    z = rng.uniform(0.1, 60.0, size=(n, 3, 1))
+    clip = np.concatenate([ndc * w[..., None], z, w[..., None]], axis=-1)
     clip = clip.reshape(-1, 4)
     c64 = clip.reshape(n, 3, 4)
     X = np.floor((c64[..., 0] / c64[..., 3] + 1) * 0.5 * width * SUB + 0.5)
@@ -380,6 +382,8 @@ def test_planes_at_the_snapped_vertices(seed):
             np.testing.assert_allclose(_eval(planes[k, 0], x, y), iw[j], rtol=0, atol=1e-9 * scale)
             np.testing.assert_allclose(_eval(planes[k, 1], x, y), iw[j] * (j == 1), rtol=0, atol=1e-9 * scale)
             np.testing.assert_allclose(_eval(planes[k, 2], x, y), iw[j] * (j == 2), rtol=0, atol=1e-9 * scale)
+            dw = c64[k, :, 2] / c64[k, :, 3]
+            np.testing.assert_allclose(_eval(planes[k, 3], x, y), dw[j], rtol=0, atol=1e-9 * dw.max())
         # Inside: perspective-correct barycentrics from the screen-space ones.
         lam = rng.dirichlet((1, 1, 1), size=20)
         px = lam @ (X[k] / SUB)
@@ -416,3 +420,30 @@ def test_planes_of_clipped_subtriangles_use_the_stored_barycentrics():
         # Coverage is the sub-triangle's own.
         ref = reference_coverage(Vs.astype(np.int64), width, height)
         assert np.array_equal(kernel_mask(edges, bbox, 0, width, height), ref)
+
+
+def test_depth_plane_is_exactly_one_in_perspective_and_the_depth_in_orthographic():
+    """Plane 3 is d/w (d = clip z, the eye-space depth). A perspective camera has z = w, so the
+    plane is exactly (0, 0, 1) and the raster's 1/d is plane 0 untouched; an orthographic one
+    has w = 1, so plane 3 is the depth plane itself and plane 0 the constant 1."""
+    rng = np.random.default_rng(5)
+    width, height, n = 40, 30, 100
+    sx = rng.uniform(0, width, size=(n, 1)) + rng.uniform(-5, 5, size=(n, 3))
+    sy = rng.uniform(0, height, size=(n, 1)) + rng.uniform(-5, 5, size=(n, 3))
+    ndc = np.stack([2 * sx / width - 1, 1 - 2 * sy / height], axis=-1)
+    w = rng.uniform(0.2, 50.0, size=(n, 3, 1))
+    faces = np.arange(3 * n).reshape(-1, 3)
+    persp = np.concatenate([ndc * w, w, w], axis=-1).reshape(-1, 4)
+    _, bbox, planes = run_setup(persp, faces, width, height)
+    drawn = bbox[:, 0] <= bbox[:, 1]
+    assert drawn.sum() > 50
+    assert np.all(planes[drawn, 3] == (0.0, 0.0, 1.0))
+    d = rng.uniform(0.5, 20.0, size=(n, 3, 1))
+    ortho = np.concatenate([ndc, d, np.ones((n, 3, 1))], axis=-1).reshape(-1, 4)
+    _, bbox, planes = run_setup(ortho, faces, width, height)
+    drawn = bbox[:, 0] <= bbox[:, 1]
+    assert np.all(planes[drawn, 0] == (0.0, 0.0, 1.0))
+    X = np.floor(sx * SUB + 0.5) / SUB
+    Y = np.floor(sy * SUB + 0.5) / SUB
+    for k in np.nonzero(drawn)[0]:
+        np.testing.assert_allclose(_eval(planes[k, 3], X[k], Y[k]), d[k, :, 0], rtol=1e-12)

@@ -15,14 +15,20 @@ import pytest
 from renderer.kernels import shade
 
 POINT, DIRECTIONAL = 0, 1
+# The homogeneous eye of a perspective camera: the origin of the camera-relative positions.
+EYE = np.array([0.0, 0.0, 0.0, 1.0])
 
 
-def reference_sums(p, n, shininess, light_vec, light_rgb, light_kind):
-    """(N, 6) float64 (D rgb, S rgb) at points p (N, 3) with unit normals n (N, 3)."""
+def reference_sums(p, n, shininess, light_vec, light_rgb, light_kind, view=None):
+    """(N, 6) float64 (D rgb, S rgb) at points p (N, 3) with unit normals n (N, 3), seen from the
+    origin, or along the constant unit view vector `view` (an orthographic camera's)."""
     p = np.asarray(p, np.float64)
     n = np.asarray(n, np.float64)
     shininess = np.broadcast_to(np.asarray(shininess, np.float64), (len(p),))
-    v = -p / np.linalg.norm(p, axis=1, keepdims=True)
+    if view is None:
+        v = -p / np.linalg.norm(p, axis=1, keepdims=True)
+    else:
+        v = np.broadcast_to(np.asarray(view, np.float64), p.shape)
     D = np.zeros((len(p), 3))
     S = np.zeros((len(p), 3))
     for lv, rgb, kind in zip(np.asarray(light_vec, np.float64), np.asarray(light_rgb, np.float64), light_kind):
@@ -71,7 +77,7 @@ def kernel_light_sums(p, n, shininess, lv, lrgb, lkind):
     out = np.empty((len(p), 6))
     for i in range(len(p)):
         out[i] = shade.light_sums(float(p[i, 0]), float(p[i, 1]), float(p[i, 2]), float(n[i, 0]),
-                                  float(n[i, 1]), float(n[i, 2]), float(shininess), lv, lrgb, lkind)
+                                  float(n[i, 1]), float(n[i, 2]), float(shininess), lv, lrgb, lkind, EYE)
     return out
 
 
@@ -137,11 +143,11 @@ def test_single_point_light_analytic():
     lv = np.array([[0, 0, 0]], np.float32)
     lrgb = np.array([[4.0, 8.0, 12.0]], np.float32)
     lkind = np.array([POINT], np.int32)
-    d = shade.light_sums(0.0, 0.0, -2.0, 0.0, 0.0, 1.0, 50.0, lv, lrgb, lkind)
+    d = shade.light_sums(0.0, 0.0, -2.0, 0.0, 0.0, 1.0, 50.0, lv, lrgb, lkind, EYE)
     np.testing.assert_allclose(d, [1.0, 2.0, 3.0, 1.0, 2.0, 3.0], rtol=1e-12)
     # Tilt the normal 60 degrees: n·l = 1/2, n·h = 1/2 (h = l), p = 3 -> 1/8.
     c, s = 0.5, math.sqrt(3) / 2
-    d = shade.light_sums(0.0, 0.0, -2.0, s, 0.0, c, 3.0, lv, lrgb, lkind)
+    d = shade.light_sums(0.0, 0.0, -2.0, s, 0.0, c, 3.0, lv, lrgb, lkind, EYE)
     np.testing.assert_allclose(d, [0.5, 1.0, 1.5, 0.125, 0.25, 0.375], rtol=1e-6)
 
 
@@ -150,8 +156,8 @@ def test_directional_light_has_no_falloff_and_points_towards_the_light():
     lrgb = np.array([[2.0, 2.0, 2.0]], np.float32)
     lkind = np.array([DIRECTIONAL], np.int32)
     for dist in (1.0, 1000.0):
-        up = shade.light_sums(0.0, 0.0, -dist, 0.0, 1.0, 0.0, 1.0, lv, lrgb, lkind)
-        down = shade.light_sums(0.0, 0.0, -dist, 0.0, -1.0, 0.0, 1.0, lv, lrgb, lkind)
+        up = shade.light_sums(0.0, 0.0, -dist, 0.0, 1.0, 0.0, 1.0, lv, lrgb, lkind, EYE)
+        down = shade.light_sums(0.0, 0.0, -dist, 0.0, -1.0, 0.0, 1.0, lv, lrgb, lkind, EYE)
         np.testing.assert_allclose(up[:3], [2.0, 2.0, 2.0], rtol=1e-12)
         assert down[:3] == (0.0, 0.0, 0.0)
         # h = normalize(up + towards the eye (+z)): n·h = 1/sqrt(2)
@@ -164,7 +170,7 @@ def test_shininess_zero_is_max_power_zero():
     lv = np.array([[0, 0, 5.0], [1, 0, 0]], np.float32)  # a point light behind the surface
     lrgb = np.array([[1.0, 2.0, 3.0], [0.5, 0.5, 0.5]], np.float32)
     lkind = np.array([POINT, DIRECTIONAL], np.int32)
-    d = shade.light_sums(0.0, 0.0, -5.0, 0.0, 0.0, -1.0, 0.0, lv, lrgb, lkind)
+    d = shade.light_sums(0.0, 0.0, -5.0, 0.0, 0.0, -1.0, 0.0, lv, lrgb, lkind, EYE)
     np.testing.assert_allclose(d[3:], np.array([1.0, 2.0, 3.0]) / 100.0 + 0.5, rtol=1e-6)
 
 
@@ -173,11 +179,11 @@ def test_light_at_the_point_is_finite():
     lrgb = np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]], np.float32)
     lkind = np.array([POINT, POINT], np.int32)
     for shininess in (0.0, 1.0, 150.0, 1e4):
-        d = shade.light_sums(1.0, 2.0, -3.0, 0.0, 0.0, 1.0, shininess, lv, lrgb, lkind)
+        d = shade.light_sums(1.0, 2.0, -3.0, 0.0, 0.0, 1.0, shininess, lv, lrgb, lkind, EYE)
         assert np.all(np.isfinite(d)), (shininess, d)
         assert min(d) >= 0.0
         # The point at the eye (v undefined) too.
-        d = shade.light_sums(0.0, 0.0, 0.0, 0.0, 0.0, 1.0, shininess, lv, lrgb, lkind)
+        d = shade.light_sums(0.0, 0.0, 0.0, 0.0, 0.0, 1.0, shininess, lv, lrgb, lkind, EYE)
         assert np.all(np.isfinite(d)), (shininess, d)
 
 
@@ -195,7 +201,7 @@ def test_shade_vertices_matches_reference_with_per_vertex_materials():
     materials = _materials(rng, 4)
     vmat = rng.integers(0, 4, size=300).astype(np.int32)
     out = np.full((300, 6), np.nan, np.float32)
-    shade.shade_vertices(p, n, vmat, materials, lv, lrgb, lkind, out)
+    shade.shade_vertices(p, n, vmat, materials, lv, lrgb, lkind, EYE, out)
     ref = reference_sums(p, n, materials[vmat, 9], lv, lrgb, lkind)
     # float32 output: compare at float32 precision.
     assert_sums_close(out.astype(np.float64), ref, 2e-6, "shade_vertices")
@@ -211,7 +217,7 @@ def test_shade_faces_at_centroid_with_face_normal_and_material():
     materials = _materials(rng, 4)
     fmat = rng.integers(0, 4, size=30).astype(np.int32)
     out = np.full((30, 6), np.nan, np.float32)
-    shade.shade_faces(pos, faces, fn, fmat, materials, lv, lrgb, lkind, out)
+    shade.shade_faces(pos, faces, fn, fmat, materials, lv, lrgb, lkind, EYE, out)
     centroid = pos[faces].astype(np.float64).mean(axis=1)
     ref = reference_sums(centroid, fn, materials[fmat, 9], lv, lrgb, lkind)
     assert_sums_close(out.astype(np.float64), ref, 2e-6, "shade_faces")
@@ -219,7 +225,7 @@ def test_shade_faces_at_centroid_with_face_normal_and_material():
 
 # ----------------------------------------------------------------------------- per-pixel (Phong) span version
 
-def kernel_span_sums(p, n, shininess, lv, lrgb, lkind, width=None, specular=True):
+def kernel_span_sums(p, n, shininess, lv, lrgb, lkind, width=None, specular=True, eye=None):
     """shade.light_sums_span on one span holding the points (in a wider scratch, as tiles uses it)."""
     count = len(p)
     width = width or count + 5
@@ -228,7 +234,8 @@ def kernel_span_sums(p, n, shininess, lv, lrgb, lkind, width=None, specular=True
     F[shade.F_NX, :count] = n[:, 0]; F[shade.F_NY, :count] = n[:, 1]; F[shade.F_NZ, :count] = n[:, 2]
     F[shade.F_SHIN, :count] = shininess
     scratch_i = np.zeros(width, np.int64)
-    shade.light_sums_span(count, F, lv, lrgb, lkind, scratch_i, specular)
+    eye = EYE if eye is None else eye
+    shade.light_sums_span(count, F, lv, lrgb, lkind, eye, scratch_i, specular)
     rows = [shade.F_DR, shade.F_DG, shade.F_DB, shade.F_SR, shade.F_SG, shade.F_SB]
     return F[rows, :count].T.copy()
 
@@ -271,5 +278,35 @@ def test_light_sums_span_mixed_shininess_and_degenerate_points():
     assert_sums_close(got[ok][:, :3], ref[:, :3], RTOL, "span diffuse")
     assert_sums_close(got[ok][:, 3:], ref[:, 3:], RTOL, "span specular")
     # The scalar version gives the same at the regular points.
-    scalar = np.array([shade.light_sums(*p[i], *n[i], shin[i], lv, lrgb, lkind) for i in range(64)])
+    scalar = np.array([shade.light_sums(*p[i], *n[i], shin[i], lv, lrgb, lkind, EYE) for i in range(64)])
     np.testing.assert_allclose(got[ok], scalar[ok], rtol=1e-9, atol=0)
+
+
+# ----------------------------------------------------------------------------- orthographic view vector
+
+@pytest.mark.parametrize("shininess", [1.0, 20.0, 150.0])
+def test_orthographic_eye_gives_the_constant_view_vector(shininess):
+    """eye = (b, 0), a point at infinity: every view vector is b, in the scalar and the span
+    versions and in Gouraud's and flat shading's kernels; the perspective reference differs."""
+    p, n, lv, lrgb, lkind = _highlight_inputs(shininess)
+    back = unit(np.array([0.3, -0.2, 1.0]))
+    eye = np.append(back, 0.0)
+    ref = reference_sums(p, n, shininess, lv, lrgb, lkind, view=back)
+    span = kernel_span_sums(p.astype(np.float64), n.astype(np.float64), shininess, lv, lrgb, lkind,
+                            eye=eye)
+    assert_sums_close(span[:, :3], ref[:, :3], RTOL, "ortho span diffuse")
+    assert_sums_close(span[:, 3:], ref[:, 3:], RTOL, "ortho span specular")
+    scalar = np.array([shade.light_sums(*map(float, p[i]), *map(float, n[i]), shininess, lv, lrgb,
+                                        lkind, eye) for i in range(len(p))])
+    assert_sums_close(scalar, ref, RTOL, "ortho scalar")
+    materials = np.zeros((1, 10), np.float32)
+    materials[0, 9] = shininess
+    out = np.full((len(p), 6), np.nan, np.float32)
+    shade.shade_vertices(p.astype(np.float32), n.astype(np.float32), np.zeros(len(p), np.int32),
+                         materials, lv, lrgb, lkind, eye, out)
+    assert_sums_close(out.astype(np.float64), reference_sums(p.astype(np.float32), n.astype(np.float32),
+                                                             shininess, lv, lrgb, lkind, view=back),
+                      2e-5, "ortho shade_vertices")
+    # The test can fail: the view vector from the origin gives other highlights.
+    persp = reference_sums(p, n, shininess, lv, lrgb, lkind)
+    assert np.abs(persp[:, 3:] - ref[:, 3:]).max() > 100 * RTOL * np.abs(ref[:, 3:]).max()

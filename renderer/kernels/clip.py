@@ -10,9 +10,11 @@ are passed on by index alone; clipped ones get their polygon's vertices stored, 
 barycentric coordinates in the source triangle, so attributes are always interpolated from the
 original vertices.
 
-Clipping planes, as distances that are >= 0 inside:
-  near   w - znear            (so every vertex drawn has w >= znear > 0)
-  far    zfar - w             (when zfar > 0; zfar <= 0 means an infinite far plane)
+Clip space here is (x, y, z, w) with w the perspective divisor and z the eye-space depth
+d = -z_eye (renderer/render.py sets the projection's z row so): z = w for a perspective camera,
+w = 1 for an orthographic one. Clipping planes, as distances that are >= 0 inside:
+  near   z - znear            (so every vertex drawn has depth >= znear)
+  far    zfar - z             (when zfar > 0; zfar <= 0 means an infinite far plane)
   guard  gx*w -+ x, gy*w -+ y (a guard band far outside the screen, which bounds the screen
                                coordinates, so the fixed-point edge functions cannot overflow)
 """
@@ -27,11 +29,11 @@ N_PLANES = 6
 
 
 @kernel(inline=True)
-def _plane_distance(k, x, y, w, znear, zfar, gx, gy):
+def _plane_distance(k, x, y, z, w, znear, zfar, gx, gy):
     if k == 0:
-        return w - znear
+        return z - znear
     if k == 1:
-        return zfar - w
+        return zfar - z
     if k == 2:
         return gx * w - x
     if k == 3:
@@ -42,7 +44,7 @@ def _plane_distance(k, x, y, w, znear, zfar, gx, gy):
 
 
 @kernel(inline=True)
-def _outcode(x, y, w, znear, zfar, gx, gy):
+def _outcode(x, y, z, w, znear, zfar, gx, gy):
     """Bits 0-5: outside the view frustum's planes; bit 6: outside a clipping plane."""
     code = 0
     if x > w:
@@ -53,9 +55,9 @@ def _outcode(x, y, w, znear, zfar, gx, gy):
         code |= 4
     if y < -w:
         code |= 8
-    if w < znear:
+    if z < znear:
         code |= 16 | 64
-    if zfar > 0 and w > zfar:
+    if zfar > 0 and z > zfar:
         code |= 32 | 64
     if x > gx * w or x < -gx * w or y > gy * w or y < -gy * w:
         code |= 64
@@ -72,9 +74,9 @@ def _classify(clip, faces, t, cull_back, znear, zfar, gx, gy):
     x0 = np.float64(clip[i0, 0]); y0 = np.float64(clip[i0, 1]); w0 = np.float64(clip[i0, 3])
     x1 = np.float64(clip[i1, 0]); y1 = np.float64(clip[i1, 1]); w1 = np.float64(clip[i1, 3])
     x2 = np.float64(clip[i2, 0]); y2 = np.float64(clip[i2, 1]); w2 = np.float64(clip[i2, 3])
-    c0 = _outcode(x0, y0, w0, znear, zfar, gx, gy)
-    c1 = _outcode(x1, y1, w1, znear, zfar, gx, gy)
-    c2 = _outcode(x2, y2, w2, znear, zfar, gx, gy)
+    c0 = _outcode(x0, y0, np.float64(clip[i0, 2]), w0, znear, zfar, gx, gy)
+    c1 = _outcode(x1, y1, np.float64(clip[i1, 2]), w1, znear, zfar, gx, gy)
+    c2 = _outcode(x2, y2, np.float64(clip[i2, 2]), w2, znear, zfar, gx, gy)
     # All three outside one frustum plane -> invisible.
     if (c0 & c1 & c2 & 63) != 0:
         return CLIP_DROPPED
@@ -103,8 +105,9 @@ def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
         m = 0
         for j in range(n):
             jn = (j + 1) % n
-            dc = _plane_distance(k, poly[j, 0], poly[j, 1], poly[j, 3], znear, zfar, gx, gy)
-            dn = _plane_distance(k, poly[jn, 0], poly[jn, 1], poly[jn, 3], znear, zfar, gx, gy)
+            dc = _plane_distance(k, poly[j, 0], poly[j, 1], poly[j, 2], poly[j, 3], znear, zfar, gx, gy)
+            dn = _plane_distance(k, poly[jn, 0], poly[jn, 1], poly[jn, 2], poly[jn, 3], znear, zfar,
+                                 gx, gy)
             if dc >= 0:
                 for c in range(7):
                     tmp[m, c] = poly[j, c]

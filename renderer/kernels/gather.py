@@ -72,11 +72,13 @@ def make_environment_lookups(environment_format: int):
 
     @kernel
     def reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, i0, i1, i2, P, N, env_texels,
-                   env_levels, env_info, env_params):
+                   env_levels, env_info, env_params, eye):
         """The environment along the mirror reflection r = 2 (n . v) n - v of the view vector v
         (unit, towards the eye) about the shading normal n, mip-filtered with the screen-space
-        derivatives of r: those of v from the interpolated camera-relative position (the eye is at
-        the origin) and those of n from the interpolated vertex normals (smooth = 1; 0 for a constant
+        derivatives of r: those of v = normalize(e - e_w p) from the interpolated camera-relative
+        position p and the homogeneous eye (e, e_w) = eye ((4,) float64, layout.Lights: the
+        origin for a perspective camera, a direction with e_w = 0 for an orthographic one, whose
+        v is constant) and those of n from the interpolated vertex normals (smooth = 1; 0 for a constant
         normal). b0..b2 are the pixel's barycentrics in the triangle of vertices i0..i2 of the
         camera-relative positions P and vertex normals N (n, 3), d1x..d2y the derivatives of b1 and
         b2 across the pixel; the environment packed as renderer/kernels/environment_sample.py says.
@@ -88,16 +90,17 @@ def make_environment_lookups(environment_format: int):
         n0x = np.float64(N[i0, 0]); n0y = np.float64(N[i0, 1]); n0z = np.float64(N[i0, 2])
         n1x = np.float64(N[i1, 0]); n1y = np.float64(N[i1, 1]); n1z = np.float64(N[i1, 2])
         n2x = np.float64(N[i2, 0]); n2y = np.float64(N[i2, 1]); n2z = np.float64(N[i2, 2])
-        # v = -P / |P| and its derivatives.
+        # v = (e - e_w P) / |e - e_w P| and its derivatives (-P / |P| in perspective).
         px = b0 * p0x + b1 * p1x + b2 * p2x
         py = b0 * p0y + b1 * p1y + b2 * p2y
         pz = b0 * p0z + b1 * p1z + b2 * p2z
+        ew = eye[3]
         vx, vy, vz, vax, vay, vaz, vbx, vby, vbz = _unit_and_derivatives(
-            -px, -py, -pz,
-            -((p1x - p0x) * d1x + (p2x - p0x) * d2x), -((p1y - p0y) * d1x + (p2y - p0y) * d2x),
-            -((p1z - p0z) * d1x + (p2z - p0z) * d2x),
-            -((p1x - p0x) * d1y + (p2x - p0x) * d2y), -((p1y - p0y) * d1y + (p2y - p0y) * d2y),
-            -((p1z - p0z) * d1y + (p2z - p0z) * d2y))
+            eye[0] - ew * px, eye[1] - ew * py, eye[2] - ew * pz,
+            -ew * ((p1x - p0x) * d1x + (p2x - p0x) * d2x), -ew * ((p1y - p0y) * d1x + (p2y - p0y) * d2x),
+            -ew * ((p1z - p0z) * d1x + (p2z - p0z) * d2x),
+            -ew * ((p1x - p0x) * d1y + (p2x - p0x) * d2y), -ew * ((p1y - p0y) * d1y + (p2y - p0y) * d2y),
+            -ew * ((p1z - p0z) * d1y + (p2z - p0z) * d2y))
         # Derivatives of the unit normal from the interpolated (unnormalised) one.
         mx = b0 * n0x + b1 * n1x + b2 * n2x
         my = b0 * n0y + b1 * n1y + b2 * n2y
@@ -189,6 +192,7 @@ def make_gather_row(features):
         if REFLECTED:
             env_texels = environment.texels; env_levels = environment.levels
             env_info = environment.info; env_params = environment.params
+            eye = lights.eye
         if AOV_D:
             depth = target.depth
         if AOV_N:
@@ -236,6 +240,8 @@ def make_gather_row(features):
             pa0 = planes[s, 0, 0]; pb0 = planes[s, 0, 1]; pc0 = planes[s, 0, 2] + planes[s, 0, 1] * py
             pa1 = planes[s, 1, 0]; pb1 = planes[s, 1, 1]; pc1 = planes[s, 1, 2] + pb1 * py
             pa2 = planes[s, 2, 0]; pb2 = planes[s, 2, 1]; pc2 = planes[s, 2, 2] + pb2 * py
+            if AOV_D:  # d/w: the depth is d = w (d/w), w itself in perspective
+                pa3 = planes[s, 3, 0]; pb3 = planes[s, 3, 1]; pc3 = planes[s, 3, 2] + pb3 * py
             i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
             mat = face_material[t]
             kr0 = np.float64(table[mat, M_KD]); kg0 = np.float64(table[mat, M_KD + 1])
@@ -341,7 +347,7 @@ def make_gather_row(features):
                         smooth = 0.0 if FLAT else 1.0
                         er, eg, eb = reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y,
                                                 i0, i1, i2, rel_pos, normals, env_texels,
-                                                env_levels, env_info, env_params)
+                                                env_levels, env_info, env_params, eye)
                     F[F_ER, n] = er * reflectivity
                     F[F_EG, n] = eg * reflectivity
                     F[F_EB, n] = eb * reflectivity
@@ -349,7 +355,10 @@ def make_gather_row(features):
                 xs[n] = xr
                 mats[n] = mat
                 if AOV_D and first:
-                    depth[y, xr] = w
+                    q3 = pc3
+                    if MSAA:
+                        q3 += pb3 * shade_dy[sid_base + xr]
+                    depth[y, xr] = w * (pa3 * px + q3)
                 if AOV_N and first:
                     normal_out[y, xr, 0] = nx
                     normal_out[y, xr, 1] = ny

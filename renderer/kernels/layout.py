@@ -92,7 +92,8 @@ ENV_PARAM_FIELDS = 3
 # --- bundles: the tile kernel's arguments -------------------------------------------------------
 
 # From setup and binning: corners (k, 3, 2) int32 snapped fixed-point corners, bbox (k, 4) int32
-# pixel bounds (x0, x1, y0, y1), planes (k, 3, 3) float64 (1/w, b1/w, b2/w as a x + b y + c),
+# pixel bounds (x0, x1, y0, y1), planes (k, 4, 3) float64 (1/w, b1/w, b2/w, d/w as a x + b y + c,
+# d the eye-space depth),
 # sub_src (k,) int32 the source triangle of each sub-triangle, bins (b,) int32 sub-triangles
 # listed tile by tile, tile_start (n_tiles + 1,) int64 where each tile's list starts.
 Bins = namedtuple("Bins", "corners bbox planes sub_src bins tile_start")
@@ -118,13 +119,15 @@ Materials = namedtuple("Materials", "table texture map_tex map_scale")
 Textures = namedtuple("Textures", "texels levels info lod max_aniso")
 
 # The environment, packed as renderer/kernels/environment_sample.py describes, and camera
-# (3, 3) float64: the camera's right and up axes scaled by the half extents of the image plane
-# at distance 1, and its forward axis (world space), giving each pixel's view direction.
+# (3, 3) float64 rows a, b, c (world space): the pixel at NDC (x, y) looks along x a + y b + c
+# (renderer.camera.Camera.view_rays; a = b = 0 for an orthographic camera).
 Environment = namedtuple("Environment", "texels levels info params camera")
 
 # Lights (renderer/kernels/shade.py): vec (L, 3) float32, rgb (L, 3) float32, kind (L,) int32;
-# ambient and background (3,) float32.
-Lights = namedtuple("Lights", "vec rgb kind ambient background")
+# ambient and background (3,) float32; eye (4,) float64, the eye in homogeneous shading-space
+# coordinates that view vectors point to: (0, 0, 0, 1) for a perspective camera, (back axis, 0)
+# for an orthographic one.
+Lights = namedtuple("Lights", "vec rgb kind ambient background eye")
 
 # Outputs: color (H, W, 3) in the frame's precision, depth (H, W) float32, normal (H, W, 3)
 # float32, triangle_id (H, W) int32 (the AOVs a frame does not ask for may be 1-pixel stand-ins),

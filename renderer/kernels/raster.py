@@ -1,9 +1,12 @@
 """Raster stage of the tile kernel: coverage and the depth test of the sub-triangles binned to a
-tile, into span buffers of 1/w and sub-triangle ids (renderer/kernels/tiles.py shades them).
+tile, into span buffers of 1/d and sub-triangle ids (renderer/kernels/tiles.py shades them).
 
-The depth buffer holds 1/w = 1/(-z_eye): larger is nearer, 0 is "nothing drawn". 1/w is exact
-to interpolate linearly in screen space, and float32 keeps 24 bits of relative precision of it
-at every distance.
+The depth buffer holds 1/d, d = -z_eye the eye-space depth: larger is nearer, 0 is "nothing
+drawn", and float32 keeps 24 bits of relative precision of it at every distance. It is
+plane_0 / plane_3 = (1/w) / (d/w) of setup's planes. For a perspective camera d = w, plane 3 is
+the constant 1 and 1/d = 1/w is exact to interpolate linearly in screen space; so is it for any
+triangle whose d/w is constant, which is checked per triangle. Otherwise (an orthographic camera,
+where w = 1 and d is affine in screen space) each sample divides.
 """
 import functools
 import math
@@ -76,15 +79,15 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
 
         Without DEPTH_TEST (the painter's order) each triangle overwrites what it covers.
         Hierarchical z (HIZ, with the depth test), per sample: once every pixel of the tile holds a
-        surface, the farthest of them (the smallest 1/w, refreshed whenever the triangles drawn
+        surface, the farthest of them (the smallest 1/d, refreshed whenever the triangles drawn
         since the last refresh have spanned HIZ_REFRESH tiles' worth of pixels, so that the scans
         cost a fraction of the raster work however small the triangles) bounds the tile, and a
-        triangle whose nearest point over its part of the tile (1/w is affine in screen space, so
-        the largest corner of that rectangle) is not nearer is skipped whole: it would fail the
+        triangle whose nearest point over its part of the tile (1/d is affine in screen space, or a
+        ratio of affine functions, so the largest corner of that rectangle) is not nearer is skipped whole: it would fail the
         depth test at every pixel, so the image is the same without it. far (S,) float64 and
         spanned (S,) int64 are scratch. Returns how many (triangle, sample) pairs it skipped so.
 
-        zbuf (float32, 1/w: float32 keeps 24 bits of relative precision at every distance) and sid
+        zbuf (float32, 1/d: float32 keeps 24 bits of relative precision at every distance) and sid
         (int32 sub-triangle, -1 = empty) are span buffers whose pixel (x, y) lives at
         (y - ty0) * stride + (x - ox); they arrive cleared. Each row's covered run is found from the
         three edge functions, so only covered pixels are visited.
@@ -92,7 +95,7 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
         corners = bins.corners; bbox = bins.bbox; planes = bins.planes; binned = bins.bins
         n_samples = sample_offsets.shape[0]
         for k in range(n_samples):
-            far[k] = 0.0  # the tile's farthest 1/w once it is covered; 0: not known to be covered
+            far[k] = 0.0  # the tile's farthest 1/d once it is covered; 0: not known to be covered
             spanned[k] = 0  # pixels the triangles drawn since the last refresh spanned
         refresh = HIZ_REFRESH * (tx1 - tx0) * (ty1 - ty0)
         hidden = 0
@@ -107,16 +110,27 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
             A0, B0, E0 = edge(corners, s, 0)
             A1, B1, E1 = edge(corners, s, 1)
             A2, B2, E2 = edge(corners, s, 2)
-            pa = planes[s, 0, 0]; pb = planes[s, 0, 1]
+            pa = planes[s, 0, 0]; pb = planes[s, 0, 1]; p0 = planes[s, 0, 2]
+            da = planes[s, 3, 0]; db = planes[s, 3, 1]; d0 = planes[s, 3, 2]
+            # 1/d = plane_0 / plane_3 is itself a plane where d/w is constant (always in
+            # perspective, where plane 3 is exactly 1 and this leaves plane 0 as it is).
+            affine = da == 0.0 and db == 0.0
+            if affine:
+                pa /= d0; pb /= d0; p0 /= d0
             # Along a row, E(x) = A * (SUBPIXEL * x + HALF) + B * sy + C = a * x + c.
             a0 = A0 * SUBPIXEL; a1 = A1 * SUBPIXEL; a2 = A2 * SUBPIXEL
             for k in range(n_samples):
                 dx = sample_offsets[k, 0]
                 dy = sample_offsets[k, 1]
-                pc = planes[s, 0, 2] + (pa * dx + pb * dy) * (1.0 / SUBPIXEL)
+                pc = p0 + (pa * dx + pb * dy) * (1.0 / SUBPIXEL)
+                dc = d0 + (da * dx + db * dy) * (1.0 / SUBPIXEL)
                 if far[k] > 0.0:
-                    near = (pc + max(pa * (x0 + 0.5), pa * (x1 + 0.5))
-                            + max(pb * (y0 + 0.5), pb * (y1 + 0.5)))
+                    if affine:
+                        near = (pc + max(pa * (x0 + 0.5), pa * (x1 + 0.5))
+                                + max(pb * (y0 + 0.5), pb * (y1 + 0.5)))
+                    else:
+                        near = _nearest_ratio(pa, pb, pc, da, db, dc, x0 + 0.5, x1 + 0.5,
+                                              y0 + 0.5, y1 + 0.5)
                     # A relative margin far above rounding keeps the test conservative.
                     if near + abs(near) * 1e-9 <= far[k]:
                         hidden += 1
@@ -141,7 +155,15 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
                     drawn += hi - lo + 1
                     row = pb * (y + 0.5) + pc
                     base = (y - ty0) * stride + po
-                    if DEPTH_TEST:
+                    if not affine:  # 1/d = plane_0 / plane_3 at every sample
+                        drow = db * (y + 0.5) + dc
+                        for x in range(lo, hi + 1):
+                            iw = zbuf.dtype.type((pa * (x + 0.5) + row) / (da * (x + 0.5) + drow))
+                            idx = base + x
+                            if iw > zbuf[idx] or not DEPTH_TEST:
+                                zbuf[idx] = iw
+                                sid[idx] = s
+                    elif DEPTH_TEST:
                         for x in range(lo, hi + 1):
                             iw = zbuf.dtype.type(pa * (x + 0.5) + row)
                             idx = base + x
@@ -162,9 +184,24 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
     return raster_tile
 
 
+@kernel(inline=True)
+def _nearest_ratio(pa, pb, pc, da, db, dc, xa, xb, ya, yb):
+    """The largest (a x + b y + c) / (da x + db y + dc) over the rectangle [xa, xb] x [ya, yb]:
+    a ratio of affine functions takes its extremes at the corners where the denominator stays
+    positive; inf when it does not (no bound)."""
+    near = -np.inf
+    for x in (xa, xb):
+        for y in (ya, yb):
+            den = da * x + db * y + dc
+            if not (den > 0.0):
+                return np.inf
+            near = max(near, (pa * x + pb * y + pc) / den)
+    return near
+
+
 @kernel
 def _tile_farthest(tx0, ty0, tx1, ty1, offset, stride, zbuf):
-    """The smallest 1/w over the tile's pixels in zbuf (pixel (x, y) at (y - ty0) * stride + x
+    """The smallest 1/d over the tile's pixels in zbuf (pixel (x, y) at (y - ty0) * stride + x
     + offset), or 0 if one is empty."""
     far = np.inf
     for y in range(ty0, ty1):

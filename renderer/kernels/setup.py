@@ -1,5 +1,6 @@
 """Triangle setup stage: viewport transform, 8-bit sub-pixel snapping, edge functions with the
-top-left rule, pixel bounding boxes, and the screen-space plane equations of 1/w and b_i/w.
+top-left rule, pixel bounding boxes, and the screen-space plane equations of 1/w, b_i/w and d/w
+(d the eye-space depth).
 
 Screen space has x to the right and y down (row 0 is the top); pixel (i, j) samples its centre
 (i + 0.5, j + 0.5). Snapped vertices are integers in 1/256 pixel. The guard band of the clip stage
@@ -32,17 +33,20 @@ def _floor_div(a, b):
 
 @kernel(inline=True)
 def _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, j, width, height):
-    """Snapped screen position (X, Y) and 1/w, b1/w, b2/w of vertex j of a sub-triangle."""
+    """Snapped screen position (X, Y) and 1/w, b1/w, b2/w, d/w of vertex j of a sub-triangle
+    (d: its eye-space depth, clip z)."""
     if s < 0:
         v = faces[t, j]
         x = np.float64(clip[v, 0])
         y = np.float64(clip[v, 1])
+        z = np.float64(clip[v, 2])
         w = np.float64(clip[v, 3])
         b1 = 1.0 if j == 1 else 0.0
         b2 = 1.0 if j == 2 else 0.0
     else:
         x = np.float64(clipped_clip[s, j, 0])
         y = np.float64(clipped_clip[s, j, 1])
+        z = np.float64(clipped_clip[s, j, 2])
         w = np.float64(clipped_clip[s, j, 3])
         b1 = np.float64(clipped_bary[s, j, 1])
         b2 = np.float64(clipped_bary[s, j, 2])
@@ -51,7 +55,9 @@ def _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, j, width, height
     sy = (1.0 - y * inv) * 0.5 * height
     X = np.int64(np.floor(sx * SUBPIXEL + 0.5))
     Y = np.int64(np.floor(sy * SUBPIXEL + 0.5))
-    return X, Y, inv, b1 * inv, b2 * inv
+    # z / w, not z * inv: exactly 1 for a perspective camera (z = w), whose d / w plane is then
+    # exactly the constant 1.
+    return X, Y, inv, b1 * inv, b2 * inv, z / w
 
 
 @kernel(inline=True)
@@ -104,9 +110,12 @@ def setup_triangles(worker, counter, clip, faces, sub_src, sub_slot, clipped_cli
     bbox (k, 4) int32: first and last pixel column and row that may have a covered sample,
         clamped to the screen; x0 > x1 marks a sub-triangle that covers no sample (degenerate,
         culled or off-screen).
-    planes (k, 3, 3) float64: (a, b, c) of 1/w, b1/w and b2/w as a*x + b*y + c at pixel
+    planes (k, 4, 3) float64: (a, b, c) of 1/w, b1/w, b2/w and d/w as a*x + b*y + c at pixel
         coordinates (x, y) (a pixel centre is (i + 0.5, j + 0.5)); b_i are barycentric
-        coordinates in the source triangle, so b_i = plane_i / plane_0 and b0 = 1 - b1 - b2.
+        coordinates in the source triangle, so b_i = plane_i / plane_0 and b0 = 1 - b1 - b2;
+        d is the eye-space depth (clip z), so d = plane_3 / plane_0, and the depth test's
+        1/d = plane_0 / plane_3. For a perspective camera d = w, and plane 3 is exactly
+        (0, 0, 1); for an orthographic one w = 1, and plane 0 is (0, 0, 1).
     """
     n = sub_src.shape[0]
     n_chunks = (n + SETUP_CHUNK - 1) // SETUP_CHUNK
@@ -117,9 +126,9 @@ def setup_triangles(worker, counter, clip, faces, sub_src, sub_slot, clipped_cli
         for k in range(chunk * SETUP_CHUNK, min((chunk + 1) * SETUP_CHUNK, n)):
             t = sub_src[k]
             s = sub_slot[k]
-            X0, Y0, iw0, p0, r0 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 0, width, height)
-            X1, Y1, iw1, p1, r1 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 1, width, height)
-            X2, Y2, iw2, p2, r2 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 2, width, height)
+            X0, Y0, iw0, p0, r0, d0 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 0, width, height)
+            X1, Y1, iw1, p1, r1, d1 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 1, width, height)
+            X2, Y2, iw2, p2, r2, d2 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 2, width, height)
             area2 = (X1 - X0) * (Y2 - Y0) - (Y1 - Y0) * (X2 - X0)
             # Front faces are counter-clockwise in NDC, which is negative area with y pointing down.
             if area2 == 0 or (cull_back and area2 > 0):
@@ -137,6 +146,7 @@ def setup_triangles(worker, counter, clip, faces, sub_src, sub_slot, clipped_cli
                 iw1, iw2 = iw2, iw1
                 p1, p2 = p2, p1
                 r1, r2 = r2, r1
+                d1, d2 = d2, d1
             corners[k, 0, 0] = X0
             corners[k, 0, 1] = Y0
             corners[k, 1, 0] = X1
@@ -167,3 +177,4 @@ def setup_triangles(worker, counter, clip, faces, sub_src, sub_slot, clipped_cli
             _plane(planes, k, 0, iw0, iw1, iw2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
             _plane(planes, k, 1, p0, p1, p2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
             _plane(planes, k, 2, r0, r1, r2, x0, y0, dx1, dy1, dx2, dy2, inv_det)
+            _plane(planes, k, 3, d0, d1, d2, x0, y0, dx1, dy1, dx2, dy2, inv_det)

@@ -1,8 +1,11 @@
 """Shade stage: the Blinn-Phong model of docs/conventions.md#blinn-phong-shading, evaluated per
 face (flat), per vertex (Gouraud) or per pixel (Phong, inside kernels.tiles).
 
-All positions are camera-relative world coordinates (the eye is at the origin), so the view
-vector of a point p is -p / |p|. Lights: light_vec (L, 3) float32 holds a point light's
+All positions are camera-relative world coordinates (world orientation, the camera's position at
+the origin). The view vector of a point p is v = normalize(e - e_w p) with eye = (e, e_w) (4,)
+float64 the eye in homogeneous coordinates: (0, 0, 0, 1) for a perspective camera, so that
+v = -p / |p|, and (b, 0) for an orthographic one, b its unit back axis (a point at infinity), so
+that v = b at every point. Lights: light_vec (L, 3) float32 holds a point light's
 camera-relative position, or a directional light's unit vector towards the light;
 light_rgb (L, 3) float32 intensity; light_kind (L,) int32, 0 = point, 1 = directional.
 
@@ -22,13 +25,16 @@ MIN_R2 = 1e-20  # a light on the surface gives a huge but finite I/r²
 
 
 @kernel(inline=True)
-def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_kind):
-    """(Dr, Dg, Db, Sr, Sg, Sb) at camera-relative point p with unit normal n (float64 scalars)."""
+def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_kind, eye):
+    """(Dr, Dg, Db, Sr, Sg, Sb) at camera-relative point p with unit normal n (float64 scalars),
+    seen from the homogeneous eye (4,) float64."""
     dr = 0.0; dg = 0.0; db = 0.0
     sr = 0.0; sg = 0.0; sb = 0.0
-    v2 = px * px + py * py + pz * pz
+    ew = eye[3]
+    vx = eye[0] - ew * px; vy = eye[1] - ew * py; vz = eye[2] - ew * pz
+    v2 = vx * vx + vy * vy + vz * vz
     inv_v = 1.0 / math.sqrt(v2) if v2 > 0.0 else 0.0
-    vx = -px * inv_v; vy = -py * inv_v; vz = -pz * inv_v
+    vx *= inv_v; vy *= inv_v; vz *= inv_v
     for k in range(light_kind.shape[0]):
         if light_kind[k] == LIGHT_POINT:
             lx = light_vec[k, 0] - px
@@ -59,23 +65,25 @@ def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_ki
 
 @kernel(parallel=True)
 def shade_vertices(rel_pos, normals, vertex_material, materials, light_vec, light_rgb, light_kind,
-                   out):
+                   eye, out):
     """Gouraud: light sums at every vertex. rel_pos, normals (n, 3) float32; vertex_material (n,)
-    int32; materials (k, 10) float32 (ka, kd, ks, shininess); out (n, 6) float32 (D, S)."""
+    int32; materials (k, 10) float32 (ka, kd, ks, shininess); eye (4,) float64 the homogeneous
+    eye; out (n, 6) float32 (D, S)."""
     for i in nb.prange(rel_pos.shape[0]):
         p = materials[vertex_material[i], M_SHININESS]
         d = light_sums(np.float64(rel_pos[i, 0]), np.float64(rel_pos[i, 1]), np.float64(rel_pos[i, 2]),
                        np.float64(normals[i, 0]), np.float64(normals[i, 1]), np.float64(normals[i, 2]),
-                       np.float64(p), light_vec, light_rgb, light_kind)
+                       np.float64(p), light_vec, light_rgb, light_kind, eye)
         for c in range(6):
             out[i, c] = d[c]
 
 
 @kernel(parallel=True)
 def shade_faces(rel_pos, faces, face_normals, face_material, materials, light_vec, light_rgb,
-                light_kind, out):
+                light_kind, eye, out):
     """Flat: light sums once per triangle, at its centroid with its face normal.
-    faces (m, 3) int32; face_normals (m, 3) float32; face_material (m,) int32; out (m, 6) float32."""
+    faces (m, 3) int32; face_normals (m, 3) float32; face_material (m,) int32; eye (4,) float64
+    the homogeneous eye; out (m, 6) float32."""
     for t in nb.prange(faces.shape[0]):
         i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
         cx = (np.float64(rel_pos[i0, 0]) + rel_pos[i1, 0] + rel_pos[i2, 0]) / 3.0
@@ -83,7 +91,8 @@ def shade_faces(rel_pos, faces, face_normals, face_material, materials, light_ve
         cz = (np.float64(rel_pos[i0, 2]) + rel_pos[i1, 2] + rel_pos[i2, 2]) / 3.0
         p = materials[face_material[t], M_SHININESS]
         d = light_sums(cx, cy, cz, np.float64(face_normals[t, 0]), np.float64(face_normals[t, 1]),
-                       np.float64(face_normals[t, 2]), np.float64(p), light_vec, light_rgb, light_kind)
+                       np.float64(face_normals[t, 2]), np.float64(p), light_vec, light_rgb, light_kind,
+                       eye)
         for c in range(6):
             out[t, c] = d[c]
 
@@ -100,22 +109,23 @@ N_FIELDS = 26
 
 
 @kernel
-def light_sums_span(n, F, light_vec, light_rgb, light_kind, scratch_i, specular):
+def light_sums_span(n, F, light_vec, light_rgb, light_kind, eye, scratch_i, specular):
     """Light sums D and S (F rows F_DR..F_SB) for the n surface points in F (rows F_PX..F_SHIN),
     the same model as light_sums, in loops without branches or calls so that they vectorise.
     Called once per span of pixels, as a kernel of its own that every Phong variant shares.
-    scratch_i: (>= n,) int64. specular False (no material has ks > 0) leaves S at zero without
+    eye: (4,) float64 the homogeneous eye; scratch_i: (>= n,) int64. specular False (no material has ks > 0) leaves S at zero without
     computing view vectors, half vectors or powers."""
     for i in range(n):
         F[F_DR, i] = 0.0; F[F_DG, i] = 0.0; F[F_DB, i] = 0.0
         F[F_SR, i] = 0.0; F[F_SG, i] = 0.0; F[F_SB, i] = 0.0
     if specular:
+        ex = eye[0]; ey = eye[1]; ez = eye[2]; ew = eye[3]
         for i in range(n):
-            x = F[F_PX, i]; y = F[F_PY, i]; z = F[F_PZ, i]
+            x = ex - ew * F[F_PX, i]; y = ey - ew * F[F_PY, i]; z = ez - ew * F[F_PZ, i]
             inv_v = 1.0 / np.sqrt(max(x * x + y * y + z * z, 1e-300))
-            F[F_VX, i] = -x * inv_v
-            F[F_VY, i] = -y * inv_v
-            F[F_VZ, i] = -z * inv_v
+            F[F_VX, i] = x * inv_v
+            F[F_VY, i] = y * inv_v
+            F[F_VZ, i] = z * inv_v
     for k in range(light_kind.shape[0]):
         Lx = np.float64(light_vec[k, 0]); Ly = np.float64(light_vec[k, 1]); Lz = np.float64(light_vec[k, 2])
         Ir = np.float64(light_rgb[k, 0]); Ig = np.float64(light_rgb[k, 1]); Ib = np.float64(light_rgb[k, 2])

@@ -173,7 +173,7 @@ def make_render_tiles(features):
                                        environment, lights, target, F, xs, mats)
                         if PHONG:
                             light_sums_span(n, F, lights.vec, lights.rgb, lights.kind,
-                                            scratch_i, specular)
+                                            lights.eye, scratch_i, specular)
                         if MSAA:
                             msaa_combine(n, y, xc, first, F, xs, mats, table, lights.ambient,
                                          REFLECTED, pass_w[p], bg_w, color)
