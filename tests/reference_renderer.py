@@ -8,13 +8,15 @@ the public attributes of the scene objects (duck typing: anything with the same 
     scene.ambient     Ia (3,)        scene.background (3,)
     material          .ambient, .diffuse, .specular, .shininess, .diffuse_texture
     texture           .texels (H, W, 3) linear, row 0 at v = 0; .wrap "repeat" | "clamp" | "mirror"
-    camera            .pose (camera-to-world), .yfov, .znear, .zfar (None = infinite)
+    camera            .pose (camera-to-world), .yfov, .znear, .zfar (None = infinite); an
+                      orthographic camera has .projection == "orthographic" and .xmag, .ymag
 
 Conventions (docs/conventions.md): the ray of pixel (i, j) goes through its centre, NDC
 x = 2(i + 0.5)/W - 1, y = 1 - 2(j + 0.5)/H, row 0 at the top; the camera looks down its local -Z.
 A hit counts when its eye depth (-z_eye) lies in [znear, zfar]; the nearest hit wins, and on an
 exact tie the lower triangle index. Ray-triangle barycentrics are the true 3-D (perspective-correct)
-ones. Shading is the Blinn-Phong model of §2 without extra clamps, at flat / Gouraud / Phong frequency.
+ones. An orthographic camera casts parallel rays along its -Z, from the points (x xmag, y ymag, 0)
+of its local frame, and its view vector is its +Z axis everywhere. Shading is the Blinn-Phong model of §2 without extra clamps, at flat / Gouraud / Phong frequency.
 """
 from __future__ import annotations
 
@@ -212,16 +214,69 @@ def cast(scene_tris_eye: np.ndarray, camera, width: int, height: int):
     return best_id, best_t, best_b, grad
 
 
-def light_sums(points: np.ndarray, normals: np.ndarray, eye: np.ndarray, lights, shininess: np.ndarray):
+def _orthographic(camera) -> bool:
+    return getattr(camera, "projection", "perspective") == "orthographic"
+
+
+def cast_orthographic(scene_tris_eye: np.ndarray, camera, width: int, height: int):
+    """`cast` for an orthographic camera: the ray of a pixel starts at (x xmag, y ymag, 0) in eye
+    space (x, y its centre's NDC) and runs along -Z, so a triangle's hit is where the pixel's
+    (x, y) lies in the triangle's projection onto the image plane, with the 2-D barycentrics
+    of that projection (the 3-D ones: the projection is affine) and depth t = sum b_i d_i."""
+    H, W = height, width
+    xe = (2.0 * (np.arange(W) + 0.5) / W - 1.0) * camera.xmag
+    ye = (1.0 - 2.0 * (np.arange(H) + 0.5) / H) * camera.ymag
+    X, Y = np.meshgrid(xe, ye)
+    best_t = np.full((H, W), np.inf)
+    best_id = np.full((H, W), -1, np.int64)
+    best_b = np.zeros((H, W, 3))
+    best_g = np.zeros((H, W, 2))
+    znear = float(camera.znear)
+    zfar = math.inf if camera.zfar is None else float(camera.zfar)
+    for k in range(len(scene_tris_eye)):
+        v = scene_tris_eye[k]
+        depth = -v[:, 2]
+        if depth.max() < znear or depth.min() > zfar:
+            continue
+        (x0, y0), (x1, y1), (x2, y2) = v[:, :2]
+        det = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+        if det == 0:
+            continue
+        b1 = ((X - x0) * (y2 - y0) - (x2 - x0) * (Y - y0)) / det
+        b2 = ((x1 - x0) * (Y - y0) - (X - x0) * (y1 - y0)) / det
+        b0 = 1.0 - b1 - b2
+        t = b0 * depth[0] + b1 * depth[1] + b2 * depth[2]
+        hit = (b0 >= -_BARY_EPS) & (b1 >= -_BARY_EPS) & (b2 >= -_BARY_EPS)
+        hit &= (t >= znear) & (t <= zfar) & (t < best_t)
+        if not hit.any():
+            continue
+        best_t[hit] = t[hit]
+        best_id[hit] = k
+        best_b[hit] = np.stack([b0[hit], b1[hit], b2[hit]], axis=-1)
+        # d t / d(pixel x, y): t is affine in the eye-space (x, y) of the image plane.
+        dtdx = ((depth[1] - depth[0]) * (y2 - y0) - (depth[2] - depth[0]) * (y1 - y0)) / det
+        dtdy = ((x1 - x0) * (depth[2] - depth[0]) - (x2 - x0) * (depth[1] - depth[0])) / det
+        g = np.array([dtdx * 2.0 * camera.xmag / W, -dtdy * 2.0 * camera.ymag / H])
+        best_g[hit] = -g[None, :] / (t[hit] ** 2)[:, None]
+    best_t[best_id < 0] = 0.0
+    return best_id, best_t, best_b, best_g
+
+
+def light_sums(points: np.ndarray, normals: np.ndarray, eye: np.ndarray, lights, shininess: np.ndarray,
+               view: np.ndarray | None = None):
     """Blinn-Phong light sums at (N, 3) points with (N, 3) unit (or zero) normals.
 
     Dsum = sum I/r² max(0, n·l), Ssum = sum I/r² max(0, n·h)^p (per RGB channel), with l, v unit
     vectors from the point to the light and to the eye, h = (l + v)/|l + v|; a directional light
-    (rays along .direction) has l = -direction and no falloff. shininess: (N,) exponents p."""
+    (rays along .direction) has l = -direction and no falloff. shininess: (N,) exponents p.
+    view: the constant unit view vector of an orthographic camera (then eye is not used)."""
     N = len(points)
     dsum = np.zeros((N, 3))
     ssum = np.zeros((N, 3))
-    v, _ = _normalize(eye[None, :] - points)
+    if view is None:
+        v, _ = _normalize(eye[None, :] - points)
+    else:
+        v = np.broadcast_to(np.asarray(view, dtype=np.float64), points.shape)
     for light in lights:
         intensity = np.asarray(light.intensity, dtype=np.float64)
         if hasattr(light, "position"):
@@ -297,9 +352,20 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
     view = np.linalg.inv(pose)
     eye = pose[:3, 3].copy()
     pos_eye = pos @ view[:3, :3].T + view[:3, 3]
-    if snap_bits is not None:
-        pos_eye = snap_triangles(pos_eye, camera, W, H, snap_bits)
-    tid, depth, bary, inv_grad = cast(pos_eye, camera, W, H)
+    view_vec = None
+    if _orthographic(camera):
+        view_vec = pose[:3, 2] / np.linalg.norm(pose[:3, 2])
+        if snap_bits is not None:  # x_s = (x / xmag + 1) W / 2 onto the grid, depth unchanged
+            scale = float(2 ** snap_bits)
+            for axis, mag, size, sign in ((0, camera.xmag, W, 1.0), (1, camera.ymag, H, -1.0)):
+                s_ = (sign * pos_eye[..., axis] / mag + 1.0) * 0.5 * size
+                s_ = np.floor(s_ * scale + 0.5) / scale
+                pos_eye[..., axis] = sign * (2.0 * s_ / size - 1.0) * mag
+        tid, depth, bary, inv_grad = cast_orthographic(pos_eye, camera, W, H)
+    else:
+        if snap_bits is not None:
+            pos_eye = snap_triangles(pos_eye, camera, W, H, snap_bits)
+        tid, depth, bary, inv_grad = cast(pos_eye, camera, W, H)
 
     background = np.asarray(scene.background, dtype=np.float64)
     color = np.broadcast_to(background, (H, W, 3)).copy()
@@ -335,14 +401,14 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
         # Evaluate once per triangle (at the centroid, with the face normal).
         centroid = pos.mean(axis=1)
         uniq, inverse = np.unique(ids, return_inverse=True)
-        dsum_t, ssum_t = light_sums(centroid[uniq], fnorm[uniq], eye, lights, pexp[mat_id[uniq]])
+        dsum_t, ssum_t = light_sums(centroid[uniq], fnorm[uniq], eye, lights, pexp[mat_id[uniq]], view_vec)
         dsum, ssum = dsum_t[inverse], ssum_t[inverse]
         n_out = fn
     elif shading == "gouraud":
         uniq, inverse = np.unique(ids, return_inverse=True)
         P = pos[uniq].reshape(-1, 3)
         Nv = cnorm[uniq].reshape(-1, 3)
-        dv, sv = light_sums(P, Nv, eye, lights, np.repeat(pexp[mat_id[uniq]], 3))
+        dv, sv = light_sums(P, Nv, eye, lights, np.repeat(pexp[mat_id[uniq]], 3), view_vec)
         dv = dv.reshape(-1, 3, 3)[inverse]                      # (N, corner, rgb)
         sv = sv.reshape(-1, 3, 3)[inverse]
         dsum = np.einsum("nk,nkc->nc", b, dv)
@@ -356,7 +422,7 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
         n_unit, ok = _normalize(n_interp)
         n_out = np.where(ok[:, None], n_unit, fn)
         if shading == "phong":
-            dsum, ssum = light_sums(P, n_out, eye, lights, pexp[mid])
+            dsum, ssum = light_sums(P, n_out, eye, lights, pexp[mid], view_vec)
 
     col = ka[mid] * Ia[None, :] + kd[mid] * tex_factor * dsum + ks[mid] * ssum
     color[hit] = col
