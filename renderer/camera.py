@@ -394,6 +394,13 @@ class Camera:
         sx, sy, ox, oy = self._ndc_affine(aspect)
         return np.stack([right / sx, up / sy, forward - (ox / sx) * right - (oy / sy) * up])
 
+    def with_clip_planes(self, znear: float, zfar: float | None) -> "Camera":
+        """This camera with other near and far distances (checked as the constructors do)."""
+        camera = copy.copy(self)
+        camera.znear, camera.zfar = _clip_distances(znear, zfar,
+                                                    znear_may_be_zero=self.projection == ORTHOGRAPHIC)
+        return camera
+
     def transformed(self, pose) -> "Camera":
         """This camera placed by an extra (4, 4) world pose (a scene-graph node's)."""
         camera = copy.copy(self)

@@ -367,6 +367,11 @@ def _camera(args, scene, width: int, height: int):
             raise UsageError(f"--camera {args.camera} is out of range: the scene has {n} "
                              f"camera{'s' if n != 1 else ''} (0..{n - 1})")
         base = scene.cameras[args.camera]
+        if base.projection == "orthographic":
+            if args.yfov is not None:
+                raise UsageError(f"--yfov does not apply to camera {args.camera}: it is orthographic")
+            return base.with_clip_planes(args.znear if args.znear is not None else base.znear,
+                                         base.zfar if args.zfar is None else args.zfar)
         return Camera(base.pose, yfov if args.yfov is not None else base.yfov,
                       args.znear if args.znear is not None else base.znear,
                       base.zfar if args.zfar is None else args.zfar, name=base.name)

@@ -76,12 +76,13 @@ glTF tangents
     `SceneLoadWarning`.
 
 glTF cameras and lights
-    All perspective cameras are read from the file's JSON (trimesh exposes one camera only), each
+    All perspective and orthographic cameras are read from the file's JSON (trimesh exposes one camera only), each
     placed by the world transform of every node that uses it, composed down the node hierarchy
     (matrix or TRS) of the file's default scene; ``scene.cameras`` is ordered by camera index, then
     by node order, so with one node per camera ``scene.cameras[i]`` is the file's camera i.
     yfov and znear are taken as they are, a missing zfar is an infinite far plane, aspectRatio is
-    ignored (the render size decides). Orthographic cameras are skipped with a warning.
+    ignored (the render size decides). Orthographic cameras become `Camera.orthographic` with
+    their xmag, ymag, znear and zfar (all required, as glTF says).
     KHR_lights_punctual lights are read too: "point" -> PointLight at the node's origin,
     "directional" -> DirectionalLight along the node's -Z, "spot" -> a PointLight (the cone is
     ignored, with a warning); intensity = color * intensity (candela or lux taken as the renderer's
@@ -841,17 +842,23 @@ def _gltf_cameras_and_lights(path: str, header: dict, want_lights: bool):
                 raise SceneLoadError(f"{path}: node {i}: camera {ci!r} does not exist")
             cam = cameras[ci]
             name = str(cam.get("name") or node.get("name") or f"camera {ci}")
-            if cam.get("type") != "perspective":
-                _warn(f"{path}: camera {ci} ({name}) is {cam.get('type')!r}; only perspective "
-                      "cameras are supported, skipped")
+            kind = cam.get("type")
+            if kind not in ("perspective", "orthographic"):
+                _warn(f"{path}: camera {ci} ({name}) is {kind!r}; only perspective and "
+                      "orthographic cameras are supported, skipped")
             else:
-                p = cam.get("perspective")
+                p = cam.get(kind)
                 try:
                     if not isinstance(p, dict):
-                        raise ValueError("no 'perspective' object")
+                        raise ValueError(f"no {kind!r} object")
                     zfar = p.get("zfar")
-                    camera = Camera(world, yfov=float(p["yfov"]), znear=float(p["znear"]),
-                                    zfar=None if zfar is None else float(zfar), name=name)
+                    if kind == "orthographic":
+                        camera = Camera.orthographic(float(p["xmag"]), float(p["ymag"]), world,
+                                                     znear=float(p["znear"]), zfar=float(p["zfar"]),
+                                                     name=name)
+                    else:
+                        camera = Camera(world, yfov=float(p["yfov"]), znear=float(p["znear"]),
+                                        zfar=None if zfar is None else float(zfar), name=name)
                 except KeyError as exc:
                     raise SceneLoadError(f"{path}: camera {ci}: missing {exc.args[0]!r}") from None
                 except (ValueError, TypeError) as exc:

@@ -80,8 +80,11 @@ def describe(scene, path=None) -> str:
             far = "inf" if cam.zfar is None else _num(cam.zfar)
             view = -cam.pose[:3, 2]
             out.append(f"  [{i}] {cam.name or '(unnamed)'}: eye {_vec(np.round(cam.position, 6))}, "
-                       f"looking along {_vec(np.round(view, 6))}, yfov {math.degrees(cam.yfov):.4g} deg, "
-                       f"znear {_num(cam.znear)}, zfar {far}")
+                       f"looking along {_vec(np.round(view, 6))}, "
+                       + (f"orthographic xmag {_num(cam.xmag)} ymag {_num(cam.ymag)}, "
+                          if cam.projection == "orthographic" else
+                          f"yfov {math.degrees(cam.yfov):.4g} deg, ")
+                       + f"znear {_num(cam.znear)}, zfar {far}")
     else:
         out.append("cameras: none (render frames the scene from +Z)")
 

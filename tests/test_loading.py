@@ -378,11 +378,22 @@ def test_gltf_missing_image_warns_and_keeps_the_base_colour(tmp_path):
     assert mat.diffuse_texture is None and mat.diffuse.tolist() == [0.5, 0.25, 0.5]
 
 
-def test_gltf_orthographic_camera_is_skipped_with_a_warning(tmp_path):
-    cams = [{"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}},
+def test_gltf_orthographic_camera_is_read(tmp_path):
+    cams = [{"type": "orthographic", "orthographic": {"xmag": 2, "ymag": 1.5, "znear": 0.1, "zfar": 10}},
             {"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.5}}]
+    path = write_gltf(tmp_path / "o.gltf", nodes=[{"mesh": 0}, {"camera": 0, "translation": [1, 2, 3]},
+                                                  {"camera": 1}], cameras=cams)
+    scene = load_scene(path)
+    ortho, persp = scene.cameras
+    assert ortho.projection == "orthographic" and (ortho.xmag, ortho.ymag) == (2.0, 1.5)
+    assert (ortho.znear, ortho.zfar) == (0.1, 10.0) and ortho.position.tolist() == [1, 2, 3]
+    assert persp.projection == "perspective" and persp.yfov == 1.0
+
+
+def test_gltf_unknown_camera_type_is_skipped_with_a_warning(tmp_path):
+    cams = [{"type": "fisheye"}, {"type": "perspective", "perspective": {"yfov": 1.0, "znear": 0.5}}]
     path = write_gltf(tmp_path / "o.gltf", nodes=[{"mesh": 0}, {"camera": 0}, {"camera": 1}], cameras=cams)
-    with pytest.warns(SceneLoadWarning, match="orthographic"):
+    with pytest.warns(SceneLoadWarning, match="fisheye"):
         scene = load_scene(path)
     assert len(scene.cameras) == 1 and scene.cameras[0].yfov == 1.0
 
