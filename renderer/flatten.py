@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .displacement import displace
-from .normals import face_normals, vertex_normals
+from .normals import face_normals, normal_matrix, vertex_normals
 from .scene import DirectionalLight, PointLight, Scene
 from .texture import FILTERS, WRAP_MODES
 from .texture_pyramid import packed_texels
@@ -88,8 +88,7 @@ def _mesh_world(mesh, pose: np.ndarray):
     faces = mesh.faces[:, [0, 2, 1]] if np.linalg.det(pose[:3, :3]) < 0 else mesh.faces
     if mesh.normals is not None:
         # Normals transform by the inverse transpose, so non-uniform scale keeps them perpendicular.
-        normal_matrix = np.linalg.inv(pose[:3, :3]).T
-        n = mesh.normals @ normal_matrix.T
+        n = mesh.normals @ normal_matrix(pose[:3, :3]).T  # singular poses too
         length = np.linalg.norm(n, axis=1, keepdims=True)
         n = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
         missing = length[:, 0] == 0

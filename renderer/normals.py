@@ -41,3 +41,19 @@ def vertex_normals(positions: np.ndarray, faces: np.ndarray, weighting: str = "u
     flat = corner.reshape(-1, 3)
     summed = np.stack([np.bincount(idx, weights=flat[:, c], minlength=n) for c in range(3)], axis=1)
     return _normalize_rows(summed)
+
+
+def normal_matrix(linear: np.ndarray) -> np.ndarray:
+    """The 3 x 3 matrix that maps normals under the linear part `linear` of a pose: its inverse
+    transpose, so that non-uniform scale keeps normals perpendicular. A singular matrix (a node
+    scaled by zero along an axis, as glTF allows) has no inverse; its cofactor matrix, the
+    inverse transpose times the determinant wherever that exists, still maps the normals of the
+    flattened surface (and maps every normal to zero where the mesh collapses to a line or a
+    point, which then counts as a missing normal)."""
+    linear = np.asarray(linear, dtype=np.float64)
+    try:
+        return np.linalg.inv(linear).T
+    except np.linalg.LinAlgError:
+        c0, c1, c2 = linear[:, 0], linear[:, 1], linear[:, 2]
+        # the cofactor matrix's columns are the cross products of the other two columns
+        return np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=1)
