@@ -353,9 +353,16 @@ def _group(data: ObjData, corners: np.ndarray, counts: np.ndarray, usemtl: list)
     by_name: dict = {}
     for k in ks[np.argsort(first)].tolist():
         by_name.setdefault(names[k], []).append(k)
-    for name, group_ks in by_name.items():
-        pick = np.isin(tri_material, group_ks)
-        data.groups.append(ObjGroup(name, corners, triangles[pick]))
+    # One stable sort by group instead of a pass over every triangle per group: a file with
+    # 20,000 usemtl groups is linear, not quadratic.
+    group_of = np.zeros(len(names), dtype=np.int64)
+    for g, group_ks in enumerate(by_name.values()):
+        group_of[group_ks] = g
+    tri_group = group_of[tri_material]
+    order = np.argsort(tri_group, kind="stable")  # file order within each group
+    ends = np.searchsorted(tri_group[order], np.arange(len(by_name) + 1))
+    for g, name in enumerate(by_name):
+        data.groups.append(ObjGroup(name, corners, triangles[order[ends[g]:ends[g + 1]]]))
 
 
 def triangulate(positions: np.ndarray, vidx: np.ndarray, starts: np.ndarray,
