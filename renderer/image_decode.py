@@ -120,6 +120,8 @@ def _read_png16(path: str) -> np.ndarray:
 
 def _reason(exc: Exception) -> str:
     """One line for a decoder's error (imageio's 'no backend' text is several lines of advice)."""
+    if isinstance(exc, OSError) and exc.strerror and not isinstance(exc, FileNotFoundError):
+        return exc.strerror[:1].lower() + exc.strerror[1:]  # "permission denied", not "[Errno 13] ..."
     text = str(exc)
     if "Could not find a backend" in text:
         return "not a readable image (unknown or unsupported format)"

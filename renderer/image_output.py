@@ -2,6 +2,8 @@
 a failed or interrupted write never leaves a half-written output behind."""
 from __future__ import annotations
 
+import errno
+import io
 import os
 import tempfile
 
@@ -28,9 +30,14 @@ def _atomic_write(path, write) -> None:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename in (None, tmp):
+            # name the output, not the temporary file (a full disk: "out.png: File too large")
+            if exc.errno is not None:
+                raise OSError(exc.errno, exc.strerror or os.strerror(exc.errno), path) from None
+            raise OSError(f"{path}: cannot write: {' '.join(str(exc).split())}") from None
         raise
 
 
@@ -57,7 +64,19 @@ def _save(tmp: str, pixels: np.ndarray, fmt: str) -> None:
     from PIL import Image
 
     options = {"compress_level": PNG_COMPRESS_LEVEL} if fmt == "PNG" else {}
-    Image.fromarray(pixels).save(tmp, format=fmt, **options)
+    # Encoded in memory, then written here: Pillow's JPEG encoder writes to the file descriptor
+    # itself and does not report a failed write (a full disk left a truncated JPEG, exit 0).
+    buffer = io.BytesIO()
+    Image.fromarray(pixels).save(buffer, format=fmt, **options)
+    _write_all(tmp, buffer.getbuffer())
+
+
+def _write_all(path: str, data) -> None:
+    """Write `data` to `path`, raising OSError when the file does not end up holding all of it."""
+    with open(path, "wb") as fh:
+        fh.write(data)
+    if os.path.getsize(path) != len(data):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), path)
 
 
 def write_color_image(path, color: np.ndarray, linear: bool = False) -> None:
