@@ -550,11 +550,23 @@ def displacement_scale(mesh: Mesh) -> float:
 def _displace(mesh: Mesh, target_edge, max_triangles) -> Mesh:
     material = mesh.material
     texture = material.displacement_texture
+    from .scene_range import MAX_COORDINATE, coordinate_reach
+
+    scale = displacement_scale(mesh)
+    if not abs(scale) <= MAX_COORDINATE:  # before the tessellation: no work, no warnings first
+        raise ValueError(f"displacement of mesh {mesh.name!r}: displacement_scale {scale:g} "
+                         f"is beyond the ±{MAX_COORDINATE:g} the renderer can draw")
     g = _start(mesh, target_edge, texture, keep_tangents=False)
     g = _refine(g, target_edge, max_triangles, mesh.name, stacklevel=4)
     direction = _normalize_rows(g.normals)
     h = sample_height(texture, g.uvs)
-    positions = g.positions + (h * displacement_scale(mesh))[:, None] * direction
+    with np.errstate(all="ignore"):  # an overflow is reported below, in words
+        positions = g.positions + (h * scale)[:, None] * direction
+    reach = coordinate_reach(positions)
+    if not reach <= MAX_COORDINATE:
+        raise ValueError(f"displacement of mesh {mesh.name!r}: displacement_scale {scale:g} moves "
+                         f"its vertices to coordinates of {reach:.3g}, beyond the "
+                         f"±{MAX_COORDINATE:g} the renderer can draw")
     normals = _welded_normals(positions, g.faces, g.wid, direction, mesh.normal_weighting)
     out = Mesh(positions, g.faces, normals=normals, uvs=g.uvs, material=material,
                name=mesh.name, normal_weighting=mesh.normal_weighting)

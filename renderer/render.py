@@ -32,6 +32,9 @@ GUARD_BAND_PIXELS = 1 << 20
 MAX_SIDE = 1 << 15
 MAX_PIXELS = 1 << 28
 MAX_CHUNKS = 64
+# The largest tile side: a tile's per-worker scratch grows with its area, and a tile larger than
+# the image only wastes it.
+MAX_TILE_SIZE = 1024
 MIN_CHUNK = 1024
 # Below this many vertices or triangles a per-triangle pass runs on the calling thread alone:
 # handing work to a second thread costs more than the pass itself (Spot's 5,856 triangles
@@ -53,6 +56,8 @@ def _check_args(scene, camera, width, height, shading, texture_filter, anisotrop
     for name, value in (("width", width), ("height", height), ("ssaa", ssaa), ("tile_size", tile_size)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if tile_size > MAX_TILE_SIZE:
+        raise ValueError(f"tile_size must lie in 1..{MAX_TILE_SIZE}, got {tile_size!r}")
     if width * height * scale * scale > MAX_PIXELS:
         raise ValueError(f"{width}x{height} with ssaa={ssaa} exceeds {MAX_PIXELS} samples")
     if max(width, height) * scale > MAX_SIDE:
