@@ -103,6 +103,15 @@ def _positive_int(text):
     return value
 
 
+def _tile_size(text):
+    from .render import MAX_TILE_SIZE
+
+    value = _positive_int(text)
+    if value > MAX_TILE_SIZE:
+        raise argparse.ArgumentTypeError(f"must lie in 1..{MAX_TILE_SIZE}, got {text!r}")
+    return value
+
+
 def _index(text):
     try:
         value = int(str(text).strip())
@@ -128,6 +137,13 @@ def _positive_float(text):
     return value
 
 
+def _finite_float(text):
+    value = _float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
 def _far(text):
     value = _float(text)
     if not value > 0:
@@ -135,10 +151,14 @@ def _far(text):
     return value
 
 
+MIN_YFOV_DEGREES = 1e-4  # narrower, and the framing camera's distance overflows float32's range
+
+
 def _yfov(text):
     value = _float(text)
-    if not 0.0 < value < 180.0:
-        raise argparse.ArgumentTypeError(f"must be a vertical field of view in degrees in (0, 180), got {text!r}")
+    if not MIN_YFOV_DEGREES <= value < 180.0:
+        raise argparse.ArgumentTypeError(f"must be a vertical field of view in degrees in "
+                                         f"[{MIN_YFOV_DEGREES:g}, 180), got {text!r}")
     return value
 
 
@@ -207,6 +227,10 @@ def _glue_negative_values(argv: list, parser: argparse.ArgumentParser | None = N
     return out
 
 
+_ALLOW_OUTSIDE_HELP = ("read textures, material libraries and buffers that the scene references "
+                       "from outside the scene file's folder (by default they are refused)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .displacement import RELATIVE_SCALE
 
@@ -222,6 +246,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--output", metavar="OUT", required=True, help="output image: .png, .jpg or .jpeg")
     r.add_argument("--size", type=_size, default=(700, 700), metavar="WxH", help="image size (default 700x700)")
     r.add_argument("--shading", choices=tuple(SHADINGS), default="phong", help="shading frequency (default phong)")
+    r.add_argument("--allow-outside-files", action="store_true", help=_ALLOW_OUTSIDE_HELP)
     cam = r.add_argument_group("camera (default: frame the whole scene from +Z)")
     cam.add_argument("--eye", type=_vec3, metavar="X,Y,Z", help="camera position")
     cam.add_argument("--target", type=_vec3, metavar="X,Y,Z", help="point looked at (default: the scene's centre)")
@@ -241,11 +266,11 @@ def build_parser() -> argparse.ArgumentParser:
     light.add_argument("--background", type=_color, metavar="R,G,B", help="background colour, linear (default 0,0,0)")
     d = r.add_argument_group("surface detail (applied to every mesh's material; maps need UVs)")
     d.add_argument("--bump-map", metavar="FILE", help="height map (linear, first channel) for bump mapping")
-    d.add_argument("--bump-scale", type=_float, metavar="S", help="bump mapping's c1 = c2 (default: the file's, else 1)")
+    d.add_argument("--bump-scale", type=_finite_float, metavar="S", help="bump mapping's c1 = c2 (default: the file's, else 1)")
     d.add_argument("--normal-map", metavar="FILE", help="tangent-space normal map (linear, OpenGL convention: +Y up)")
-    d.add_argument("--normal-scale", type=_float, metavar="S", help="scale of the normal map's x and y (default: the file's, else 1)")
+    d.add_argument("--normal-scale", type=_finite_float, metavar="S", help="scale of the normal map's x and y (default: the file's, else 1)")
     d.add_argument("--displacement-map", metavar="FILE", help="height map (linear, first channel) moving real geometry along the normals")
-    d.add_argument("--displacement-scale", type=_float, metavar="S",
+    d.add_argument("--displacement-scale", type=_finite_float, metavar="S",
                    help=f"model-space height of a map value of 1 (default: {RELATIVE_SCALE * 100:g}%% "
                         "of each mesh's bounding-box diagonal)")
     e = r.add_argument_group("environment")
@@ -253,9 +278,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "(.hdr, .exr, .png, .jpg; six comma-separated files for --env-format faces)")
     e.add_argument("--env-format", choices=("latlong", "spheremap", "cross", "faces"), default="latlong",
                    help="layout of --env (default latlong)")
-    e.add_argument("--env-rotate", type=_float, default=0.0, metavar="DEG", help="turn the environment about +Y")
-    e.add_argument("--env-intensity", type=_float, default=1.0, metavar="K", help="scale the environment's radiance")
-    e.add_argument("--reflectivity", type=_float, metavar="R", help="mirror reflection weight in [0, 1] for every material")
+    e.add_argument("--env-rotate", type=_finite_float, default=0.0, metavar="DEG", help="turn the environment about +Y")
+    e.add_argument("--env-intensity", type=_finite_float, default=1.0, metavar="K", help="scale the environment's radiance")
+    e.add_argument("--reflectivity", type=_finite_float, metavar="R", help="mirror reflection weight in [0, 1] for every material")
     q = r.add_argument_group("quality and output")
     q.add_argument("--visibility", choices=VISIBILITIES, default="zbuffer", help="z-buffer or painter's algorithm")
     q.add_argument("--cull", choices=CULLS, default="none", help="back-face culling (default none)")
@@ -269,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--quality", choices=QUALITIES, default="fast",
                    help="reference: float64, 8 x 8 (or --ssaa K) jittered samples, EWA; slow (default fast)")
     q.add_argument("--threads", type=_positive_int, metavar="N", help="worker threads (default: all cores)")
-    q.add_argument("--tile-size", type=_positive_int, metavar="N", help="screen tile side in pixels (default 64)")
+    q.add_argument("--tile-size", type=_tile_size, metavar="N", help="screen tile side in pixels, 1..1024 (default 64)")
     q.add_argument("--aov", type=_aovs, default=(), metavar="depth,normal,id",
                    help="also write OUT.depth.png (16-bit) + OUT.depth.npy, OUT.normal.png, OUT.id.npy")
     q.add_argument("--linear", action="store_true", help="write linear values clipped to [0, 1] instead of sRGB")
@@ -278,6 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="describe a scene file",
                        description="Print the meshes, materials, textures, cameras and bounds of SCENE.")
     i.add_argument("scene", metavar="SCENE", help="scene file: .obj, .gltf, .glb, .ply, .stl or .off")
+    i.add_argument("--allow-outside-files", action="store_true", help=_ALLOW_OUTSIDE_HELP)
 
     w = sub.add_parser("warmup", help="compile the kernels ahead of time",
                        description="Compile (or load from the cache) the kernels that renders use, "
@@ -322,13 +348,13 @@ def _print_warnings(caught) -> None:
         print(f"{PROG}: warning: {' '.join(str(w.message).split())}", file=sys.stderr)
 
 
-def _load(path):
+def _load(path, allow_outside: bool = False):
     from .loading import load_scene
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            return load_scene(path)
+            return load_scene(path, allow_outside=allow_outside)
         finally:
             _print_warnings(caught)
 
@@ -466,7 +492,7 @@ def _cmd_render(args) -> int:
     _check_output(out)
     width, height = args.size
     t0 = time.perf_counter()
-    scene = _load(args.scene)
+    scene = _load(args.scene, args.allow_outside_files)
     t_load = time.perf_counter() - t0
     camera = _camera(args, scene, width, height)
     _apply_lighting(args, scene, camera)
@@ -530,7 +556,7 @@ def _cmd_render(args) -> int:
 def _cmd_info(args) -> int:
     from .scene_info import describe
 
-    scene = _load(args.scene)
+    scene = _load(args.scene, args.allow_outside_files)
     print(describe(scene, args.scene))
     sys.stdout.flush()
     return 0
@@ -576,11 +602,16 @@ def main(argv=None) -> int:
             args = parser.parse_args(_glue_negative_values(argv, parser))
         except SystemExit as exc:  # --help, --version
             return int(exc.code or 0) if not isinstance(exc.code, str) else 2
-        if args.command == "render":
-            return _cmd_render(args)
-        if args.command == "warmup":
-            return _cmd_warmup(args)
-        return _cmd_info(args)
+        import numpy as np
+
+        # No numpy RuntimeWarning (overflow ...) reaches the user, with its source path: every
+        # value that can go out of range is checked and reported in one line instead.
+        with np.errstate(all="ignore"):
+            if args.command == "render":
+                return _cmd_render(args)
+            if args.command == "warmup":
+                return _cmd_warmup(args)
+            return _cmd_info(args)
     except KeyboardInterrupt:
         return 130
     except UsageError as exc:

@@ -87,6 +87,15 @@ glTF cameras and lights
     ignored, with a warning); intensity = color * intensity (candela or lux taken as the renderer's
     I, one to one), range ignored.
 
+Referenced files (renderer/file_access.py)
+    Textures, material libraries and buffers are read only when they lie, after symlinks, in the
+    scene file's folder (or below it), are regular files (no FIFO, device or folder) and are at
+    most 1 GiB; ``allow_outside=True`` lifts the folder rule. A refused texture or library is a
+    warning and is dropped; a refused buffer is an error. glTF documents are checked and
+    flattened before trimesh reads them (renderer/gltf_prepare.py): required extensions, the
+    node tree (any depth, each node once), references and byte ranges, triangle fans. World
+    coordinates beyond ±1e18 are refused (renderer/scene_range.py).
+
 The loaded Scene has ambient 0 and a black background: files carry no ambient intensity; the
 command line supplies one.
 
@@ -111,6 +120,7 @@ from urllib.parse import unquote
 import numpy as np
 
 from .camera import Camera
+from .file_access import RefusedFileError, check_referenced, read_referenced, reference_path, scene_resolver
 from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
 from .texture import Texture
 
@@ -181,6 +191,8 @@ def _check_pil_size(image) -> None:
 
 def _texture_reason(exc: BaseException, file_path: str) -> str:
     """Texture's error message without the file name (the caller names the file once)."""
+    if isinstance(exc, OSError) and exc.strerror and not isinstance(exc, FileNotFoundError):
+        return exc.strerror[:1].lower() + exc.strerror[1:]  # "permission denied", not "[Errno 13] ..."
     text = _one_line(exc)
     for name in (os.path.abspath(file_path), file_path):
         for prefix in (f"cannot read image {name}: ", f"{name}: "):
@@ -195,13 +207,17 @@ def _texture_reason(exc: BaseException, file_path: str) -> str:
 # entry points
 
 
-def load_scene(path, *, default_material: Material | None = None, lights: bool = True) -> Scene:
+def load_scene(path, *, default_material: Material | None = None, lights: bool = True,
+               allow_outside: bool = False) -> Scene:
     """Load an OBJ (with MTL), glTF or GLB file into a `Scene`: meshes with their node transforms,
     materials, textures, and (glTF) cameras and KHR_lights_punctual lights.
 
     `default_material` replaces `DEFAULT_MATERIAL` for faces without a material; `lights=False`
-    skips the file's lights. Raises `SceneFileNotFoundError` or `SceneLoadError` (see the module
-    docstring); issues `SceneLoadWarning` for missing textures and other skipped content.
+    skips the file's lights. Files the scene references (textures, material libraries, buffers)
+    are read only from the scene file's folder, only when they are regular files of at most
+    `renderer.file_access.MAX_REFERENCED_BYTES`; `allow_outside=True` lets them lie anywhere.
+    Raises `SceneFileNotFoundError` or `SceneLoadError` (see the module docstring); issues
+    `SceneLoadWarning` for missing or refused textures and other skipped content.
     """
     try:
         path = os.fspath(path)
@@ -222,13 +238,24 @@ def load_scene(path, *, default_material: Material | None = None, lights: bool =
         raise SceneLoadError(f"{path}: cannot read: {exc.strerror or _one_line(exc)}") from None
     if not data or data.isspace():  # (not data.strip(): no copy of a big file)
         raise SceneLoadError(f"{path}: file is empty")
-    if ext == ".obj":
-        source = [data]
-        del data  # _load_obj takes the bytes out of `source`, so it can drop them when decoded
-        return _load_obj(path, source, default_material)
-    if ext in _TRIMESH_FORMATS:
-        return _load_geometry_file(path, data, _TRIMESH_FORMATS[ext], default_material)
-    return _load_gltf(path, data, default_material, lights, ext == ".glb")
+    # Values out of range are checked and reported in words (renderer/scene_range.py), so numpy's
+    # overflow warnings, with their source paths, would only come before the one-line error.
+    with np.errstate(all="ignore"):
+        if ext == ".obj":
+            source = [data]
+            del data  # _load_obj takes the bytes out of `source`, so it can drop them when decoded
+            scene = _load_obj(path, source, default_material, allow_outside)
+        elif ext in _TRIMESH_FORMATS:
+            scene = _load_geometry_file(path, data, _TRIMESH_FORMATS[ext], default_material)
+        else:
+            scene = _load_gltf(path, data, default_material, lights, ext == ".glb", allow_outside)
+    from .scene_range import check_scene_range
+
+    try:  # coordinates the renderer cannot draw (v 1e300 0 0, a 1e300 node scale)
+        check_scene_range(scene, path)
+    except ValueError as exc:
+        raise SceneLoadError(str(exc)) from None
+    return scene
 
 
 def _load_geometry_file(path: str, data: bytes, file_type: str,
@@ -568,7 +595,8 @@ def _decode_text(data: bytes) -> str:
         return data.decode("latin-1")
 
 
-def _load_obj(path: str, source: list, default_material: Material | None) -> Scene:
+def _load_obj(path: str, source: list, default_material: Material | None,
+              allow_outside: bool = False) -> Scene:
     """The scene of the OBJ file at `path`, whose bytes are the one item of `source`. The item
     is taken out, so that no copy of a big file's text outlives its use."""
     from .obj_reader import ObjError, parse_obj
@@ -594,7 +622,8 @@ def _load_obj(path: str, source: list, default_material: Material | None) -> Sce
         raise SceneLoadError(f"{path}: no triangles found (no 'f' faces)")
 
     folder = os.path.dirname(os.path.abspath(path))
-    mtl_defs, libraries, libraries_read = _read_material_libraries(path, folder, obj.mtllibs)
+    mtl_defs, libraries, libraries_read = _read_material_libraries(path, folder, obj.mtllibs,
+                                                                   allow_outside)
     used = [g.material for g in obj.groups if g.material is not None]
     undefined = [name for name in used if name not in mtl_defs]
     if undefined and libraries_read:
@@ -613,11 +642,12 @@ def _load_obj(path: str, source: list, default_material: Material | None) -> Sce
         if name in materials:
             return materials[name]
         values = dict(d.values)
-        tex = _obj_texture(converter, d, d.map_kd, folder) if d.map_kd else None
+        tex = _obj_texture(converter, d, d.map_kd, folder, allow_outside=allow_outside) if d.map_kd else None
         if d.map_kd:
             values.setdefault("diffuse", (1.0, 1.0, 1.0))
         for kind, ref in d.maps.items():
-            values[f"{kind}_texture"] = _obj_texture(converter, d, ref, folder, kind, "linear")
+            values[f"{kind}_texture"] = _obj_texture(converter, d, ref, folder, kind, "linear",
+                                                     allow_outside=allow_outside)
         try:
             mat = Material(**{**DEFAULT_MATERIAL, **values}, diffuse_texture=tex, name=name)
         except ValueError as exc:
@@ -666,9 +696,11 @@ def _obj_mesh(path: str, obj, group, material: Material) -> Mesh:
         raise SceneLoadError(f"{path}: mesh {name!r}: {_one_line(exc)}") from None
 
 
-def _read_material_libraries(path: str, folder: str, mtllibs: list) -> tuple[dict, list, int]:
+def _read_material_libraries(path: str, folder: str, mtllibs: list,
+                             allow_outside: bool = False) -> tuple[dict, list, int]:
     """Every `mtllib` library, read by us (name -> _MtlDef), the library names and how many
-    could be read; a missing or unreadable library is a warning."""
+    could be read; a missing, unreadable or refused (`renderer.file_access`) library is a
+    warning."""
     mtl_defs: dict = {}
     libraries_read = 0
     libraries = []
@@ -677,14 +709,13 @@ def _read_material_libraries(path: str, folder: str, mtllibs: list) -> tuple[dic
         libraries.extend([rest] if whole else rest.split())
     for lib in libraries:
         lib_path = os.path.join(folder, unquote(lib))
-        if not os.path.isfile(lib_path):
+        try:
+            mtl_text = _decode_text(read_referenced(lib_path, folder, allow_outside))
+        except FileNotFoundError:
             _warn(f"{path}: material library {lib!r} not found; its materials use the default material")
             continue
-        try:
-            with open(lib_path, "rb") as fh:
-                mtl_text = _decode_text(fh.read())
-        except OSError as exc:
-            _warn(f"{path}: cannot read material library {lib!r}: {exc.strerror}; using the default material")
+        except RefusedFileError as exc:
+            _warn(f"{path}: material library {lib!r} not read: {exc}; using the default material")
             continue
         mtl_defs.update(_scan_mtl(lib_path, mtl_text))
         libraries_read += 1
@@ -692,26 +723,40 @@ def _read_material_libraries(path: str, folder: str, mtllibs: list) -> tuple[dic
 
 
 def _obj_texture(converter: _Converter, d: _MtlDef, ref: str, obj_folder: str,
-                 kind: str = "diffuse", colorspace: str = "srgb") -> Texture | None:
+                 kind: str = "diffuse", colorspace: str = "srgb", *,
+                 allow_outside: bool = False) -> Texture | None:
     """The texture `ref` (as written after map_Kd, bump, norm or disp) of material `d`, or None
-    with a warning naming the MTL and the material when the file is not found; SceneLoadError
+    with a warning naming the MTL and the material when the file is not found or is refused
+    (outside `obj_folder`, not a regular file, too large: `renderer.file_access`); SceneLoadError
     naming the file when it cannot be used. Data maps (bump, normal, displacement) are linear."""
     tokens = ref.split()
     candidates = [ref]
     if tokens and tokens[-1] != ref:
         candidates.append(tokens[-1])  # after options such as "-s 1 1 1"
     mtl_folder = os.path.dirname(d.mtl_path)
+    refused = None
     for cand in candidates:
         cand = unquote(cand).replace("\\", "/")
         for folder in (mtl_folder, obj_folder):
             file_path = os.path.join(folder, cand)
-            if os.path.isfile(file_path):
+            if os.path.lexists(file_path):
+                try:
+                    check_referenced(file_path, obj_folder, allow_outside)
+                except FileNotFoundError:  # a dangling symlink
+                    continue
+                except RefusedFileError as exc:
+                    refused = refused or str(exc)
+                    continue
                 try:
                     return converter.texture_from_path(file_path, colorspace=colorspace)
                 except (ValueError, OSError) as exc:
                     raise SceneLoadError(f"{d.mtl_path}: material {d.name!r}: texture {file_path}: "
                                          f"{_texture_reason(exc, file_path)}") from None
-    if kind == "diffuse":
+    if refused is not None:
+        what = "texture" if kind == "diffuse" else f"{kind} map"
+        _warn(f"{d.mtl_path}: material {d.name!r}: {what} {ref!r} not read: {refused}; "
+              + ("using the flat diffuse colour" if kind == "diffuse" else "rendering without it"))
+    elif kind == "diffuse":
         _warn(f"{d.mtl_path}: material {d.name!r}: texture {ref!r} not found; using the flat diffuse colour")
     else:
         _warn(f"{d.mtl_path}: material {d.name!r}: {kind} map {ref!r} not found; rendering without it")
@@ -746,6 +791,9 @@ def _parse_json(path: str, raw: bytes) -> dict:
     except json.JSONDecodeError as exc:
         raise SceneLoadError(f"{path}: malformed glTF JSON: {exc.msg} at line {exc.lineno} "
                              f"column {exc.colno}") from None
+    except ValueError:  # Python's cap on the digits of an integer literal
+        raise SceneLoadError(f"{path}: malformed glTF JSON: a number with thousands of "
+                             "digits") from None
     except RecursionError:
         raise SceneLoadError(f"{path}: malformed glTF JSON: nested too deeply") from None
     if not isinstance(header, dict):
@@ -762,78 +810,27 @@ def _parse_json(path: str, raw: bytes) -> dict:
     return header
 
 
-def _node_matrix(node: dict) -> np.ndarray:
-    """A glTF node's local 4x4 matrix (column-major `matrix`, or T * R * S)."""
-    if "matrix" in node:
-        m = np.asarray(node["matrix"], dtype=np.float64)
-        if m.shape != (16,):
-            raise ValueError("'matrix' must hold 16 numbers")
-        return m.reshape(4, 4).T
-    t = np.asarray(node.get("translation", (0.0, 0.0, 0.0)), dtype=np.float64)
-    q = np.asarray(node.get("rotation", (0.0, 0.0, 0.0, 1.0)), dtype=np.float64)
-    s = np.asarray(node.get("scale", (1.0, 1.0, 1.0)), dtype=np.float64)
-    if t.shape != (3,) or q.shape != (4,) or s.shape != (3,):
-        raise ValueError("translation, rotation and scale must hold 3, 4 and 3 numbers")
-    norm = np.linalg.norm(q)
-    if not np.isfinite(norm) or norm == 0:
-        raise ValueError("rotation must be a non-zero finite quaternion")
-    x, y, z, w = q / norm
-    rot = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-    out = np.eye(4)
-    out[:3, :3] = rot * s[None, :]
-    out[:3, 3] = t
-    return out
-
-
 def _world_transforms(path: str, header: dict) -> list[tuple[int, np.ndarray]]:
-    """(node index, world matrix) for every node of the default scene, depth first in file order."""
-    nodes = header.get("nodes", [])
-    scenes = header.get("scenes")
-    if scenes:
-        index = header.get("scene", 0)
-        if not isinstance(index, int) or not 0 <= index < len(scenes):
-            raise SceneLoadError(f"{path}: malformed glTF: default scene {index!r} does not exist")
-        roots = scenes[index].get("nodes", []) if isinstance(scenes[index], dict) else []
-    else:
-        children = {c for n in nodes if isinstance(n, dict) for c in n.get("children", [])}
-        roots = [i for i in range(len(nodes)) if i not in children]
-    out = []
-    visiting = set()
+    """(node index, world matrix) for every node of the default scene, depth first in file order
+    (walked iteratively by `renderer.gltf_prepare.node_transforms`)."""
+    from .gltf_prepare import node_transforms
 
-    def visit(i, parent):
-        if not isinstance(i, int) or not 0 <= i < len(nodes) or not isinstance(nodes[i], dict):
-            raise SceneLoadError(f"{path}: malformed glTF: node {i!r} does not exist")
-        if i in visiting:
-            raise SceneLoadError(f"{path}: malformed glTF: the node hierarchy has a cycle at node {i}")
-        try:
-            world = parent @ _node_matrix(nodes[i])
-        except (ValueError, TypeError) as exc:
-            raise SceneLoadError(f"{path}: node {i}: {_one_line(exc)}") from None
-        out.append((i, world))
-        visiting.add(i)
-        for c in nodes[i].get("children", []):
-            visit(c, world)
-        visiting.discard(i)
-
-    if not isinstance(roots, list):
-        raise SceneLoadError(f"{path}: malformed glTF: scene nodes is not a list")
-    for r in roots:
-        visit(r, np.eye(4))
-    return out
+    try:
+        return node_transforms(header)
+    except ValueError as exc:
+        raise SceneLoadError(f"{path}: {exc}") from None
 
 
-def _gltf_cameras_and_lights(path: str, header: dict, want_lights: bool):
+def _gltf_cameras_and_lights(path: str, header: dict, want_lights: bool, transforms=None):
     cameras = header.get("cameras", [])
     ext = header.get("extensions", {}) if isinstance(header.get("extensions"), dict) else {}
     light_defs = (ext.get("KHR_lights_punctual") or {}).get("lights", []) if want_lights else []
     placed_cameras = []
     lights = []
     warned_spot = False
-    for order, (i, world) in enumerate(_world_transforms(path, header)):
+    if transforms is None:
+        transforms = _world_transforms(path, header)
+    for order, (i, world) in enumerate(transforms):
         node = header["nodes"][i]
         if "camera" in node:
             ci = node["camera"]
@@ -859,7 +856,8 @@ def _gltf_cameras_and_lights(path: str, header: dict, want_lights: bool):
                 placed_cameras.append((ci, order, camera))
         node_ext = node.get("extensions", {})
         if want_lights and isinstance(node_ext, dict) and "KHR_lights_punctual" in node_ext:
-            li = (node_ext["KHR_lights_punctual"] or {}).get("light")
+            li = node_ext["KHR_lights_punctual"]
+            li = li.get("light") if isinstance(li, dict) else li
             if not isinstance(li, int) or not 0 <= li < len(light_defs):
                 raise SceneLoadError(f"{path}: node {i}: light {li!r} does not exist")
             light = light_defs[li]
@@ -947,8 +945,26 @@ def _uri_bytes(uri: str, folder: str) -> bytes:
         import base64
 
         return base64.b64decode(uri.split(",", 1)[1])
-    with open(os.path.join(folder, unquote(uri)), "rb") as fh:
-        return fh.read()
+    # the scene's folder rule was applied before trimesh read the file; a regular file, capped
+    return read_referenced(reference_path(folder, uri), folder, allow_outside=True)
+
+
+def _gltf_buffer_size(header: dict, index: int, data: bytes, is_glb: bool, folder: str) -> int:
+    """The length in bytes of buffer `index`: its file's size (checked by `_load_gltf`), its data
+    URI decoded, or the GLB BIN chunk's; 0 when it has no data."""
+    buf = header["buffers"][index]
+    uri = buf.get("uri")
+    if isinstance(uri, str) and not uri.startswith("data:"):
+        return os.path.getsize(reference_path(folder, uri))
+    if isinstance(uri, str):
+        try:
+            return len(_uri_bytes(uri, folder))
+        except (ValueError, IndexError):
+            raise ValueError(f"buffer {index} has a data URI that is not base64") from None
+    if is_glb and index == 0:
+        chunk = _glb_binary_chunk(data)
+        return 0 if chunk is None else len(chunk)
+    return 0
 
 
 def _embedded_image_problem(header: dict, data: bytes, is_glb: bool, folder: str, index: int) -> str:
@@ -1141,9 +1157,8 @@ def _attach_gltf_tangents(path: str, header: dict, buffers: _GltfBuffers, scene:
 
 
 def _load_gltf(path: str, data: bytes, default_material: Material | None, want_lights: bool,
-               glb_name: bool) -> Scene:
+               glb_name: bool, allow_outside: bool = False) -> Scene:
     import trimesh
-    from trimesh.resolvers import FilePathResolver
 
     # the content decides (a .gltf may hold GLB bytes and the reverse), else the extension
     is_glb = data[:4] == b"glTF" or (glb_name and data.lstrip()[:1] != b"{")
@@ -1151,34 +1166,65 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
     if not header.get("meshes"):
         raise SceneLoadError(f"{path}: no triangles found (the file has no meshes)")
     folder = os.path.dirname(os.path.abspath(path))
+    from . import gltf_prepare
 
     def external(uri):
         return isinstance(uri, str) and not uri.startswith("data:")
 
+    # Referenced files, checked before trimesh is given them (renderer/file_access.py): a buffer
+    # that may not be read is an error, an image a warning (the texture is dropped).
     for i, buf in enumerate(header.get("buffers", [])):
         uri = buf.get("uri") if isinstance(buf, dict) else None
-        if external(uri) and not os.path.isfile(os.path.join(folder, unquote(uri))):
-            raise SceneFileNotFoundError(f"{path}: buffer file not found: {uri}")
+        if external(uri):
+            try:
+                check_referenced(reference_path(folder, uri), folder, allow_outside)
+            except FileNotFoundError:
+                raise SceneFileNotFoundError(f"{path}: buffer file not found: {uri}") from None
+            except RefusedFileError as exc:
+                raise SceneLoadError(f"{path}: buffer {i} ({uri!r}) not read: {exc}") from None
     missing_images = set()
+    refused_images: dict = {}  # image index -> why it is not read
     for i, img in enumerate(header.get("images", [])):
         uri = img.get("uri") if isinstance(img, dict) else None
-        if external(uri) and not os.path.isfile(os.path.join(folder, unquote(uri))):
-            missing_images.add(i)
+        if external(uri):
+            try:
+                check_referenced(reference_path(folder, uri), folder, allow_outside)
+            except FileNotFoundError:
+                missing_images.add(i)
+            except RefusedFileError as exc:
+                refused_images[i] = str(exc)
 
+    # Checked and flattened before trimesh sees it (renderer/gltf_prepare.py): required
+    # extensions, node trees of any depth, triangle fans.
+    transforms = _world_transforms(path, header)
+    try:
+        gltf_prepare.check_extensions(header)
+        file_buffers = _GltfBuffers(header, data, is_glb, folder)
+        gltf_prepare.check_structure(header, lambda i: _gltf_buffer_size(header, i, data, is_glb, folder))
+        tri_header = gltf_prepare.for_trimesh(
+            header, transforms, lambda i: file_buffers.accessor(i, 1, normalize=False))
+    except RefusedFileError as exc:
+        raise SceneLoadError(f"{path}: {exc}") from None
+    except (ValueError, TypeError, OSError) as exc:
+        raise SceneLoadError(f"{path}: {_one_line(exc)}") from None
+    tri_data = gltf_prepare.encode(tri_header, is_glb, _glb_binary_chunk(data) if is_glb else None)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            tscene = trimesh.load(io.BytesIO(data), file_type="glb" if is_glb else "gltf",
-                                  resolver=FilePathResolver(path, allow_anywhere=True),
+            tscene = trimesh.load(io.BytesIO(tri_data), file_type="glb" if is_glb else "gltf",
+                                  resolver=scene_resolver(path, allow_outside),
                                   force="scene", process=False, maintain_order=True)
     except (SceneLoadError, SceneFileNotFoundError):
         raise
+    except RefusedFileError as exc:
+        raise SceneLoadError(f"{path}: {exc}") from None
     except FileNotFoundError as exc:
         raise SceneFileNotFoundError(f"{path}: referenced file not found: {_one_line(exc)}") from None
     except Exception as exc:
-        raise SceneLoadError(f"{path}: malformed glTF: {_one_line(exc)}") from None
+        raise SceneLoadError(f"{path}: malformed glTF: {gltf_prepare.trimesh_failure(exc)}") from None
 
-    prim_material = _gltf_primitive_materials(header)
+    del tri_data
+    prim_material = _gltf_primitive_materials(tri_header)
     json_materials = header.get("materials", [])
     textures = header.get("textures", [])
     images = header.get("images", [])
@@ -1259,6 +1305,9 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
         uri = img_json.get("uri") if isinstance(img_json, dict) else None
         if image_index in missing_images:
             _warn(f"{path}: material {name!r}: texture {uri!r} not found; using the flat base colour")
+        elif image_index in refused_images:
+            warn_once(f"{path}: texture {uri!r} not read: {refused_images[image_index]}; "
+                      "using the flat base colour")
         elif external(uri):
             # our own reading of the file, whether trimesh could decode it or not
             file_path = os.path.join(folder, unquote(uri))
@@ -1309,6 +1358,10 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
         if image_index in missing_images:
             _warn(f"{path}: material {name!r}: normal map {uri!r} not found; rendering without it")
             return
+        if image_index in refused_images:
+            warn_once(f"{path}: texture {uri!r} not read: {refused_images[image_index]}; "
+                      "rendering without the normal map")
+            return
         try:
             if external(uri):
                 file_path = os.path.join(folder, unquote(uri))
@@ -1326,8 +1379,8 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
 
     converter = _Converter(path, default_material, gltf_material)
     scene = converter.build(tscene, tscene.graph.nodes_geometry)
-    _attach_gltf_tangents(path, header, _GltfBuffers(header, data, is_glb, folder), scene)
-    cameras, lights = _gltf_cameras_and_lights(path, header, want_lights)
+    _attach_gltf_tangents(path, tri_header, _GltfBuffers(tri_header, data, is_glb, folder), scene)
+    cameras, lights = _gltf_cameras_and_lights(path, header, want_lights, transforms)
     scene.cameras.extend(cameras)
     scene.lights.extend(lights)
     return scene
