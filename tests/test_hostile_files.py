@@ -295,8 +295,11 @@ def test_output_on_a_full_disk(tmp_path, ext):
     scene = write_text(tmp_path / "t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     (tmp_path / "out").mkdir()
     target = str(tmp_path / "out" / f"o{ext}")
+    # no compile-ahead child: nothing may write the kernel cache once the limit is set (a cache
+    # file truncated by the limit would be loaded by later processes)
+    env = dict(os.environ, RENDERER_COMPILE_AHEAD="0")
     proc = subprocess.run([sys.executable, "-c", CHILD, scene, target], capture_output=True, text=True,
-                          timeout=240)
+                          timeout=240, env=env)
     assert proc.returncode == 2, proc.stderr
     assert lines_of(proc.stderr) == [f"renderer: error: {target}: File too large"]
     assert sorted(os.listdir(tmp_path / "out")) == [f"o{ext}.warm.png"]  # no partial file, no temporary
