@@ -140,3 +140,29 @@ def test_no_writable_cache_folder_warns_once_and_still_renders(tmp_path, read_on
                read_only_install, env, wrap)
     assert cli.returncode == 0, cli.stderr
     assert cli.stderr.strip() == "", cli.stderr
+
+
+# The PROBE under a file-size limit too small for the vertex kernel's cache file (its data is
+# tens of kB): writing it fails with EFBIG (SIGXFSZ ignored, as a full disk fails with ENOSPC).
+LIMITED_PROBE = r"""
+import resource, signal
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))
+""" + PROBE
+
+
+def test_a_cache_that_cannot_be_written_warns_and_the_kernel_still_runs(tmp_path):
+    """A full disk or a file-size limit costs a warning and a compile next run, not the frame;
+    and nothing half-written is left for the next process to load."""
+    src = _copy_package(tmp_path / "src")
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    limited = _run(LIMITED_PROBE, src, env)
+    assert limited.returncode == 0, limited.stderr
+    assert limited.stdout.split()[:2] == ["1.0", "compiled"]
+    warnings = [line for line in limited.stderr.splitlines() if "could not be saved" in line]
+    assert len(warnings) == 1 and "File too large" in warnings[0]
+    after = _run(PROBE, src, env)  # no limit: compiles again, with the same result, and saves it
+    assert after.returncode == 0, after.stderr
+    assert after.stdout.split()[:2] == ["1.0", "compiled"]
+    again = _run(PROBE, src, env)
+    assert again.stdout.split()[:2] == ["1.0", "hit"]

@@ -113,6 +113,15 @@ class SourceKeyedCache(FunctionCache):
         code = hashlib.sha256(func.__code__.co_code).hexdigest()
         return (sig, codegen.magic_tuple(), (code, closure, sources_hash()))
 
+    def save_overload(self, sig, data):
+        """Numba's save, except that a cache that cannot be written (a full disk, a file-size
+        limit) costs a warning and a compile next run, not the frame. Numba writes each file
+        under a temporary name and renames it, so nothing half-written is left to load."""
+        try:
+            super().save_overload(sig, data)
+        except OSError as error:
+            _warn_cache_not_saved(self._cache_path, error)
+
 
 def _warn_no_cache(error: Exception) -> None:
     global _warned
@@ -121,6 +130,18 @@ def _warn_no_cache(error: Exception) -> None:
         print("renderer: warning: no writable cache folder (site-packages, $HOME and "
               "NUMBA_CACHE_DIR are read-only or unset), so kernels compile on every run; "
               "set NUMBA_CACHE_DIR to a writable folder to keep them", file=sys.stderr)
+
+
+_warned_save = False
+
+
+def _warn_cache_not_saved(folder, error: OSError) -> None:
+    global _warned_save
+    if not _warned_save:
+        _warned_save = True
+        reason = error.strerror or str(error)
+        print(f"renderer: warning: compiled kernels could not be saved in {folder} ({reason}); "
+              "they compile again next run", file=sys.stderr)
 
 
 def _enable_cache(dispatcher: Dispatcher) -> None:
