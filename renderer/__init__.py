@@ -8,8 +8,8 @@ from .camera import Camera
 from .environment import Environment
 from .frame import Frame
 from .render import render, render_views
-from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
+from .scene import DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight
 from .texture import Texture
 
-__all__ = ["Camera", "DirectionalLight", "Environment", "Frame", "Material", "Mesh", "PointLight", "Scene",
+__all__ = ["Camera", "DirectionalLight", "Environment", "Frame", "Material", "Mesh", "PointLight", "Scene", "SpotLight",
            "Texture", "cache_sizes", "clear_caches", "render", "render_views", "views"]

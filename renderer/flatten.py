@@ -14,10 +14,12 @@ import numpy as np
 from .caches import BoundedCache
 from .displacement import displace
 from .normals import face_normals, normal_matrix, vertex_normals
-from .scene import DirectionalLight, PointLight, Scene
+from .scene import DirectionalLight, PointLight, Scene, SpotLight
 from .texture import FILTERS, WRAP_MODES
 from .texture_pyramid import packed_texels
 
+from .kernels.layout import (LIGHT_DIRECTIONAL, LIGHT_FIELDS, LIGHT_POINT, LIGHT_SPOT, LV_CONE_OFFSET,
+                             LV_CONE_SCALE, LV_DIRECTION)
 from .kernels.layout import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
                                     TI_FULL_LEVELS, TI_LEVELS, TI_WRAP_S, TI_WRAP_T)
 
@@ -84,7 +86,7 @@ class FlatScene:
     env_info: np.ndarray
     env_params: np.ndarray
     env_mode: int                # 0 none, 1 background only, 2 background and reflections
-    light_vec: np.ndarray        # (L, 3) float32
+    light_vec: np.ndarray        # (L, LIGHT_FIELDS) float32, the LV_* columns of kernels.layout
     light_rgb: np.ndarray        # (L, 3) float32
     light_kind: np.ndarray       # (L,) int32
     ambient: np.ndarray          # (3,) float32
@@ -362,16 +364,22 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         filters = [texture_filter] * len(textures)
     texels, levels, tex_info, tex_lod = _pack_textures(textures, filters)
 
-    light_vec = np.zeros((len(scene.lights), 3))
+    light_vec = np.zeros((len(scene.lights), LIGHT_FIELDS))
+    light_vec[:, LV_CONE_OFFSET] = 1.0  # no cone falloff but a spot light's
     light_rgb = np.zeros((len(scene.lights), 3))
     light_kind = np.zeros(len(scene.lights), np.int32)
     for k, light in enumerate(scene.lights):
         light_rgb[k] = light.intensity
-        if isinstance(light, PointLight):
-            light_vec[k] = light.position - eye
+        if isinstance(light, (PointLight, SpotLight)):
+            light_vec[k, :3] = light.position - eye
+            light_kind[k] = LIGHT_POINT
         elif isinstance(light, DirectionalLight):
-            light_vec[k] = -light.direction
-            light_kind[k] = 1
+            light_vec[k, :3] = -light.direction
+            light_kind[k] = LIGHT_DIRECTIONAL
+        if isinstance(light, SpotLight):
+            light_vec[k, LV_DIRECTION:LV_DIRECTION + 3] = light.direction
+            light_vec[k, LV_CONE_SCALE], light_vec[k, LV_CONE_OFFSET] = light.cone()
+            light_kind[k] = LIGHT_SPOT
     return FlatScene(
         positions=geo.positions, normals=geo.normals, uvs=geo.uvs, faces=geo.faces,
         face_normals=geo.face_normals,

@@ -84,9 +84,11 @@ glTF cameras and lights
     ignored (the render size decides). Orthographic cameras become `Camera.orthographic` with
     their xmag, ymag, znear and zfar (all required, as glTF says).
     KHR_lights_punctual lights are read too: "point" -> PointLight at the node's origin,
-    "directional" -> DirectionalLight along the node's -Z, "spot" -> a PointLight (the cone is
-    ignored, with a warning); intensity = color * intensity (candela or lux taken as the renderer's
-    I, one to one), range ignored.
+    "directional" -> DirectionalLight along the node's -Z, "spot" -> SpotLight at the node's
+    origin along its -Z with innerConeAngle (default 0) and outerConeAngle (default pi / 4);
+    intensity = color * intensity taken one to one (docs/conventions.md, "Lights from glTF":
+    candela for point and spot lights, so I / r² is the irradiance in lux, and lux for
+    directional lights), range ignored.
 
 Referenced files (renderer/file_access.py)
     Textures, material libraries and buffers are read only when they lie, after symlinks, in the
@@ -125,7 +127,7 @@ import numpy as np
 from .camera import Camera
 from .colorspace import srgb_to_linear
 from .file_access import RefusedFileError, check_referenced, read_referenced, reference_path, scene_resolver
-from .scene import DirectionalLight, Material, Mesh, PointLight, Scene
+from .scene import DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight
 from .texture import Texture
 
 SUPPORTED_EXTENSIONS = (".obj", ".gltf", ".glb", ".ply", ".stl", ".off")
@@ -865,7 +867,6 @@ def _gltf_cameras_and_lights(path: str, header: dict, want_lights: bool, transfo
     light_defs = (ext.get("KHR_lights_punctual") or {}).get("lights", []) if want_lights else []
     placed_cameras = []
     lights = []
-    warned_spot = False
     if transforms is None:
         transforms = _world_transforms(path, header)
     for order, (i, world) in enumerate(transforms):
@@ -912,11 +913,16 @@ def _gltf_cameras_and_lights(path: str, header: dict, want_lights: bool, transfo
                 if kind == "directional":
                     direction = world[:3, :3] @ np.array([0.0, 0.0, -1.0])
                     lights.append(DirectionalLight(direction, intensity))
-                elif kind in ("point", "spot"):
-                    if kind == "spot" and not warned_spot:
-                        _warn(f"{path}: spot lights are read as point lights (the cone is ignored)")
-                        warned_spot = True
+                elif kind == "point":
                     lights.append(PointLight(world[:3, 3], intensity))
+                elif kind == "spot":
+                    spot = light.get("spot", {})
+                    if not isinstance(spot, dict):
+                        raise ValueError("'spot' must be an object")
+                    direction = world[:3, :3] @ np.array([0.0, 0.0, -1.0])
+                    lights.append(SpotLight(world[:3, 3], direction, intensity,
+                                            float(spot.get("innerConeAngle", 0.0)),
+                                            float(spot.get("outerConeAngle", math.pi / 4.0))))
                 else:
                     _warn(f"{path}: light {li} has unknown type {kind!r}, skipped")
             except (ValueError, TypeError, AttributeError) as exc:

@@ -5,6 +5,8 @@ into the flat arrays the kernels read.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .texture import Texture
@@ -216,6 +218,39 @@ class DirectionalLight:
                 f"intensity={self.intensity.tolist()})")
 
 
+class SpotLight:
+    """A point light at `position` shining along `direction` in a cone: full intensity within
+    `inner_cone`, none beyond `outer_cone` (half-angles from the axis, radians,
+    0 <= inner < outer <= pi / 2), and glTF's smooth falloff between (docs/conventions.md)."""
+
+    def __init__(self, position=(0.0, 0.0, 0.0), direction=(0.0, 0.0, -1.0), intensity=(1.0, 1.0, 1.0),
+                 inner_cone: float = 0.0, outer_cone: float = math.pi / 4.0):
+        self.position = _vec3(position, "light position")
+        d = _vec3(direction, "light direction")
+        norm = np.linalg.norm(d)
+        if norm == 0:
+            raise ValueError("light direction must not be zero")
+        self.direction = d / norm
+        self.intensity = _rgb(intensity, "light intensity")
+        inner = _finite(inner_cone, "inner_cone")
+        outer = _finite(outer_cone, "outer_cone")
+        if not 0.0 <= inner < outer <= math.pi / 2.0:
+            raise ValueError(f"spot cones must satisfy 0 <= inner_cone < outer_cone <= pi/2, "
+                             f"got {inner!r} and {outer!r}")
+        self.inner_cone, self.outer_cone = inner, outer
+
+    def cone(self) -> tuple[float, float]:
+        """(scale, offset) of the falloff clamp(cos(axis, -l) scale + offset, 0, 1)², as glTF's
+        KHR_lights_punctual computes them."""
+        scale = 1.0 / max(1e-3, math.cos(self.inner_cone) - math.cos(self.outer_cone))
+        return scale, -math.cos(self.outer_cone) * scale
+
+    def __repr__(self):
+        return (f"SpotLight(position={self.position.tolist()}, direction={self.direction.tolist()}, "
+                f"intensity={self.intensity.tolist()}, inner_cone={self.inner_cone:g}, "
+                f"outer_cone={self.outer_cone:g})")
+
+
 class Scene:
     """Meshes placed by 4x4 model-to-world poses, lights, cameras, ambient intensity Ia and a background colour.
 
@@ -229,14 +264,15 @@ class Scene:
         self.background = _rgb(background, "background")
         self.meshes: list[tuple[Mesh, np.ndarray]] = []
         self.labels: list[int] = []  # per instance of self.meshes; missing entries count as 0
-        self.lights: list[PointLight | DirectionalLight] = []
+        self.lights: list[PointLight | DirectionalLight | SpotLight] = []
         self.cameras: list = []
         # An rd.Environment: the background where nothing is drawn, and what reflective
         # materials (Material.reflectivity) mirror.
         self.environment = None
 
     def add(self, obj, pose=None, label: int = 0):
-        """Add a Mesh, PointLight, DirectionalLight or Camera; `pose` (4, 4) places it in the world.
+        """Add a Mesh, PointLight, DirectionalLight, SpotLight or Camera; `pose` (4, 4) places it in
+        the world.
         `label` (meshes only): an integer in [0, 65535] that the "label" AOV shows on the
         instance's pixels (0 is also the background's)."""
         from .camera import Camera
@@ -255,6 +291,10 @@ class Scene:
             self.lights.append(PointLight(pos[:3] / pos[3], obj.intensity))
         elif isinstance(obj, DirectionalLight):
             self.lights.append(DirectionalLight(pose[:3, :3] @ obj.direction, obj.intensity))
+        elif isinstance(obj, SpotLight):
+            pos = pose @ np.append(obj.position, 1.0)
+            self.lights.append(SpotLight(pos[:3] / pos[3], pose[:3, :3] @ obj.direction, obj.intensity,
+                                         obj.inner_cone, obj.outer_cone))
         elif isinstance(obj, Camera):
             self.cameras.append(obj.transformed(pose))
         else:

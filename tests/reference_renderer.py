@@ -5,7 +5,8 @@ the public attributes of the scene objects (duck typing: anything with the same 
 
     scene.meshes      list of (mesh, pose 4x4)      mesh.vertices, .faces, .normals, .uvs, .material,
                                                     .colors (n, 3|4) linear, multiplying kd (optional)
-    scene.lights      PointLight(.position, .intensity) / DirectionalLight(.direction, .intensity)
+    scene.lights      PointLight(.position, .intensity) / DirectionalLight(.direction, .intensity) /
+                      SpotLight(.position, .direction, .intensity, .inner_cone, .outer_cone)
     scene.ambient     Ia (3,)        scene.background (3,)
     material          .ambient, .diffuse, .specular, .shininess, .diffuse_texture
     texture           .texels (H, W, 3) linear, row 0 at v = 0; .wrap "repeat" | "clamp" | "mirror"
@@ -291,6 +292,15 @@ def light_sums(points: np.ndarray, normals: np.ndarray, eye: np.ndarray, lights,
             l, _ = _normalize(to_l)
             with np.errstate(divide="ignore"):
                 fall = np.where(r2 > 0, 1.0 / np.where(r2 > 0, r2, 1.0), 0.0)
+            if hasattr(light, "outer_cone"):
+                # glTF KHR_lights_punctual's spot: smoothstep-like falloff between the cones,
+                # written from the extension's formula with the angles themselves
+                axis = np.asarray(light.direction, dtype=np.float64)
+                axis = axis / np.linalg.norm(axis)
+                cos_angle = -(l @ axis)
+                cos_outer, cos_inner = math.cos(light.outer_cone), math.cos(light.inner_cone)
+                t = np.clip((cos_angle - cos_outer) / max(1e-3, cos_inner - cos_outer), 0.0, 1.0)
+                fall = fall * t * t
         else:
             d = np.asarray(light.direction, dtype=np.float64)
             d = d / np.linalg.norm(d)

@@ -14,7 +14,23 @@ import pytest
 
 from renderer.kernels import shade
 
-POINT, DIRECTIONAL = 0, 1
+POINT, DIRECTIONAL, SPOT = 0, 1, 2
+LIGHT_FIELDS = 8  # position or direction (3), spot axis (3), cone scale and offset
+
+
+def light_table(vec3, spots=()):
+    """(L, LIGHT_FIELDS) float32 light_vec from (L, 3) positions / directions; `spots` rows
+    (axis (3,), inner, outer) for the first lights (layout.LV_*: no cone is scale 0, offset 1)."""
+    vec3 = np.asarray(vec3, np.float64)
+    out = np.zeros((len(vec3), LIGHT_FIELDS))
+    out[:, :3] = vec3
+    out[:, 7] = 1.0
+    for k, (axis, inner, outer) in enumerate(spots):
+        out[k, 3:6] = unit(np.asarray(axis, np.float64))
+        scale = 1.0 / max(1e-3, math.cos(inner) - math.cos(outer))
+        out[k, 6] = scale
+        out[k, 7] = -math.cos(outer) * scale
+    return out.astype(np.float32)
 # The homogeneous eye of a perspective camera: the origin of the camera-relative positions.
 EYE = np.array([0.0, 0.0, 0.0, 1.0])
 
@@ -32,17 +48,20 @@ def reference_sums(p, n, shininess, light_vec, light_rgb, light_kind, view=None)
     D = np.zeros((len(p), 3))
     S = np.zeros((len(p), 3))
     for lv, rgb, kind in zip(np.asarray(light_vec, np.float64), np.asarray(light_rgb, np.float64), light_kind):
-        if kind == POINT:
-            d = lv[None, :] - p
+        if kind in (POINT, SPOT):
+            d = lv[None, :3] - p
             r2 = np.sum(d * d, axis=1, keepdims=True)
             l = d / np.sqrt(r2)
             att = 1.0 / r2
+            if kind == SPOT:  # the table's own cone: clamp(cos(axis, -l) scale + offset)²
+                c = np.clip(-(l @ lv[3:6]) * lv[6] + lv[7], 0.0, 1.0)
+                att = att * (c * c)[:, None]
         else:
             # light_vec holds the unit vector towards the light (kernels.shade): used as given.
             # (Renormalising its float32 value changes |l| by ~6e-8, which p = 1e4 turns into
             # a 1e-4 relative change of the highlight: that is the input's precision, not the
             # kernel's.)
-            l = np.broadcast_to(lv, p.shape)
+            l = np.broadcast_to(lv[:3], p.shape)
             att = np.ones((len(p), 1))
         h = l + v
         h = h / np.linalg.norm(h, axis=1, keepdims=True)
@@ -62,7 +81,7 @@ def random_lights(rng, n_point=3, n_dir=2):
     rgb = rng.uniform(0.1, 50.0, size=(n_point + n_dir, 3))
     kind = np.array([POINT] * n_point + [DIRECTIONAL] * n_dir, np.int32)
     perm = rng.permutation(len(kind))  # mixed order
-    return vec[perm].astype(np.float32), rgb[perm].astype(np.float32), kind[perm]
+    return light_table(vec[perm]), rgb[perm].astype(np.float32), kind[perm]
 
 
 def random_surface(rng, n):
@@ -112,7 +131,7 @@ def _highlight_inputs(shininess):
     rng = np.random.default_rng(int(shininess))
     lv, lrgb, lkind = random_lights(rng)
     p, n = random_surface(rng, 400)
-    l0 = lv[0].astype(np.float64)
+    l0 = lv[0, :3].astype(np.float64)
     l0 = unit(l0[None] - p) if lkind[0] == POINT else np.broadcast_to(l0, p.shape)
     h = unit(l0 + unit(-p.astype(np.float64)))
     spread = 0.3 / math.sqrt(max(shininess, 1.0))
@@ -140,7 +159,7 @@ def test_high_shininess_precision(shininess):
 
 def test_single_point_light_analytic():
     # Point (0, 0, -2) facing the eye, light at the eye: n·l = 1, h = v = l, r = 2.
-    lv = np.array([[0, 0, 0]], np.float32)
+    lv = light_table([[0, 0, 0]])
     lrgb = np.array([[4.0, 8.0, 12.0]], np.float32)
     lkind = np.array([POINT], np.int32)
     d = shade.light_sums(0.0, 0.0, -2.0, 0.0, 0.0, 1.0, 50.0, lv, lrgb, lkind, EYE)
@@ -152,7 +171,7 @@ def test_single_point_light_analytic():
 
 
 def test_directional_light_has_no_falloff_and_points_towards_the_light():
-    lv = np.array([[0, 1, 0]], np.float32)     # towards the light: straight up
+    lv = light_table([[0, 1, 0]])     # towards the light: straight up
     lrgb = np.array([[2.0, 2.0, 2.0]], np.float32)
     lkind = np.array([DIRECTIONAL], np.int32)
     for dist in (1.0, 1000.0):
@@ -167,7 +186,7 @@ def test_directional_light_has_no_falloff_and_points_towards_the_light():
 
 def test_shininess_zero_is_max_power_zero():
     # max(0, n·h)^0 = 1 even where n·h <= 0 (0^0 = 1): the specular sum is I/r² for every light.
-    lv = np.array([[0, 0, 5.0], [1, 0, 0]], np.float32)  # a point light behind the surface
+    lv = light_table([[0, 0, 5.0], [1, 0, 0]])  # a point light behind the surface
     lrgb = np.array([[1.0, 2.0, 3.0], [0.5, 0.5, 0.5]], np.float32)
     lkind = np.array([POINT, DIRECTIONAL], np.int32)
     d = shade.light_sums(0.0, 0.0, -5.0, 0.0, 0.0, -1.0, 0.0, lv, lrgb, lkind, EYE)
@@ -175,7 +194,7 @@ def test_shininess_zero_is_max_power_zero():
 
 
 def test_light_at_the_point_is_finite():
-    lv = np.array([[1.0, 2.0, -3.0], [0, 0, 10]], np.float32)
+    lv = light_table([[1.0, 2.0, -3.0], [0, 0, 10]])
     lrgb = np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]], np.float32)
     lkind = np.array([POINT, POINT], np.int32)
     for shininess in (0.0, 1.0, 150.0, 1e4):
@@ -268,7 +287,7 @@ def test_light_sums_span_mixed_shininess_and_degenerate_points():
     shin = np.array([0.0, 1.0, 150.0, 1e4] * 16)
     # A point exactly at a point light, and one at the eye: finite results.
     point_light = int(np.nonzero(lkind == POINT)[0][0])
-    p[5] = lv[point_light]
+    p[5] = lv[point_light, :3]
     p[6] = 0.0
     got = kernel_span_sums(p, n, shin, lv, lrgb, lkind)
     assert np.all(np.isfinite(got)) and np.all(got >= 0)
@@ -310,3 +329,57 @@ def test_orthographic_eye_gives_the_constant_view_vector(shininess):
     # The test can fail: the view vector from the origin gives other highlights.
     persp = reference_sums(p, n, shininess, lv, lrgb, lkind)
     assert np.abs(persp[:, 3:] - ref[:, 3:]).max() > 100 * RTOL * np.abs(ref[:, 3:]).max()
+
+
+# ----------------------------------------------------------------------------- spot lights
+
+def _spot_case(rng, n=400):
+    """Points all around a spot light's cone edges, two spots among other lights."""
+    p, nrm = random_surface(rng, n)
+    vec = np.concatenate([rng.uniform(-2, 2, size=(2, 3)) + [0, 0, -4], rng.uniform(-8, 8, size=(1, 3)),
+                          unit(rng.normal(size=(1, 3)))])
+    centre = p.astype(np.float64).mean(axis=0)
+    spots = [(centre - vec[0], 0.2, 0.5), (centre - vec[1] + [1, 0, 0], 0.0, 0.3)]
+    lv = light_table(vec, spots)
+    lrgb = rng.uniform(0.5, 20.0, size=(4, 3)).astype(np.float32)
+    lkind = np.array([SPOT, SPOT, POINT, DIRECTIONAL], np.int32)
+    return p, nrm, lv, lrgb, lkind
+
+
+def test_spot_lights_scalar_span_vertices_and_faces():
+    rng = np.random.default_rng(31)
+    p, nrm, lv, lrgb, lkind = _spot_case(rng)
+    for shininess in (0.0, 2.0, 40.0):
+        ref = reference_sums(p, nrm, shininess, lv, lrgb, lkind)
+        assert_sums_close(kernel_light_sums(p, nrm, shininess, lv, lrgb, lkind), ref, RTOL, "scalar")
+        assert_sums_close(kernel_span_sums(p, nrm, shininess, lv, lrgb, lkind), ref, RTOL, "span")
+    materials = _materials(rng, 4)
+    vmat = rng.integers(0, 4, size=len(p)).astype(np.int32)
+    out = np.full((len(p), 6), np.nan, np.float32)
+    shade.shade_vertices(p, nrm, vmat, materials, lv, lrgb, lkind, EYE, out)
+    ref = reference_sums(p, nrm, materials[vmat, 9], lv, lrgb, lkind)
+    assert_sums_close(out.astype(np.float64), ref, 2e-6, "shade_vertices")
+    # the cones cut: some points are outside both, some inside the inner cone
+    to_light = unit(lv[0, :3].astype(np.float64) - p)
+    cos_angle = -(to_light @ lv[0, 3:6].astype(np.float64))
+    assert (cos_angle < math.cos(0.5)).any() and (cos_angle > math.cos(0.2)).any()
+
+
+def test_spot_cone_analytic():
+    """On the axis: full intensity; at the outer cone and beyond: none; halfway in cos between
+    the cones: 1/4 (the falloff is squared)."""
+    inner, outer = 0.3, 0.6
+    lv = light_table([[0, 0, 0]], [((0, 0, -1), inner, outer)])
+    lrgb = np.array([[1.0, 1.0, 1.0]], np.float32)
+    lkind = np.array([SPOT], np.int32)
+
+    def diffuse_at(angle):  # a point at distance 1 at `angle` off the axis, facing the light
+        x, z = math.sin(angle), -math.cos(angle)
+        return shade.light_sums(x, 0.0, z, -x, 0.0, -z, 1.0, lv, lrgb, lkind, EYE)[0]
+
+    assert diffuse_at(0.0) == pytest.approx(1.0, rel=1e-6)
+    assert diffuse_at(inner * 0.9) == pytest.approx(1.0, rel=1e-6)
+    assert diffuse_at(outer) == pytest.approx(0.0, abs=1e-6)
+    assert diffuse_at(outer + 0.1) == 0.0
+    mid = math.acos((math.cos(inner) + math.cos(outer)) / 2)
+    assert diffuse_at(mid) == pytest.approx(0.25, rel=1e-5)

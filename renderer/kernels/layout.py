@@ -24,6 +24,15 @@ MAP_REFLECTIVITY = 2  # map_scale only: how much of the environment a surface mi
 # light_kind codes.
 LIGHT_POINT = 0
 LIGHT_DIRECTIONAL = 1
+LIGHT_SPOT = 2  # a point light with glTF's smooth cone falloff
+
+# Columns of the light table `light_vec` (L, LIGHT_FIELDS) float32.
+LV_POSITION = 0  # 3 columns: a positional light's camera-relative position, or a directional
+                 # light's unit vector towards the light
+LV_DIRECTION = 3  # 3 columns: a spot light's unit axis, pointing away from it (zeros otherwise)
+LV_CONE_SCALE = 6  # the cone falloff is clamp(cos(axis, -l) * scale + offset, 0, 1)²:
+LV_CONE_OFFSET = 7  # scale 0 and offset 1 (every light but a spot) is no falloff at all
+LIGHT_FIELDS = 8
 
 # How a frame uses its environment map.
 ENV_NONE = 0
@@ -124,7 +133,8 @@ Textures = namedtuple("Textures", "texels levels info lod max_aniso")
 # (renderer.camera.Camera.view_rays; a = b = 0 for an orthographic camera).
 Environment = namedtuple("Environment", "texels levels info params camera")
 
-# Lights (renderer/kernels/shade.py): vec (L, 3) float32, rgb (L, 3) float32, kind (L,) int32;
+# Lights (renderer/kernels/shade.py): vec (L, LIGHT_FIELDS) float32 (the LV_* columns), rgb (L, 3)
+# float32, kind (L,) int32;
 # ambient and background (3,) float32; eye (4,) float64, the eye in homogeneous shading-space
 # coordinates that view vectors point to: (0, 0, 0, 1) for a perspective camera, (back axis, 0)
 # for an orthographic one.

@@ -5,9 +5,15 @@ All positions are camera-relative world coordinates (world orientation, the came
 the origin). The view vector of a point p is v = normalize(e - e_w p) with eye = (e, e_w) (4,)
 float64 the eye in homogeneous coordinates: (0, 0, 0, 1) for a perspective camera, so that
 v = -p / |p|, and (b, 0) for an orthographic one, b its unit back axis (a point at infinity), so
-that v = b at every point. Lights: light_vec (L, 3) float32 holds a point light's
-camera-relative position, or a directional light's unit vector towards the light;
-light_rgb (L, 3) float32 intensity; light_kind (L,) int32, 0 = point, 1 = directional.
+that v = b at every point. Lights: light_vec (L, LIGHT_FIELDS) float32 holds (the LV_* columns of
+renderer/kernels/layout.py) a positional light's camera-relative position, or a directional
+light's unit vector towards the light, and a spot light's axis and cone; light_rgb (L, 3)
+float32 intensity; light_kind (L,) int32 LIGHT_POINT, LIGHT_DIRECTIONAL or LIGHT_SPOT.
+
+A spot light is a point light times glTF's smooth cone falloff (KHR_lights_punctual):
+  c = clamp(cos(axis, -l) * scale + offset, 0, 1)²,  scale = 1 / max(1e-3, cos inner - cos outer),
+  offset = -cos(outer) scale,
+so c = 0 outside the outer cone, 1 inside the inner one, and smooth between.
 
 The model is split into light sums so that textures can modulate kd per pixel in every frequency:
   D = sum I/r² max(0, n.l),  S = sum I/r² max(0, n.h)^p,  L = ka Ia + kd D + ks S.
@@ -20,7 +26,8 @@ import numpy as np
 from .shade_pow import pow_unit
 from .jit import kernel
 
-from .layout import LIGHT_DIRECTIONAL, LIGHT_POINT, M_SHININESS  # noqa: F401
+from .layout import (LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, LV_CONE_OFFSET,  # noqa: F401
+                     LV_CONE_SCALE, LV_DIRECTION, M_SHININESS)
 MIN_R2 = 1e-20  # a light on the surface gives a huge but finite I/r²
 
 
@@ -36,7 +43,7 @@ def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_ki
     inv_v = 1.0 / math.sqrt(v2) if v2 > 0.0 else 0.0
     vx *= inv_v; vy *= inv_v; vz *= inv_v
     for k in range(light_kind.shape[0]):
-        if light_kind[k] == LIGHT_POINT:
+        if light_kind[k] != LIGHT_DIRECTIONAL:
             lx = light_vec[k, 0] - px
             ly = light_vec[k, 1] - py
             lz = light_vec[k, 2] - pz
@@ -44,6 +51,11 @@ def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_ki
             inv_r = 1.0 / math.sqrt(r2)
             lx *= inv_r; ly *= inv_r; lz *= inv_r
             att = inv_r * inv_r
+            if light_kind[k] == LIGHT_SPOT:
+                cd = -(light_vec[k, LV_DIRECTION] * lx + light_vec[k, LV_DIRECTION + 1] * ly
+                       + light_vec[k, LV_DIRECTION + 2] * lz)
+                c = min(max(cd * light_vec[k, LV_CONE_SCALE] + light_vec[k, LV_CONE_OFFSET], 0.0), 1.0)
+                att *= c * c
         else:
             lx = np.float64(light_vec[k, 0])
             ly = np.float64(light_vec[k, 1])
@@ -129,7 +141,14 @@ def light_sums_span(n, F, light_vec, light_rgb, light_kind, eye, scratch_i, spec
     for k in range(light_kind.shape[0]):
         Lx = np.float64(light_vec[k, 0]); Ly = np.float64(light_vec[k, 1]); Lz = np.float64(light_vec[k, 2])
         Ir = np.float64(light_rgb[k, 0]); Ig = np.float64(light_rgb[k, 1]); Ib = np.float64(light_rgb[k, 2])
-        point = light_kind[k] == LIGHT_POINT
+        point = light_kind[k] != LIGHT_DIRECTIONAL
+        spot = light_kind[k] == LIGHT_SPOT
+        Ax = 0.0; Ay = 0.0; Az = 0.0; cone_scale = 0.0; cone_offset = 1.0
+        if spot:
+            Ax = np.float64(light_vec[k, LV_DIRECTION]); Ay = np.float64(light_vec[k, LV_DIRECTION + 1])
+            Az = np.float64(light_vec[k, LV_DIRECTION + 2])
+            cone_scale = np.float64(light_vec[k, LV_CONE_SCALE])
+            cone_offset = np.float64(light_vec[k, LV_CONE_OFFSET])
         for i in range(n):
             if point:
                 lx = Lx - F[F_PX, i]; ly = Ly - F[F_PY, i]; lz = Lz - F[F_PZ, i]
@@ -137,6 +156,9 @@ def light_sums_span(n, F, light_vec, light_rgb, light_kind, eye, scratch_i, spec
                 inv_r = 1.0 / np.sqrt(r2)
                 lx *= inv_r; ly *= inv_r; lz *= inv_r
                 att = inv_r * inv_r
+                if spot:  # per light, so LLVM hoists the test out of the loop
+                    c = min(max(-(Ax * lx + Ay * ly + Az * lz) * cone_scale + cone_offset, 0.0), 1.0)
+                    att *= c * c
             else:
                 lx = Lx; ly = Ly; lz = Lz
                 att = 1.0
