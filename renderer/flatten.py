@@ -18,6 +18,7 @@ from .scene import DirectionalLight, PointLight, Scene, SpotLight
 from .texture import FILTERS, WRAP_MODES
 from .texture_pyramid import packed_texels
 
+from .kernels.layout import MAP_TEXTURES, MATERIAL_FIELDS
 from .kernels.layout import (LIGHT_DIRECTIONAL, LIGHT_FIELDS, LIGHT_POINT, LIGHT_SPOT, LV_CONE_OFFSET,
                              LV_CONE_SCALE, LV_DIRECTION)
 from .kernels.layout import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
@@ -25,7 +26,6 @@ from .kernels.layout import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FI
 
 DEFAULT_FILTER = "trilinear"
 TEXTURE_FILTER_CODES = {name: code for code, name in enumerate(FILTERS)}
-MATERIAL_FIELDS = 10  # ka rgb, kd rgb, ks rgb, shininess
 
 # Keyed by (id(mesh), pose bytes), by the (id(mesh), pose) pairs of a whole scene, or by id(texels).
 _WORLD = BoundedCache("world geometry", max_items=256)
@@ -69,14 +69,14 @@ class FlatScene:
     face_normals: np.ndarray     # (m, 3) float32
     face_material: np.ndarray    # (m,) int32
     vertex_material: np.ndarray  # (n,) int32
-    materials: np.ndarray        # (q, 10) float32
+    materials: np.ndarray        # (q, MATERIAL_FIELDS) float32, the M_* columns of kernels.layout
     material_texture: np.ndarray  # (q,) int32, -1 = untextured
     textures: list               # the Texture of each texture index
     texels: np.ndarray           # (T, 3) float32, every packed level of every texture
     levels: np.ndarray           # (L, 3) int64 offset, width, height of each packed level
     tex_info: np.ndarray         # (t, TEX_INFO_FIELDS) int64, see kernels.texture_sample
     tex_lod: np.ndarray          # (t, 3) float64 lod bias, min lod, max lod
-    map_tex: np.ndarray          # (q, 2) int32 normal and bump map texture per material, -1 = none
+    map_tex: np.ndarray          # (q, MAP_TEXTURES) int32 normal, bump and emission texture, -1 = none
     map_scale: np.ndarray        # (q, 3) float32 normal scale, bump scale, reflectivity
     tangents: np.ndarray         # (n, 4) float32 world tangent xyz, handedness; zeros where unused
     colors: np.ndarray           # (n, 4) float32 linear vertex RGBA; (1, 4) ones when no mesh has any
@@ -342,21 +342,26 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         key = (id(mat), has_uvs)
         if key not in seen:
             seen[key] = len(rows)
-            rows.append(np.concatenate([mat.ambient, mat.diffuse, mat.specular, [mat.shininess]]))
+            # unlit: kd as it is, so no ambient or specular term (the kernels add kd as emission)
+            dark = np.zeros(3)
+            rows.append(np.concatenate([dark if mat.unlit else mat.ambient, mat.diffuse,
+                                        dark if mat.unlit else mat.specular, [mat.shininess],
+                                        mat.emission, [1.0 if mat.unlit else 0.0]]))
             tex_ids.append(texture_index(mat.diffuse_texture) if has_uvs else -1)
             # Maps need UVs (and tangents, made from the UVs when the mesh has none).
             if mat.normal_texture is not None:
                 _check_normal_map(mat.normal_texture)
             map_rows.append((texture_index(mat.normal_texture) if has_uvs else -1,
-                             texture_index(mat.bump_texture) if has_uvs else -1))
+                             texture_index(mat.bump_texture) if has_uvs else -1,
+                             texture_index(mat.emission_texture) if has_uvs else -1))
             map_scales.append((mat.normal_scale, mat.bump_scale, mat.reflectivity))
         mesh_material[i] = seen[key]
-        needs_tangents[i] = max(map_rows[seen[key]]) >= 0
+        needs_tangents[i] = max(map_rows[seen[key]][:2]) >= 0
     materials = np.array(rows, np.float32).reshape(-1, MATERIAL_FIELDS)
     if len(materials) == 0:
         materials = np.zeros((1, MATERIAL_FIELDS), np.float32)
         tex_ids = [-1]
-        map_rows = [(-1, -1)]
+        map_rows = [(-1,) * MAP_TEXTURES]
         map_scales = [(1.0, 1.0, 0.0)]
     if texture_filter is None:
         filters = [TEXTURE_FILTER_CODES[t.filter or DEFAULT_FILTER] for t in textures]
@@ -387,7 +392,7 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         vertex_material=_expand(geo, "vertex", mesh_material),
         materials=materials, material_texture=np.array(tex_ids, np.int32),
         textures=textures, texels=texels, levels=levels, tex_info=tex_info, tex_lod=tex_lod,
-        map_tex=np.array(map_rows, np.int32).reshape(-1, 2),
+        map_tex=np.array(map_rows, np.int32).reshape(-1, MAP_TEXTURES),
         map_scale=np.array(map_scales, np.float32).reshape(-1, 3),
         **_environment(scene, map_scales),
         tangents=_scene_tangents(geo, needs_tangents),

@@ -567,13 +567,14 @@ class _MtlDef:
         self.lineno = lineno
         self.values: dict = {}  # Material keyword -> value, only the keys the file gives
         self.map_kd: str | None = None
-        self.maps: dict = {}  # "bump" | "normal" | "displacement" -> the reference as written
+        self.maps: dict = {}  # "bump" | "normal" | "displacement" | "emission" -> the reference as written
 
 
-_MTL_COLOURS = {"ka": "ambient", "kd": "diffuse", "ks": "specular"}
-# Data maps (linear): trimesh leaves these in material.kwargs, so they are read here.
+_MTL_COLOURS = {"ka": "ambient", "kd": "diffuse", "ks": "specular", "ke": "emission"}
+# Maps beside map_Kd: data maps (linear) and the emission map (colour, sRGB).
 _MTL_MAPS = {"map_bump": "bump", "bump": "bump", "norm": "normal", "map_kn": "normal",
-             "disp": "displacement"}
+             "disp": "displacement", "map_ke": "emission"}
+_MTL_COLOUR_MAPS = ("emission",)
 
 
 def _scan_mtl(mtl_path: str, text: str) -> dict:
@@ -683,8 +684,11 @@ def _load_obj(path: str, source: list, default_material: Material | None,
         tex = _obj_texture(converter, d, d.map_kd, folder, allow_outside=allow_outside) if d.map_kd else None
         if d.map_kd:
             values.setdefault("diffuse", (1.0, 1.0, 1.0))
+        if "emission" in d.maps:  # as Kd under map_Kd: the map alone means Ke = 1
+            values.setdefault("emission", (1.0, 1.0, 1.0))
         for kind, ref in d.maps.items():
-            values[f"{kind}_texture"] = _obj_texture(converter, d, ref, folder, kind, "linear",
+            space = "srgb" if kind in _MTL_COLOUR_MAPS else "linear"
+            values[f"{kind}_texture"] = _obj_texture(converter, d, ref, folder, kind, space,
                                                      allow_outside=allow_outside)
         try:
             mat = Material(**{**DEFAULT_MATERIAL, **values}, diffuse_texture=tex, name=name)
@@ -1441,7 +1445,52 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
             raise SceneLoadError(f"{path}: material {name!r}: {_one_line(exc)}") from None
         if mat_json is not None and isinstance(mat_json.get("normalTexture"), dict):
             normal_map(material, mat_json["normalTexture"], tmat)
+        if mat_json is not None:
+            emission(material, mat_json, tmat)
+            extensions = mat_json.get("extensions")
+            material.unlit = isinstance(extensions, dict) and "KHR_materials_unlit" in extensions
         return material
+
+    def emission(material, mat_json, tmat):
+        """glTF emissiveFactor (default 0) x KHR_materials_emissive_strength, and
+        emissiveTexture (sRGB colour), onto `material`."""
+        name = material.name
+        factor = mat_json.get("emissiveFactor", (0.0, 0.0, 0.0))
+        extensions = mat_json.get("extensions") if isinstance(mat_json.get("extensions"), dict) else {}
+        strength = (extensions.get("KHR_materials_emissive_strength") or {})
+        strength = strength.get("emissiveStrength", 1.0) if isinstance(strength, dict) else 1.0
+        try:
+            rgb = np.asarray(factor, dtype=np.float64).reshape(-1)
+            if rgb.shape != (3,) or isinstance(strength, bool) or not np.isfinite(float(strength)) \
+                    or float(strength) < 0 or not np.all(np.isfinite(rgb)) or (rgb < 0).any():
+                raise ValueError
+        except (ValueError, TypeError):
+            raise SceneLoadError(f"{path}: material {name!r}: emissiveFactor must be 3 numbers >= 0 "
+                                 f"and emissiveStrength a number >= 0, got {factor!r}, {strength!r}") from None
+        material.emission = rgb * float(strength)
+        info = mat_json.get("emissiveTexture")
+        if not isinstance(info, dict) or not material.emission.any():
+            return
+        image_index, wrap, filt = texture_info({"emissiveTexture": info}, name, "emissiveTexture")
+        if image_index is None:
+            return
+        img_json = images[image_index] if isinstance(images[image_index], dict) else {}
+        uri = img_json.get("uri")
+        if image_index in missing_images:
+            _warn(f"{path}: material {name!r}: emissive texture {uri!r} not found; using the factor alone")
+            return
+        try:
+            if external(uri):
+                tex = converter.texture_from_path(reference_path(folder, uri), wrap, filt)
+            elif getattr(tmat, "emissiveTexture", None) is not None:
+                tex = converter.texture_from_image(tmat.emissiveTexture, wrap, filt)
+            else:
+                _warn(f"{path}: material {name!r}: emissive image {image_index} could not be "
+                      "decoded; using the factor alone")
+                return
+        except (ValueError, OSError, AttributeError) as exc:
+            raise SceneLoadError(f"{path}: material {name!r}: emissive texture: {_one_line(exc)}") from None
+        material.emission_texture = tex
 
     def normal_map(material, info, tmat):
         """glTF normalTexture (linear data) with its scale onto `material`."""

@@ -51,6 +51,10 @@ class Material:
     the default, for 0.5 % of each mesh's bounding-box diagonal, see
     `renderer.displacement.displacement_scale`) and `reflectivity` (the weight of the mirror
     reflection of the scene's environment).
+
+    `emission` (linear RGB, times `emission_texture` where the mesh has UVs) is added to the
+    shaded colour, lit or not (glTF's emissive). `unlit` draws kd (times the diffuse texture and
+    the vertex colours) as it is, without ambient, diffuse or specular light (KHR_materials_unlit).
     """
 
     def __init__(self, ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
@@ -58,7 +62,8 @@ class Material:
                  bump_texture: Texture | None = None, bump_scale: float = 1.0,
                  normal_texture: Texture | None = None, normal_scale: float = 1.0,
                  displacement_texture: Texture | None = None, displacement_scale: float | None = None,
-                 reflectivity: float = 0.0):
+                 reflectivity: float = 0.0, emission=(0.0, 0.0, 0.0),
+                 emission_texture: Texture | None = None, unlit: bool = False):
         self.ambient = _rgb(ambient, "ambient")
         self.diffuse = _rgb(diffuse, "diffuse")
         self.specular = _rgb(specular, "specular")
@@ -68,13 +73,19 @@ class Material:
         self.shininess = shininess
         for field, tex in (("diffuse_texture", diffuse_texture), ("bump_texture", bump_texture),
                            ("normal_texture", normal_texture),
-                           ("displacement_texture", displacement_texture)):
+                           ("displacement_texture", displacement_texture),
+                           ("emission_texture", emission_texture)):
             if tex is not None and not isinstance(tex, Texture):
                 raise TypeError(f"{field} must be a renderer.Texture")
         self.diffuse_texture = diffuse_texture
         self.bump_texture = bump_texture
         self.normal_texture = normal_texture
         self.displacement_texture = displacement_texture
+        self.emission = _rgb(emission, "emission")
+        self.emission_texture = emission_texture
+        if not isinstance(unlit, (bool, np.bool_)):
+            raise TypeError(f"unlit must be True or False, got {unlit!r}")
+        self.unlit = bool(unlit)
         self.bump_scale = _finite(bump_scale, "bump_scale")
         self.normal_scale = _finite(normal_scale, "normal_scale")
         self.displacement_scale = (None if displacement_scale is None
@@ -86,12 +97,17 @@ class Material:
 
     def __repr__(self):
         extras = ""
-        for field in ("diffuse_texture", "bump_texture", "normal_texture", "displacement_texture"):
+        for field in ("diffuse_texture", "bump_texture", "normal_texture", "displacement_texture",
+                      "emission_texture"):
             tex = getattr(self, field)
             if tex is not None:
                 extras += f", {field}={tex!r}"
         if self.reflectivity:
             extras += f", reflectivity={self.reflectivity:g}"
+        if self.emission.any():
+            extras += f", emission={self.emission.tolist()}"
+        if self.unlit:
+            extras += ", unlit"
         return (f"Material({self.name!r}, ka={self.ambient.tolist()}, kd={self.diffuse.tolist()}, "
                 f"ks={self.specular.tolist()}, p={self.shininess:g}{extras})")
 

@@ -8,7 +8,8 @@ the public attributes of the scene objects (duck typing: anything with the same 
     scene.lights      PointLight(.position, .intensity) / DirectionalLight(.direction, .intensity) /
                       SpotLight(.position, .direction, .intensity, .inner_cone, .outer_cone)
     scene.ambient     Ia (3,)        scene.background (3,)
-    material          .ambient, .diffuse, .specular, .shininess, .diffuse_texture
+    material          .ambient, .diffuse, .specular, .shininess, .diffuse_texture, and optionally
+                      .emission (3,), .emission_texture, .unlit
     texture           .texels (H, W, 3) linear, row 0 at v = 0; .wrap "repeat" | "clamp" | "mirror"
     camera            .pose (camera-to-world), .yfov, .znear, .zfar (None = infinite); an
                       orthographic camera has .projection == "orthographic" and .xmag, .ymag
@@ -443,6 +444,22 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
             dsum, ssum = light_sums(P, n_out, eye, lights, pexp[mid], view_vec)
 
     col = ka[mid] * Ia[None, :] + kd[mid] * tex_factor * dsum + ks[mid] * ssum
+    # Emission (times its texture) on top; an unlit material is kd x texture x colour alone.
+    for m_index, mat in enumerate(materials):
+        sel = mid == m_index
+        if not sel.any():
+            continue
+        if getattr(mat, "unlit", False):
+            col[sel] = kd[m_index] * tex_factor[sel]
+        emission = np.asarray(getattr(mat, "emission", np.zeros(3)), dtype=np.float64)
+        if emission.any():
+            glow = np.broadcast_to(emission, (int(sel.sum()), 3)).copy()
+            etex = getattr(mat, "emission_texture", None)
+            with_uv = has_uv[ids[sel]]
+            if etex is not None and with_uv.any():
+                uv = np.einsum("nk,nkc->nc", b[sel][with_uv], uvs[ids[sel][with_uv]])
+                glow[with_uv] *= sample_bilinear(etex, uv)
+            col[sel] += glow
     color[hit] = col
     normal[hit] = n_out
     return {"color": color, "depth": depth, "normal": normal, "triangle_id": tid, "barycentric": bary,

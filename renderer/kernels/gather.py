@@ -14,9 +14,9 @@ import numpy as np
 
 from .environment_sample import ENV_FILTER_TRILINEAR, make_sample_environment
 from .jit import kernel
-from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, M_KD, M_SHININESS,
-                     MAP_BUMP, MAP_NORMAL, MAP_REFLECTIVITY, SHADE_FLAT, SHADE_GOURAUD,
-                     SHADE_PHONG)
+from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, M_EMISSION, M_KD,
+                     M_SHININESS, M_UNLIT, MAP_BUMP, MAP_EMISSION, MAP_NORMAL, MAP_REFLECTIVITY,
+                     SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
 from .shade import F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ, F_SHIN
 from .surface_detail import make_perturb_normal
 from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, make_sample_texture
@@ -140,10 +140,13 @@ def make_gather_row(features):
     TEXTURED = features.diffuse_texture
     COLORS = features.vertex_colors
     DETAIL = features.detail
-    UVS = TEXTURED or DETAIL
+    EMISSIVE = features.emission
+    UNLIT = features.unlit
+    UVS = TEXTURED or DETAIL or EMISSIVE
     DERIVATIVES = features.derivatives
     ENVIRONMENT = features.environment != ENV_NONE
     REFLECTED = features.environment == ENV_REFLECTED
+    ADDITIVE = features.additive  # the F_ER..F_EB rows: reflection, emission, unlit colour
     MSAA = features.msaa
     AOV_D = bool(features.aovs & AOV_DEPTH)
     AOV_N = bool(features.aovs & AOV_NORMAL)
@@ -185,7 +188,9 @@ def make_gather_row(features):
         if COLORS:
             colors = geometry.colors
         if DETAIL:
-            tangents = geometry.tangents; map_tex = materials.map_tex
+            tangents = geometry.tangents
+        if DETAIL or EMISSIVE:
+            map_tex = materials.map_tex
         if DETAIL or REFLECTED:
             map_scale = materials.map_scale
         if FLAT:
@@ -261,8 +266,17 @@ def make_gather_row(features):
             mipmapped = detail or reflectivity > 0.0
             if TEXTURED and tex >= 0 and tex_info[tex, TI_FILTER] >= FIRST_MIP_FILTER:
                 mipmapped = True
+            emission_tex = -1
+            if EMISSIVE:
+                emission_tex = map_tex[mat, MAP_EMISSION]
+                if emission_tex >= 0 and tex_info[emission_tex, TI_FILTER] >= FIRST_MIP_FILTER:
+                    mipmapped = True
+                emr = np.float64(table[mat, M_EMISSION]); emg = np.float64(table[mat, M_EMISSION + 1])
+                emb = np.float64(table[mat, M_EMISSION + 2])
+            unlit = UNLIT and table[mat, M_UNLIT] > 0.0
+            uses_uv = tex >= 0 or detail or emission_tex >= 0
             u0 = 0.0; u1 = 0.0; u2 = 0.0; v0 = 0.0; v1 = 0.0; v2 = 0.0
-            if UVS and (tex >= 0 or detail):
+            if UVS and uses_uv:
                 u0 = np.float64(uvs[i0, 0]); u1 = np.float64(uvs[i1, 0]); u2 = np.float64(uvs[i2, 0])
                 v0 = np.float64(uvs[i0, 1]); v1 = np.float64(uvs[i1, 1]); v2 = np.float64(uvs[i2, 1])
             if COLORS:
@@ -306,7 +320,7 @@ def make_gather_row(features):
                     d1y = (pb1 - b1 * pb0) * w; d2y = (pb2 - b2 * pb0) * w
                     if footprint != 1.0:  # a sample's footprint is a fraction of the pixel's
                         d1x *= footprint; d2x *= footprint; d1y *= footprint; d2y *= footprint
-                if UVS and (tex >= 0 or detail):
+                if UVS and uses_uv:
                     u = b0 * u0 + b1 * u1 + b2 * u2
                     v = b0 * v0 + b1 * v1 + b2 * v2
                     if DERIVATIVES and mipmapped:
@@ -351,17 +365,28 @@ def make_gather_row(features):
                         F[F_PZ, n] = b0 * p0z + b1 * p1z + b2 * p2z
                         F[F_NX, n] = nx; F[F_NY, n] = ny; F[F_NZ, n] = nz
                         F[F_SHIN, n] = shin
-                if REFLECTED:
+                if ADDITIVE:  # what combine adds on top of ka Ia + kd D + ks S
                     er = 0.0; eg = 0.0; eb = 0.0
-                    if reflectivity > 0.0:
+                    if REFLECTED and reflectivity > 0.0:
                         # Flat shading's normal is constant over the face; the others interpolate.
                         smooth = 0.0 if FLAT else 1.0
                         er, eg, eb = reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y,
                                                 i0, i1, i2, rel_pos, normals, env_texels,
                                                 env_levels, env_info, env_params, eye)
-                    F[F_ER, n] = er * reflectivity
-                    F[F_EG, n] = eg * reflectivity
-                    F[F_EB, n] = eb * reflectivity
+                        er *= reflectivity; eg *= reflectivity; eb *= reflectivity
+                    if EMISSIVE:
+                        qr = emr; qg = emg; qb = emb
+                        if emission_tex >= 0:
+                            tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, emission_tex,
+                                                   u, v, dudx, dvdx, dudy, dvdy, max_aniso)
+                            qr *= tr; qg *= tg; qb *= tb
+                        er += qr; eg += qg; eb += qb
+                    if UNLIT and unlit:  # kd as it is: added here, with no kd D term
+                        er += kr; eg += kg; eb += kb
+                        kr = 0.0; kg = 0.0; kb = 0.0
+                    F[F_ER, n] = er
+                    F[F_EG, n] = eg
+                    F[F_EB, n] = eb
                 F[F_KR, n] = kr; F[F_KG, n] = kg; F[F_KB, n] = kb
                 xs[n] = xr
                 mats[n] = mat

@@ -15,9 +15,9 @@ from .shade import F_DR, F_ER, F_KR, F_SR
 
 
 @kernel
-def combine(n, y, xc, first, F, xs, mats, materials, ambient, reflected, weight, bg_w, color):
-    """Add each gathered pixel's shading (ka Ia + kd D + ks S, + the environment's reflection
-    when `reflected`) times its triangle's share of the samples (weight, indexed by x - xc);
+def combine(n, y, xc, first, F, xs, mats, materials, ambient, additive, weight, bg_w, color):
+    """Add each gathered pixel's shading (ka Ia + kd D + ks S, + the additive rows F_ER..F_EB,
+    the environment's reflection, emission and unlit colour, when `additive`) times its triangle's share of the samples (weight, indexed by x - xc);
     the first pass starts from the background's share of what partial_background wrote
     (nothing where no sample is empty). materials: the (q, MATERIAL_FIELDS) table."""
     for i in range(n):
@@ -27,7 +27,7 @@ def combine(n, y, xc, first, F, xs, mats, materials, ambient, reflected, weight,
         for c in range(3):
             value = (materials[mat, M_KA + c] * ambient[c] + F[F_KR + c, i] * F[F_DR + c, i]
                      + materials[mat, M_KS + c] * F[F_SR + c, i])
-            if reflected:
+            if additive:
                 value += F[F_ER + c, i]
             if not first:
                 color[y, x, c] += w * value

@@ -21,7 +21,7 @@ import numpy as np
 
 from .gather import make_gather_row
 from .jit import borrowed, kernel
-from .layout import ENV_NONE, ENV_REFLECTED, M_KA, M_KS, SHADE_PHONG
+from .layout import ENV_NONE, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
 from .msaa import make_partial_background, sort_passes
 from .raster import make_raster_tile
@@ -34,9 +34,10 @@ SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the 
 
 
 @functools.lru_cache(maxsize=None)
-def _make_combine(reflected: bool):
-    """combine compiled with or without the environment's reflection term."""
-    REFLECTED = reflected
+def _make_combine(additive: bool):
+    """combine compiled with or without the additive term (the environment's reflection,
+    emission, unlit colour: the F_ER..F_EB rows)."""
+    ADDITIVE = additive
 
     @kernel
     def combine(n, y, F, xs, mats, table, ambient, color):
@@ -51,7 +52,7 @@ def _make_combine(reflected: bool):
                  + table[mat, M_KS + 1] * F[F_SG, i])
             b = (table[mat, M_KA + 2] * ambient[2] + F[F_KB, i] * F[F_DB, i]
                  + table[mat, M_KS + 2] * F[F_SB, i])
-            if REFLECTED:  # the environment's reflection on top
+            if ADDITIVE:  # the additive rows on top
                 r += F[F_ER, i]
                 g += F[F_EG, i]
                 b += F[F_EB, i]
@@ -66,10 +67,10 @@ def make_render_tiles(features):
     """render_tiles compiled for `features` (a variants.Features)."""
     MSAA = features.msaa
     PHONG = features.shading == SHADE_PHONG
-    REFLECTED = features.environment == ENV_REFLECTED
     raster_tile = make_raster_tile(features.depth_test, features.hierarchical_z)
     gather_row = make_gather_row(features)
-    combine = _make_combine(REFLECTED)
+    ADDITIVE = features.additive
+    combine = _make_combine(ADDITIVE)
     partial_background = make_partial_background(
         features.environment_format if features.environment != ENV_NONE else -1)
 
@@ -176,7 +177,7 @@ def make_render_tiles(features):
                                             lights.eye, scratch_i, specular)
                         if MSAA:
                             msaa_combine(n, y, xc, first, F, xs, mats, table, lights.ambient,
-                                         REFLECTED, pass_w[p], bg_w, color)
+                                         ADDITIVE, pass_w[p], bg_w, color)
                         else:
                             combine(n, y, F, xs, mats, table, lights.ambient, color)
 

@@ -26,7 +26,8 @@ class Features(NamedTuple):
     shading: SHADE_FLAT | SHADE_GOURAUD | SHADE_PHONG; filters: bit set (1 << FILTER_*) of the
     filters its textures are read with (0: no texture); diffuse_texture, normal_map, bump_map:
     whether some material has one (maps apply in Phong shading only); vertex_colors: whether some
-    mesh has per-vertex colours (multiplying kd); environment: ENV_NONE |
+    mesh has per-vertex colours (multiplying kd); emission: whether some material emits (a
+    colour or a texture); unlit: whether some material is unlit; environment: ENV_NONE |
     ENV_BACKGROUND | ENV_REFLECTED, environment_format: its ENV_LATLONG | ENV_SPHEREMAP |
     ENV_CUBE layout (ENV_LATLONG without one); msaa: more than one coverage sample per pixel; aovs: bit
     set of AOV_*; depth_test: z-buffer (False: the painter's order); hierarchical_z: skip
@@ -38,6 +39,8 @@ class Features(NamedTuple):
     normal_map: bool = False
     bump_map: bool = False
     vertex_colors: bool = False
+    emission: bool = False
+    unlit: bool = False
     environment: int = ENV_NONE
     environment_format: int = ENV_LATLONG
     msaa: bool = False
@@ -50,6 +53,12 @@ class Features(NamedTuple):
     def detail(self) -> bool:
         """Normal or bump maps drawn (per-pixel normals exist in Phong shading only)."""
         return self.shading == SHADE_PHONG and (self.normal_map or self.bump_map)
+
+    @property
+    def additive(self) -> bool:
+        """Whether some pixel adds a term on top of ka Ia + kd D + ks S: the environment's
+        reflection, emission or an unlit colour."""
+        return self.environment == ENV_REFLECTED or self.emission or self.unlit
 
     @property
     def derivatives(self) -> bool:
@@ -67,6 +76,10 @@ class Features(NamedTuple):
             parts.append("bump-map")
         if self.vertex_colors:
             parts.append("vertex-colors")
+        if self.emission:
+            parts.append("emission")
+        if self.unlit:
+            parts.append("unlit")
         if self.environment != ENV_NONE:
             parts.append("reflections" if self.environment == ENV_REFLECTED else "skybox")
             parts[-1] += ({ENV_LATLONG: "(latlong)", ENV_CUBE: "(cube)"}
