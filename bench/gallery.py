@@ -1,5 +1,5 @@
 """The README's pictures: Spot in each shading frequency, the z-buffer against the painter's
-algorithm, the AOV buffers, antialiasing, and the texture filters (magnification on a zoomed texture,
+algorithm, the AOV buffers, antialiasing, files as exporters write them, and the texture filters (magnification on a zoomed texture,
 minification on the grazing checkerboard beside its supersampled truth). Writes PNGs to
 bench/results/gallery/.
 
@@ -134,8 +134,52 @@ def antialiasing():
         rd.Frame(crop.astype(np.float32), None, None, None).save(OUT / f"aa_{name}.png")
 
 
+def real_files():
+    """Files as exporters write them, drawn by the command line as a user would: a PLY scan with
+    vertex colours, a binary STL part, a GLB with COLOR_0 (trimesh's exporters), and an OBJ/MTL
+    as Blender writes it (Ka 1 beside a texture)."""
+    import tempfile
+
+    import imageio.v3 as iio
+    import trimesh
+
+    from renderer.cli import main as cli
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = pathlib.Path(tmp)
+        scan = trimesh.creation.icosphere(subdivisions=4)
+        x, y, z = scan.vertices.T
+        scan.vertices *= (1.0 + 0.12 * np.sin(4 * x) * np.sin(3 * y + 1) * np.sin(5 * z))[:, None]  # lumpy
+        scan.visual.vertex_colors = np.c_[(scan.vertex_normals * 0.5 + 0.5) * 255,
+                                          np.full(len(scan.vertices), 255)].astype(np.uint8)
+        scan.export(tmp / "scan.ply")
+        part = trimesh.creation.annulus(r_min=0.5, r_max=1.0, height=0.6, sections=64)
+        part.export(tmp / "part.stl")
+        box = trimesh.creation.box()
+        box.visual.vertex_colors = np.c_[(box.vertices + 0.5) * 255, np.full(8, 255)].astype(np.uint8)
+        box.export(tmp / "colors.glb")
+        checker = np.kron(np.indices((8, 8)).sum(axis=0) % 2, np.ones((16, 16)))
+        iio.imwrite(tmp / "checker.png", np.stack([checker * 190 + 40, checker * 120 + 40,
+                                                   checker * 40 + 30], axis=2).astype(np.uint8))
+        (tmp / "quad.mtl").write_text("# Blender 4.2.0 MTL File: 'None'\nnewmtl Material\nNs 250\n"
+                                      "Ka 1.000000 1.000000 1.000000\nKd 0.800000 0.800000 0.800000\n"
+                                      "Ks 0.500000 0.500000 0.500000\nKe 0 0 0\nNi 1.45\nd 1\nillum 2\n"
+                                      "map_Kd checker.png\n")
+        (tmp / "quad.obj").write_text("# Blender 4.2.0\nmtllib quad.mtl\no Plane\nv -1 0 1\nv 1 0 1\n"
+                                      "v 1 0 -1\nv -1 0 -1\nvn 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                                      "usemtl Material\nf 1/1/1 2/2/1 3/3/1 4/4/1\n")
+        for name, view in (("scan.ply", "30,20"), ("part.stl", "20,40"), ("colors.glb", "35,25"),
+                           ("quad.obj", "0,45")):
+            stem = name.replace(".", "_")
+            code = cli(["render", str(tmp / name), "-o", str(OUT / f"file_{stem}.png"),
+                        "--size", f"{SIZE // 2}x{SIZE // 2}", "--view", view])
+            if code != 0:
+                raise SystemExit(f"rendering {name} failed")
+
+
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
+    real_files()
     antialiasing()
     surface_detail()
     environment()
