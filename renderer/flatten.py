@@ -346,7 +346,8 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
             dark = np.zeros(3)
             rows.append(np.concatenate([dark if mat.unlit else mat.ambient, mat.diffuse,
                                         dark if mat.unlit else mat.specular, [mat.shininess],
-                                        mat.emission, [1.0 if mat.unlit else 0.0]]))
+                                        mat.emission, [1.0 if mat.unlit else 0.0],
+                                        [1.0 if mat.double_sided else 0.0]]))
             tex_ids.append(texture_index(mat.diffuse_texture) if has_uvs else -1)
             # Maps need UVs (and tangents, made from the UVs when the mesh has none).
             if mat.normal_texture is not None:

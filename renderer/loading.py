@@ -1449,6 +1449,7 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
             emission(material, mat_json, tmat)
             extensions = mat_json.get("extensions")
             material.unlit = isinstance(extensions, dict) and "KHR_materials_unlit" in extensions
+            material.double_sided = mat_json.get("doubleSided", False) is True
         return material
 
     def emission(material, mat_json, tmat):

@@ -14,7 +14,7 @@ from .buffers import output, scratch
 from .camera import Camera
 from .flatten import flatten_geometry, flatten_scene
 from .frame import Frame
-from .kernels.layout import M_EMISSION, M_UNLIT, MAP_EMISSION
+from .kernels.layout import M_DOUBLE_SIDED, M_EMISSION, M_UNLIT, MAP_EMISSION
 from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, EI_FORMAT, M_KS, SHADE_FLAT, SHADE_GOURAUD,
                              SHADE_PHONG, TI_FILTER, Bins, Environment, Geometry, Grid, Lights,
                              Materials, Target, Textures)
@@ -102,7 +102,8 @@ def render(scene: Scene, camera: Camera, width: int | None = None, height: int |
     shading per pixel per triangle, at the centroid of the samples it covers, as GPUs do with
     centroid sampling: antialiased edges for about the cost of one shading per pixel;
     visibility: "zbuffer" or "painter" (triangles sorted far to near by centroid depth, drawn
-    without a depth test); cull: "none" | "back" (counter-clockwise in NDC is front); threads:
+    without a depth test); cull: "none" | "back" (counter-clockwise in NDC is front; double-sided
+    materials are never culled); threads:
     worker threads (default: all); tile_size: the side of a screen tile in pixels; aovs: the
     buffers to fill beside colour, any of "depth", "normal", "triangle_id" (the default: these
     three), "instance" (the index in scene.meshes of the instance seen, -1 for background) and
@@ -268,6 +269,7 @@ def _features(flat, mode, aov_bits, msaa, visibility, hierarchical_z, precision)
         emission=bool((flat.materials[:, M_EMISSION:M_EMISSION + 3] != 0).any()
                       or (flat.map_tex[:, MAP_EMISSION] >= 0).any()),
         unlit=bool((flat.materials[:, M_UNLIT] > 0).any()),
+        double_sided=bool((flat.materials[:, M_DOUBLE_SIDED] > 0).any()),
         normal_map=bool((flat.map_tex[:, 0] >= 0).any()),
         bump_map=bool((flat.map_tex[:, 1] >= 0).any()),
         environment=int(flat.env_mode), environment_format=int(flat.env_info[EI_FORMAT]),
@@ -410,14 +412,19 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     zfar = np.float64(camera.zfar) if camera.zfar is not None else np.float64(-1.0)
     gx = 2.0 * GUARD_BAND_PIXELS / W
     gy = 2.0 * GUARD_BAND_PIXELS / H
-    cull_back = cull == "back"
+    # Per triangle: culled when back-facing under cull="back", unless its material is double-sided.
+    cull_face = scratch("cull_face", (m,), np.uint8)
+    if cull == "back" and m:
+        cull_face[:] = (flat.materials[:, M_DOUBLE_SIDED] == 0)[flat.face_material]
+    else:
+        cull_face[:] = 0
     # Work units for the per-triangle passes, taken dynamically by the threads; each has a row
     # of tile counts in the bin stage, so there are not many.
     n_chunks = max(1, min(MAX_CHUNKS, m // MIN_CHUNK))
     sub_count = scratch("sub_count", (m,), np.int32)
     clipped_count = scratch("clipped_count", (m,), np.int32)
     workers(clip.count_subtriangles, "clip (count)", pass_workers, clip_pos, flat.faces, order,
-            cull_back, znear, zfar, gx, gy, n_chunks, sub_count, clipped_count)
+            cull_face, znear, zfar, gx, gy, n_chunks, sub_count, clipped_count)
     sub_offset = scratch("sub_offset", (m + 1,), np.int64)
     sub_offset[0] = 0
     np.cumsum(sub_count, out=sub_offset[1:])
@@ -442,7 +449,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     bbox = scratch("bbox", (k, 4), np.int32)
     planes = scratch("planes", (k, 4, 3), np.float64)
     workers(setup.setup_triangles, "setup", pass_workers, clip_pos, flat.faces, sub_src, sub_slot,
-            clipped_clip, clipped_bary, W, H, cull_back, int(np.abs(sample_offsets).max()),
+            clipped_clip, clipped_bary, W, H, cull_face, int(np.abs(sample_offsets).max()),
             corners, bbox, planes)
     lap("setup")
 
@@ -464,7 +471,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     vertex_light = np.zeros((1, 6), precision)
     face_light = np.zeros((1, 6), precision)
     if mode == SHADE_GOURAUD:
-        vertex_light = scratch("vertex_light", (n_vertices, 6), precision)
+        # front and, for double-sided materials, back (reversed normals) light sums
+        vertex_light = scratch("vertex_light", (n_vertices, 12 if features.double_sided else 6),
+                               precision)
         call(shade.shade_vertices, "Gouraud lighting", rel_pos, flat.normals, flat.vertex_material,
              flat.materials, flat.light_vec, flat.light_rgb, flat.light_kind, eye, vertex_light)
     elif mode == SHADE_FLAT:

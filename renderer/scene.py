@@ -55,6 +55,9 @@ class Material:
     `emission` (linear RGB, times `emission_texture` where the mesh has UVs) is added to the
     shaded colour, lit or not (glTF's emissive). `unlit` draws kd (times the diffuse texture and
     the vertex colours) as it is, without ambient, diffuse or specular light (KHR_materials_unlit).
+    `double_sided` (glTF's doubleSided): never culled, and lit on both sides: the back of a
+    triangle is shaded with its normals reversed. A single-sided material (the default) is
+    culled when back-facing under cull="back", and its back is lit with the front's normals.
     """
 
     def __init__(self, ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
@@ -63,7 +66,8 @@ class Material:
                  normal_texture: Texture | None = None, normal_scale: float = 1.0,
                  displacement_texture: Texture | None = None, displacement_scale: float | None = None,
                  reflectivity: float = 0.0, emission=(0.0, 0.0, 0.0),
-                 emission_texture: Texture | None = None, unlit: bool = False):
+                 emission_texture: Texture | None = None, unlit: bool = False,
+                 double_sided: bool = False):
         self.ambient = _rgb(ambient, "ambient")
         self.diffuse = _rgb(diffuse, "diffuse")
         self.specular = _rgb(specular, "specular")
@@ -86,6 +90,9 @@ class Material:
         if not isinstance(unlit, (bool, np.bool_)):
             raise TypeError(f"unlit must be True or False, got {unlit!r}")
         self.unlit = bool(unlit)
+        if not isinstance(double_sided, (bool, np.bool_)):
+            raise TypeError(f"double_sided must be True or False, got {double_sided!r}")
+        self.double_sided = bool(double_sided)
         self.bump_scale = _finite(bump_scale, "bump_scale")
         self.normal_scale = _finite(normal_scale, "normal_scale")
         self.displacement_scale = (None if displacement_scale is None
@@ -108,6 +115,8 @@ class Material:
             extras += f", emission={self.emission.tolist()}"
         if self.unlit:
             extras += ", unlit"
+        if self.double_sided:
+            extras += ", double-sided"
         return (f"Material({self.name!r}, ka={self.ambient.tolist()}, kd={self.diffuse.tolist()}, "
                 f"ks={self.specular.tolist()}, p={self.shininess:g}{extras})")
 

@@ -9,7 +9,7 @@ the public attributes of the scene objects (duck typing: anything with the same 
                       SpotLight(.position, .direction, .intensity, .inner_cone, .outer_cone)
     scene.ambient     Ia (3,)        scene.background (3,)
     material          .ambient, .diffuse, .specular, .shininess, .diffuse_texture, and optionally
-                      .emission (3,), .emission_texture, .unlit
+                      .emission (3,), .emission_texture, .unlit, .double_sided
     texture           .texels (H, W, 3) linear, row 0 at v = 0; .wrap "repeat" | "clamp" | "mirror"
     camera            .pose (camera-to-world), .yfov, .znear, .zfar (None = infinite); an
                       orthographic camera has .projection == "orthographic" and .xmag, .ymag
@@ -383,6 +383,16 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
         if snap_bits is not None:
             pos_eye = snap_triangles(pos_eye, camera, W, H, snap_bits)
         tid, depth, bary, inv_grad = cast(pos_eye, camera, W, H)
+
+    # Double-sided materials are lit on both sides: a triangle seen from behind (the eye on the
+    # back of its plane; for an orthographic camera, the view direction against its normal)
+    # is shaded with its face and corner normals reversed, as glTF says.
+    two_sided = np.array([bool(getattr(m, "double_sided", False)) for m in materials] + [False])
+    if len(mat_id) and two_sided[mat_id].any():
+        towards_eye = (view_vec[None, :] if view_vec is not None else eye[None, :] - pos[:, 0])
+        behind = two_sided[mat_id] & (np.einsum("tc,tc->t", fnorm, np.broadcast_to(towards_eye, fnorm.shape)) < 0)
+        fnorm = np.where(behind[:, None], -fnorm, fnorm)
+        cnorm = np.where(behind[:, None, None], -cnorm, cnorm)
 
     background = np.asarray(scene.background, dtype=np.float64)
     color = np.broadcast_to(background, (H, W, 3)).copy()

@@ -134,7 +134,7 @@ def snapped_corners(camera, points_world, width, height):
     corners = np.zeros((k, 3, 2), np.int32)
     run_workers(ksetup.setup_triangles, 1, clip, faces, np.arange(k, dtype=np.int32),
                 np.full(k, -1, np.int32), np.zeros((0, 3, 4)), np.zeros((0, 3, 3)), width, height,
-                False, 0, corners, np.zeros((k, 4), np.int32), np.zeros((k, 4, 3)))
+                np.zeros(k, np.uint8), 0, corners, np.zeros((k, 4), np.int32), np.zeros((k, 4, 3)))
     exact = np.stack([(clip[:, 0] / clip[:, 3] + 1) * 0.5 * width,
                       (1 - clip[:, 1] / clip[:, 3]) * 0.5 * height], axis=1)
     return corners / SUB, exact

@@ -40,7 +40,8 @@ def run_clip(clip, faces, order=None, cull_back=False, znear=ZNEAR, zfar=ZFAR, g
     order = np.arange(m, dtype=np.int32) if order is None else np.asarray(order, np.int32)
     sub_count = np.full(m, -7, np.int32)
     clipped_count = np.full(m, -7, np.int32)
-    run_workers(kclip.count_subtriangles, 2, clip, faces, order, cull_back, np.float64(znear), np.float64(zfar),
+    cull = np.full(m, cull_back, np.uint8)
+    run_workers(kclip.count_subtriangles, 2, clip, faces, order, cull, np.float64(znear), np.float64(zfar),
                              np.float64(gx), np.float64(gy), n_chunks, sub_count, clipped_count)
     # Passed by index (-1): kept (1) or dropped (0); clipped: as many sub-triangles as stored.
     unclipped = clipped_count == -1

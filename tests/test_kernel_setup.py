@@ -50,7 +50,8 @@ def run_setup(clip, faces, width, height, cull_back=False, sub_slot=None, clippe
     planes = np.full((k, 4, 3), np.nan)
     run_workers(ksetup.setup_triangles, 2, clip, faces, sub_src, np.asarray(sub_slot, np.int32),
                            np.asarray(clipped_clip, np.float64), np.asarray(clipped_bary, np.float64),
-                           width, height, cull_back, margin, corners, bbox, planes)
+                           width, height, np.full(len(faces), cull_back, np.uint8), margin, corners,
+                           bbox, planes)
     # The edge functions exactly as the raster stage derives them from the corners.
     edges = np.zeros((k, 3, 3), np.int64)
     ksetup.triangle_edges(corners, edges)

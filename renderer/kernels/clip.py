@@ -65,9 +65,9 @@ def _outcode(x, y, z, w, znear, zfar, gx, gy):
 
 
 @kernel(inline=True)
-def _classify(clip, faces, t, cull_back, znear, zfar, gx, gy):
-    """CLIP_DROPPED (outside the frustum, back-facing or edge-on), CLIP_INSIDE (inside every
-    clipping plane) or CLIP_NEEDED."""
+def _classify(clip, faces, t, cull, znear, zfar, gx, gy):
+    """CLIP_DROPPED (outside the frustum, back-facing where cull[t], or edge-on), CLIP_INSIDE
+    (inside every clipping plane) or CLIP_NEEDED."""
     i0 = faces[t, 0]
     i1 = faces[t, 1]
     i2 = faces[t, 2]
@@ -83,7 +83,7 @@ def _classify(clip, faces, t, cull_back, znear, zfar, gx, gy):
     # Orientation from the homogeneous determinant det[x y w]: it has the sign of the projected
     # triangle's NDC area on every visible (w > 0) part, even when some vertices lie behind the eye.
     det = x0 * (y1 * w2 - w1 * y2) - y0 * (x1 * w2 - w1 * x2) + w0 * (x1 * y2 - y1 * x2)
-    if det == 0.0 or (cull_back and det < 0.0):
+    if det == 0.0 or (cull[t] != 0 and det < 0.0):
         return CLIP_DROPPED
     return CLIP_NEEDED if ((c0 | c1 | c2) & 64) != 0 else CLIP_INSIDE
 
@@ -132,11 +132,12 @@ def _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp):
 
 
 @kernel(nogil=True, parallel="passes")
-def count_subtriangles(worker, counter, clip, faces, order, cull_back, znear, zfar, gx, gy,
+def count_subtriangles(worker, counter, clip, faces, order, cull, znear, zfar, gx, gy,
                        n_chunks, sub_count, clipped_count):
     """Pass 1, run by several workers at once (renderer/tile_threads.py; worker: the worker's
     number, counter: the (1,) int64 work queue they share, zero at the start).
-    clip (n, 4) float64; faces (m, 3) int32; order (m,) int32, the drawing order.
+    clip (n, 4) float64; faces (m, 3) int32; order (m,) int32, the drawing order; cull (m,)
+    uint8, 1 where a back-facing triangle is dropped (a single-sided material under cull="back").
     Writes sub_count (m,) int32 (sub-triangles of the i-th triangle drawn; for triangles that
     need no clipping, 1 if kept, 0 if dropped) and clipped_count (m,) int32 (-1 for a triangle
     that needs no clipping, else its sub-triangles, which need stored vertices)."""
@@ -149,7 +150,7 @@ def count_subtriangles(worker, counter, clip, faces, order, cull_back, znear, zf
             break
         for i in range(chunk * m // n_chunks, (chunk + 1) * m // n_chunks):
             t = order[i]
-            kind = _classify(clip, faces, t, cull_back, znear, zfar, gx, gy)
+            kind = _classify(clip, faces, t, cull, znear, zfar, gx, gy)
             if kind == CLIP_NEEDED:
                 n = _clip_polygon(clip, faces, t, znear, zfar, gx, gy, poly, tmp)
                 c = n - 2 if n >= 3 else 0

@@ -15,7 +15,7 @@ import numpy as np
 from .environment_sample import ENV_FILTER_TRILINEAR, make_sample_environment
 from .jit import kernel
 from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, M_EMISSION, M_KD,
-                     M_SHININESS, M_UNLIT, MAP_BUMP, MAP_EMISSION, MAP_NORMAL, MAP_REFLECTIVITY,
+                     M_DOUBLE_SIDED, M_SHININESS, M_UNLIT, MAP_BUMP, MAP_EMISSION, MAP_NORMAL, MAP_REFLECTIVITY,
                      SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
 from .shade import F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ, F_SHIN
 from .surface_detail import make_perturb_normal
@@ -142,6 +142,7 @@ def make_gather_row(features):
     DETAIL = features.detail
     EMISSIVE = features.emission
     UNLIT = features.unlit
+    TWO_SIDED = features.double_sided
     UVS = TEXTURED or DETAIL or EMISSIVE
     DERIVATIVES = features.derivatives
     ENVIRONMENT = features.environment != ENV_NONE
@@ -197,6 +198,8 @@ def make_gather_row(features):
             face_light = geometry.face_light
         if GOURAUD:
             vertex_light = geometry.vertex_light
+        if TWO_SIDED and not REFLECTED:
+            eye = lights.eye
         if REFLECTED:
             env_texels = environment.texels; env_levels = environment.levels
             env_info = environment.info; env_params = environment.params
@@ -291,6 +294,18 @@ def make_gather_row(features):
             p0x = np.float64(rel_pos[i0, 0]); p0y = np.float64(rel_pos[i0, 1]); p0z = np.float64(rel_pos[i0, 2])
             p1x = np.float64(rel_pos[i1, 0]); p1y = np.float64(rel_pos[i1, 1]); p1z = np.float64(rel_pos[i1, 2])
             p2x = np.float64(rel_pos[i2, 0]); p2y = np.float64(rel_pos[i2, 1]); p2z = np.float64(rel_pos[i2, 2])
+            flip = False
+            if TWO_SIDED and table[mat, M_DOUBLE_SIDED] > 0.0:
+                # Seen from behind (the view vector at a corner against the face normal): a
+                # double-sided material is lit with its normals reversed, as glTF says.
+                vx = eye[0] - eye[3] * p0x; vy = eye[1] - eye[3] * p0y; vz = eye[2] - eye[3] * p0z
+                if fnx * vx + fny * vy + fnz * vz < 0.0:
+                    flip = True
+                    fnx = -fnx; fny = -fny; fnz = -fnz
+                    n0x = -n0x; n0y = -n0y; n0z = -n0z
+                    n1x = -n1x; n1y = -n1y; n1z = -n1z
+                    n2x = -n2x; n2y = -n2y; n2z = -n2z
+            back = 6 if flip else 0  # Gouraud: the light sums of the reversed normals
             for xr in range(x, run_end):
                 sid[sid_base + xr] = -1
                 zbuf[sid_base + xr] = 0.0
@@ -357,8 +372,9 @@ def make_gather_row(features):
                                              tex_lod, max_aniso)
                     if GOURAUD:
                         for c in range(6):
-                            F[F_DR + c, n] = (b0 * vertex_light[i0, c] + b1 * vertex_light[i1, c]
-                                              + b2 * vertex_light[i2, c])
+                            F[F_DR + c, n] = (b0 * vertex_light[i0, back + c]
+                                              + b1 * vertex_light[i1, back + c]
+                                              + b2 * vertex_light[i2, back + c])
                     if PHONG:
                         F[F_PX, n] = b0 * p0x + b1 * p1x + b2 * p2x
                         F[F_PY, n] = b0 * p0y + b1 * p1y + b2 * p2y
@@ -369,7 +385,7 @@ def make_gather_row(features):
                     er = 0.0; eg = 0.0; eb = 0.0
                     if REFLECTED and reflectivity > 0.0:
                         # Flat shading's normal is constant over the face; the others interpolate.
-                        smooth = 0.0 if FLAT else 1.0
+                        smooth = 0.0 if FLAT else (-1.0 if flip else 1.0)  # n reversed: dn too
                         er, eg, eb = reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y,
                                                 i0, i1, i2, rel_pos, normals, env_texels,
                                                 env_levels, env_info, env_params, eye)

@@ -16,7 +16,8 @@ M_KS = 6  # specular reflectance ks
 M_SHININESS = 9  # the Blinn-Phong exponent
 M_EMISSION = 10  # emitted linear RGB, 3 columns, added to the shaded colour
 M_UNLIT = 13  # 1: kd drawn as it is, without light (ka and ks are then 0)
-MATERIAL_FIELDS = 14
+M_DOUBLE_SIDED = 14  # 1: never culled, and lit on both sides (the normal turned to the viewer)
+MATERIAL_FIELDS = 15
 
 # Columns of the per-material map tables: `map_tex` (q, 3) int32 and `map_scale` (q, 3) float32.
 MAP_NORMAL = 0  # normal map texture index (-1: none) / its scale

@@ -98,10 +98,11 @@ def _plane(planes, k, p, f0, f1, f2, x0, y0, dx1, dy1, dx2, dy2, inv_det):
 
 @kernel(nogil=True, parallel="passes")
 def setup_triangles(worker, counter, clip, faces, sub_src, sub_slot, clipped_clip, clipped_bary,
-                    width, height, cull_back, margin, corners, bbox, planes):
+                    width, height, cull, margin, corners, bbox, planes):
     """Run by several workers at once (worker: the worker's number, counter: the (1,) int64
     work queue they share, zero at the start; renderer/tile_threads.py). For every sub-triangle k (see kernels.clip), with samples at most `margin` sub-pixel
-    units (int, 0 for one sample at the centre) from their pixel's centre on either axis:
+    units (int, 0 for one sample at the centre) from their pixel's centre on either axis, and
+    cull (m,) uint8 1 where a source triangle is dropped when back-facing:
 
     corners (k, 3, 2) int32: the snapped corners (X, Y) in sub-pixel units, in positive
         (clockwise on screen) order; edge(corners, k, e) gives the edge functions, a sample
@@ -131,7 +132,7 @@ def setup_triangles(worker, counter, clip, faces, sub_src, sub_slot, clipped_cli
             X2, Y2, iw2, p2, r2, d2 = _snap_vertex(clip, faces, clipped_clip, clipped_bary, t, s, 2, width, height)
             area2 = (X1 - X0) * (Y2 - Y0) - (Y1 - Y0) * (X2 - X0)
             # Front faces are counter-clockwise in NDC, which is negative area with y pointing down.
-            if area2 == 0 or (cull_back and area2 > 0):
+            if area2 == 0 or (cull[t] != 0 and area2 > 0):
                 for j in range(3):  # a point: edge functions that hold no sample
                     corners[k, j, 0] = 0
                     corners[k, j, 1] = 0

@@ -27,7 +27,7 @@ from .shade_pow import pow_unit
 from .jit import kernel
 
 from .layout import (LIGHT_DIRECTIONAL, LIGHT_POINT, LIGHT_SPOT, LV_CONE_OFFSET,  # noqa: F401
-                     LV_CONE_SCALE, LV_DIRECTION, M_SHININESS)
+                     LV_CONE_SCALE, LV_DIRECTION, M_DOUBLE_SIDED, M_SHININESS)
 MIN_R2 = 1e-20  # a light on the surface gives a huge but finite I/r²
 
 
@@ -79,15 +79,27 @@ def light_sums(px, py, pz, nx, ny, nz, shininess, light_vec, light_rgb, light_ki
 def shade_vertices(rel_pos, normals, vertex_material, materials, light_vec, light_rgb, light_kind,
                    eye, out):
     """Gouraud: light sums at every vertex. rel_pos, normals (n, 3) float32; vertex_material (n,)
-    int32; materials (k, 10) float32 (ka, kd, ks, shininess); eye (4,) float64 the homogeneous
-    eye; out (n, 6) float32 (D, S)."""
+    int32; materials (k, MATERIAL_FIELDS) float32 (layout.M_*); eye (4,) float64 the homogeneous
+    eye; out (n, 6) float32 (D, S), or (n, 12) with the sums of the reversed normal after them
+    for the vertices of double-sided materials (their back faces' light; zeros elsewhere)."""
+    both = out.shape[1] >= 12 and materials.shape[1] > M_DOUBLE_SIDED
     for i in nb.prange(rel_pos.shape[0]):
-        p = materials[vertex_material[i], M_SHININESS]
-        d = light_sums(np.float64(rel_pos[i, 0]), np.float64(rel_pos[i, 1]), np.float64(rel_pos[i, 2]),
-                       np.float64(normals[i, 0]), np.float64(normals[i, 1]), np.float64(normals[i, 2]),
-                       np.float64(p), light_vec, light_rgb, light_kind, eye)
+        mat = vertex_material[i]
+        p = materials[mat, M_SHININESS]
+        px = np.float64(rel_pos[i, 0]); py = np.float64(rel_pos[i, 1]); pz = np.float64(rel_pos[i, 2])
+        nx = np.float64(normals[i, 0]); ny = np.float64(normals[i, 1]); nz = np.float64(normals[i, 2])
+        d = light_sums(px, py, pz, nx, ny, nz, np.float64(p), light_vec, light_rgb, light_kind, eye)
         for c in range(6):
             out[i, c] = d[c]
+        if both:
+            if materials[mat, M_DOUBLE_SIDED] > 0.0:
+                d = light_sums(px, py, pz, -nx, -ny, -nz, np.float64(p), light_vec, light_rgb,
+                               light_kind, eye)
+                for c in range(6):
+                    out[i, 6 + c] = d[c]
+            else:
+                for c in range(6):
+                    out[i, 6 + c] = 0.0
 
 
 @kernel(parallel=True)
@@ -101,10 +113,15 @@ def shade_faces(rel_pos, faces, face_normals, face_material, materials, light_ve
         cx = (np.float64(rel_pos[i0, 0]) + rel_pos[i1, 0] + rel_pos[i2, 0]) / 3.0
         cy = (np.float64(rel_pos[i0, 1]) + rel_pos[i1, 1] + rel_pos[i2, 1]) / 3.0
         cz = (np.float64(rel_pos[i0, 2]) + rel_pos[i1, 2] + rel_pos[i2, 2]) / 3.0
-        p = materials[face_material[t], M_SHININESS]
-        d = light_sums(cx, cy, cz, np.float64(face_normals[t, 0]), np.float64(face_normals[t, 1]),
-                       np.float64(face_normals[t, 2]), np.float64(p), light_vec, light_rgb, light_kind,
-                       eye)
+        mat = face_material[t]
+        p = materials[mat, M_SHININESS]
+        nx = np.float64(face_normals[t, 0]); ny = np.float64(face_normals[t, 1])
+        nz = np.float64(face_normals[t, 2])
+        if materials.shape[1] > M_DOUBLE_SIDED and materials[mat, M_DOUBLE_SIDED] > 0.0:
+            # seen from behind: a double-sided material is lit with its normal reversed
+            if nx * (eye[0] - eye[3] * cx) + ny * (eye[1] - eye[3] * cy) + nz * (eye[2] - eye[3] * cz) < 0.0:
+                nx = -nx; ny = -ny; nz = -nz
+        d = light_sums(cx, cy, cz, nx, ny, nz, np.float64(p), light_vec, light_rgb, light_kind, eye)
         for c in range(6):
             out[t, c] = d[c]
 

@@ -27,7 +27,8 @@ class Features(NamedTuple):
     filters its textures are read with (0: no texture); diffuse_texture, normal_map, bump_map:
     whether some material has one (maps apply in Phong shading only); vertex_colors: whether some
     mesh has per-vertex colours (multiplying kd); emission: whether some material emits (a
-    colour or a texture); unlit: whether some material is unlit; environment: ENV_NONE |
+    colour or a texture); unlit: whether some material is unlit; double_sided: whether some
+    material is lit on both sides; environment: ENV_NONE |
     ENV_BACKGROUND | ENV_REFLECTED, environment_format: its ENV_LATLONG | ENV_SPHEREMAP |
     ENV_CUBE layout (ENV_LATLONG without one); msaa: more than one coverage sample per pixel; aovs: bit
     set of AOV_*; depth_test: z-buffer (False: the painter's order); hierarchical_z: skip
@@ -41,6 +42,7 @@ class Features(NamedTuple):
     vertex_colors: bool = False
     emission: bool = False
     unlit: bool = False
+    double_sided: bool = False
     environment: int = ENV_NONE
     environment_format: int = ENV_LATLONG
     msaa: bool = False
@@ -80,6 +82,8 @@ class Features(NamedTuple):
             parts.append("emission")
         if self.unlit:
             parts.append("unlit")
+        if self.double_sided:
+            parts.append("two-sided")
         if self.environment != ENV_NONE:
             parts.append("reflections" if self.environment == ENV_REFLECTED else "skybox")
             parts[-1] += ({ENV_LATLONG: "(latlong)", ENV_CUBE: "(cube)"}
