@@ -6,8 +6,11 @@ depend on pyrender or OpenGL (and the test suite's `import pyrender` must stay t
 
     python -m venv /tmp/pyrender-venv && . /tmp/pyrender-venv/bin/activate
     pip install "numpy<2" pyrender==0.1.45 trimesh && pip install -U PyOpenGL  # 3.1.0 lacks OSMesa's
-    apt-get install libosmesa6                                                # ... context attribs
-    PYOPENGL_PLATFORM=osmesa python bench/pyrender_reference.py
+    apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6          # ... context attribs
+    PYOPENGL_PLATFORM=egl EGL_PLATFORM=surfaceless python bench/pyrender_reference.py  # or osmesa
+
+The recorded files come from EGL: that is pyrender's usual path (framebuffer objects, 4x MSAA);
+through OSMesa pyrender 0.1.45 has no framebuffer objects, no MSAA and no RGBA output.
 
 It writes tests/data/pyrender_reference/offscreen_{perspective,intrinsics}.npz, each with
 `depth` (H, W) float32 (pyrender's linear depth, 0 background), `seg` (H, W) uint8 (the index

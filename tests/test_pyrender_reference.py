@@ -14,10 +14,10 @@ from pyrender_upstream import models
 REFERENCE = os.path.join(os.path.dirname(__file__), "data", "pyrender_reference")
 
 
-def depth_agreement(depth, reference) -> float:
-    """Share of pixels where both are background, or both drawn within 1e-3 relative."""
+def depth_agreement(depth, reference, rtol=1e-3) -> float:
+    """Share of pixels where both are background, or both drawn within rtol relative."""
     drawn, ref_drawn = depth > 0, reference > 0
-    close = np.abs(depth - reference) <= 1e-3 * np.maximum(reference, 1e-12)
+    close = np.abs(depth - reference) <= rtol * np.maximum(reference, 1e-12)
     return float(np.mean(np.where(drawn & ref_drawn, close, drawn == ref_drawn)))
 
 
@@ -38,9 +38,10 @@ def test_depth_and_seg_match_pyrender(model_root, camera):
     assert np.mean(seg[..., 0] == ref["seg"]) >= 0.98
     assert depth_agreement(seg_depth, ref["seg_depth"]) >= 0.98
     assert depth_agreement(depth, ref["seg_depth"]) >= 0.98
-    # The default render's depth: pyrender's comes from its 4x multisampled depth buffer,
-    # ours from the triangle covering most of a pixel's samples; they differ on edges only.
+    # The default render's depth: pyrender's is one sample of its 4x multisampled depth buffer
+    # (a sample up to 3/8 pixel off the centre: about 1e-3 relative on the steep floor), ours
+    # the pixel centre's; measured agreement 92-93 % within 1e-3 (docs/pyrender.md).
     _, color_depth = r.render(scene)
-    assert depth_agreement(color_depth, ref["depth"]) >= 0.98
+    assert depth_agreement(color_depth, ref["depth"], rtol=1e-2) >= 0.98
     # Every mesh node shows up, and only where pyrender shows it.
     assert set(np.unique(seg[..., 0])) == set(np.unique(ref["seg"]))
