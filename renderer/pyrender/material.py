@@ -1,5 +1,6 @@
 """pyrender's materials (glTF's metallic-roughness and specular-glossiness), with its names,
-defaults and checks, and `to_blinn_phong`, the renderer material a primitive is drawn with.
+defaults and checks; `renderer.pyrender.convert.renderer_material` makes the renderer material
+a primitive is drawn with.
 
 The PBR -> Blinn-Phong mapping is the glTF loader's (`renderer.loading.pbr_to_blinn_phong`,
 docs/conventions.md#blinn-phong-shading): kd = ka = base colour, ks = 0.04 (1 - m) + base m,
