@@ -1,4 +1,5 @@
-"""The command line: `renderer render SCENE -o OUT.png [options]` and `renderer info SCENE`.
+"""The command line: `renderer render SCENE -o OUT.png [options]`, `renderer info SCENE`,
+`renderer warmup [--all]` and `renderer batch MANIFEST.jsonl --out DIR` (docs/batch.md).
 
 `python -m renderer` is the same program. Every error in the input (a missing or malformed scene,
 a bad option, an output path that cannot be written) prints ONE line starting with
@@ -240,7 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="A JIT-compiled, tile-based CPU renderer "
                      "(Blinn-Phong shading of OBJ/MTL, glTF, GLB, PLY, STL and OFF scenes).")
     parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
-    sub = parser.add_subparsers(dest="command", metavar="{render,info,warmup}", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="{render,info,warmup,batch}", parser_class=_Parser)
     sub.required = True
 
     r = sub.add_parser("render", help="render a scene to an image",
@@ -317,6 +318,25 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--all", action="store_true", dest="all_features",
                    help="also every further feature's variant (filters, maps, environment, "
                         "msaa, ssaa, painter, flat and Gouraud shading, the reference)")
+
+    b = sub.add_parser("batch", help="render a dataset: many scenes and views on Dask",
+                       description="Render every scene x view of MANIFEST (JSON Lines, one scene "
+                                   "per line; docs/batch.md) into DIR, on a local Dask cluster "
+                                   "or the one at --scheduler. Finished work is skipped on a "
+                                   "rerun; failures go to DIR/_errors.jsonl and the exit status "
+                                   "is 1.")
+    b.add_argument("manifest", metavar="MANIFEST.jsonl", help="the manifest: one JSON object per line")
+    b.add_argument("--out", required=True, metavar="DIR", help="output folder (made if missing)")
+    b.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                   help="a running Dask scheduler, with workers started by `dask worker` "
+                        "(default: a local cluster)")
+    b.add_argument("--workers", type=_positive_int, metavar="N",
+                   help="local cluster: worker processes (default: cores / threads per worker)")
+    b.add_argument("--threads-per-worker", type=_positive_int, metavar="T",
+                   help="local cluster: renderer threads per worker, NUMBA_NUM_THREADS (default 1)")
+    b.add_argument("--views-per-task", type=_positive_int, metavar="K",
+                   help="views of one scene per task (default 16)")
+    b.add_argument("--force", action="store_true", help="render every view again, done or not")
     return parser
 
 
@@ -593,6 +613,42 @@ def _cmd_warmup(args) -> int:
     return 0
 
 
+def _cmd_batch(args) -> int:
+    from .batch_manifest import ManifestError, read_manifest
+    from .batch_run import DEFAULT_VIEWS_PER_TASK, run_batch
+
+    if args.scheduler is not None and (args.workers is not None or args.threads_per_worker is not None):
+        raise UsageError("--workers and --threads-per-worker set up the local cluster; with "
+                         "--scheduler, the `dask worker` commands decide them")
+    if args.scheduler is not None and not re.match(r"^[a-z][a-z0-9+.-]*://", args.scheduler):
+        raise UsageError(f"--scheduler must be an address such as tcp://HOST:8786, got {args.scheduler!r}")
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise UsageError(f"--out {args.out} exists and is not a folder")
+    try:
+        jobs = read_manifest(args.manifest)
+    except ManifestError as exc:
+        for message in exc.errors:
+            _error(message)
+        return 2
+    summary = run_batch(jobs, args.out, scheduler=args.scheduler, workers=args.workers,
+                        threads_per_worker=args.threads_per_worker or 1, force=args.force,
+                        views_per_task=args.views_per_task or DEFAULT_VIEWS_PER_TASK,
+                        quiet_logs=not os.environ.get("RENDERER_DEBUG"))
+    done = f"{summary.rendered} frames rendered"
+    if summary.skipped:
+        done += f", {summary.skipped} done before"
+    if summary.errors:
+        print(f"{PROG}: batch: {done}; {len(summary.errors)} task(s) failed "
+              f"({summary.failed_frames} frames): see {os.path.join(args.out, '_errors.jsonl')}",
+              file=sys.stderr)
+        for record in summary.errors[:5]:
+            print(f"{PROG}: error: {record['id']} (line {record['line']}): {record['error']}",
+                  file=sys.stderr)
+        return 1
+    print(f"{PROG}: batch: {done}; output in {args.out}", file=sys.stderr)
+    return 0
+
+
 def _error(message: str) -> int:
     print(f"{PROG}: error: {' '.join(str(message).split())}", file=sys.stderr)
     return 2
@@ -610,6 +666,7 @@ def main(argv=None) -> int:
               "  render SCENE -o OUT.png   render a scene (.obj, .gltf, .glb, .ply, .stl, .off)\n"
               "  info SCENE                describe a scene file\n"
               "  warmup [--all]            compile the kernels ahead of time\n"
+              "  batch MANIFEST --out DIR  render many scenes and views (Dask)\n"
               "\n"
               f"'{PROG} COMMAND --help' lists a command's options.", file=sys.stderr)
         return 2
@@ -628,6 +685,8 @@ def main(argv=None) -> int:
                 return _cmd_render(args)
             if args.command == "warmup":
                 return _cmd_warmup(args)
+            if args.command == "batch":
+                return _cmd_batch(args)
             return _cmd_info(args)
     except KeyboardInterrupt:
         return 130
