@@ -51,7 +51,13 @@ def cameras_for(views: dict, bounds, width: int, height: int) -> list:
             if args.get(key) is not None:
                 args[key] = np.asarray(args[key], dtype=np.float64)
         return getattr(view_generators, kind)(**args, bounds=bounds, aspect=width / height)
-    return [explicit_camera(view, bounds, width, height) for view in views["list"]]
+    cameras = []
+    for k, view in enumerate(views["list"]):
+        try:
+            cameras.append(explicit_camera(view, bounds, width, height))
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"views[{k}]: {exc}") from None
+    return cameras
 
 
 def explicit_camera(view: dict, bounds, width: int, height: int) -> Camera:

@@ -164,8 +164,8 @@ def parse_line(line: str, number: int = 1) -> Job:
         raise _Bad(f'"allow_outside_files" must be true or false, got {_kind(allow)}')
     try:  # the workers' own code, on a unit box: a line that passes builds cameras anywhere
         cameras_for(views, UNIT_BOX, width, height)
-    except (ValueError, TypeError) as exc:
-        raise _Bad(f"views: {exc}") from None
+    except (ValueError, TypeError) as exc:  # (explicit views' messages name the view)
+        raise _Bad(f"views: {exc}" if views["kind"] in GENERATOR_ARGS else str(exc)) from None
     return Job(number, scene_path, scene_id, views, names, width, height, aovs, options,
                ambient, background, allow)
 
@@ -345,7 +345,18 @@ def _explicit_view(view, where: str) -> dict:
     return norm
 
 
-def chunks(job: Job, per_task: int) -> list:
-    """The tasks' view ranges [(first, stop), ...] of `job`, `per_task` views each (the last
-    one shorter)."""
-    return [(first, min(first + per_task, job.n_views)) for first in range(0, job.n_views, per_task)]
+def chunks(n_views: int, per_task: int, skip=()) -> list:
+    """The view ranges [(first, stop), ...] of the tasks for views 0 .. n_views - 1 without
+    those in `skip` (a set of indices): each run of consecutive views cut into ranges of
+    `per_task` views (the last of a run shorter)."""
+    out, first = [], None
+    for k in range(n_views + 1):
+        if k < n_views and k not in skip and (first is None or k - first < per_task):
+            first = k if first is None else first
+            continue
+        if first is not None:
+            out.append((first, k))
+            first = None
+        if k < n_views and k not in skip:
+            first = k
+    return out

@@ -74,6 +74,33 @@ def marker_path(folder: str, first: int, stop: int) -> str:
     return os.path.join(folder, DONE_FOLDER, f"{first:06d}-{stop:06d}.json")
 
 
+_MARKER_NAME = re.compile(r"(\d{6,})-(\d{6,})\.json")
+
+
+def marker_ranges(folder: str) -> list:
+    """The view ranges [(first, stop), ...] of the done-markers in a scene's folder, sorted."""
+    try:
+        names = os.listdir(os.path.join(folder, DONE_FOLDER))
+    except OSError:
+        return []
+    found = (_MARKER_NAME.fullmatch(n) for n in names)
+    return sorted((int(m.group(1)), int(m.group(2))) for m in found
+                  if m and int(m.group(1)) < int(m.group(2)))
+
+
+def drop_overlapping_markers(folder: str, first: int, stop: int) -> None:
+    """Remove every marker whose range meets [first, stop), before a task renders those views
+    again: a task killed half-way through is then never taken for done, and the markers of a
+    scene never overlap (the planner only sends fresh tasks over views no valid marker covers,
+    so what is removed here claimed nothing that is still done)."""
+    for a, b in marker_ranges(folder):
+        if a < stop and first < b:
+            try:
+                os.unlink(marker_path(folder, a, b))
+            except FileNotFoundError:
+                pass
+
+
 def read_marker(path: str) -> dict | None:
     """A done-marker's contents, or None when it is missing or unreadable."""
     try:
@@ -102,15 +129,6 @@ def write_marker(folder: str, first: int, stop: int, digest: str, files: list, c
     os.makedirs(os.path.join(folder, DONE_FOLDER), exist_ok=True)
     write_json_if_changed(marker_path(folder, first, stop),
                           {"hash": digest, "renderer": _version(), "files": files, "cameras": cameras})
-
-
-def drop_marker(folder: str, first: int, stop: int) -> None:
-    """Remove a task's marker before it renders again, so that a task killed half-way through
-    is never taken for done."""
-    try:
-        os.unlink(marker_path(folder, first, stop))
-    except FileNotFoundError:
-        pass
 
 
 def remove_stale_temporaries(folder: str, names) -> None:

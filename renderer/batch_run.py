@@ -53,32 +53,44 @@ class _Scene:
 
     def __init__(self, job, folder, ranges):
         self.job, self.folder = job, folder
-        self.ranges = ranges
-        self.pending = set(ranges)
+        self.ranges = ranges  # [(first, stop)]: every view in one of them, in order
+        self.pending = set()  # the ranges whose task has not succeeded yet
         self.failed = False
 
 
 def _plan(jobs, out: str, views_per_task: int, force: bool):
-    """(scenes, specs to run, frames skipped): a spec per task that is not done yet."""
+    """(scenes, specs to run, frames skipped).
+
+    A scene's views are covered by the done-markers already in its folder whose hash is that of
+    their own range (whatever --views-per-task made them): such a range is done when its files
+    are all there, and otherwise redoes only the views with a file missing. The views no valid
+    marker covers (all of them with `force`) are cut into tasks of `views_per_task`."""
     scenes, specs, skipped = [], [], 0
     for job in jobs:
         folder = bo.scene_folder(out, job.id)
-        ranges = chunks(job, views_per_task)
-        scene = _Scene(job, folder, ranges)
+        scene = _Scene(job, folder, [])
         scenes.append(scene)
-        for first, stop in ranges:
+        covered = set()
+        for first, stop in ([] if force else bo.marker_ranges(folder)):
+            if stop > job.n_views or covered & set(range(first, stop)):
+                continue
             digest = bo.task_hash(job, first, stop)
-            spec = {"job": job, "first": first, "stop": stop, "folder": folder, "hash": digest}
-            if not force:
-                missing = bo.missing_views(folder, job, first, stop, digest)
-                if not missing:
-                    scene.pending.discard((first, stop))
-                    skipped += stop - first
-                    continue
-                if len(missing) < stop - first:  # some files deleted: only those views again
-                    spec["redo"] = missing
-                    skipped += stop - first - len(missing)
-            specs.append((scene, spec))
+            missing = bo.missing_views(folder, job, first, stop, digest)
+            if len(missing) == stop - first:  # another spec's marker: not done
+                continue
+            covered |= set(range(first, stop))
+            scene.ranges.append((first, stop))
+            skipped += stop - first - len(missing)
+            if missing:  # some files deleted: those views again, under the same marker
+                scene.pending.add((first, stop))
+                specs.append((scene, {"job": job, "first": first, "stop": stop, "folder": folder,
+                                      "hash": digest, "redo": missing}))
+        for first, stop in chunks(job.n_views, views_per_task, covered):
+            scene.ranges.append((first, stop))
+            scene.pending.add((first, stop))
+            specs.append((scene, {"job": job, "first": first, "stop": stop, "folder": folder,
+                                  "hash": bo.task_hash(job, first, stop)}))
+        scene.ranges.sort()
     return scenes, specs, skipped
 
 
@@ -135,6 +147,9 @@ def run_batch(jobs, out, *, scheduler: str | None = None, workers: int | None = 
             print(f"{PROG}: batch: {len(specs)} tasks, {total - skipped} frames to render"
                   f"{f' ({skipped} done before)' if skipped else ''}; dashboard: "
                   f"{_dashboard(client)}", file=stream, flush=True)
+        if progress and scheduler is not None and not _task_threads(client):
+            print(f"{PROG}: batch: no workers at {scheduler} yet; the tasks wait for "
+                  "`dask worker` processes to join", file=stream, flush=True)
         from .batch_worker import WarmupPlugin, warm_jobs
 
         client.register_plugin(WarmupPlugin(warm_jobs(spec["job"] for _, spec in specs)))

@@ -129,7 +129,7 @@ def render_task(spec: dict, on_view=None) -> dict:
     try:
         os.makedirs(folder, exist_ok=True)
         if "redo" not in spec:
-            bo.drop_marker(folder, first, stop)  # from here on the task is not done
+            bo.drop_overlapping_markers(folder, first, stop)  # from here on: not done
         bo.remove_stale_temporaries(folder, [job.names[k] for k in redo])
         loaded = _load(job)
         result["warnings"] = loaded.warnings
