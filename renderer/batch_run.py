@@ -21,6 +21,7 @@ import dataclasses
 import logging
 import os
 import sys
+import time
 import uuid
 
 from . import batch_output as bo
@@ -42,6 +43,8 @@ class Summary:
     skipped: int = 0
     failed_frames: int = 0
     errors: list = dataclasses.field(default_factory=list)
+    startup_seconds: float = 0.0  # the cluster up and every worker warmed
+    render_seconds: float = 0.0  # the first task submitted to the last result in
 
     @property
     def ok(self) -> bool:
@@ -115,7 +118,7 @@ def run_batch(jobs, out, *, scheduler: str | None = None, workers: int | None = 
               threads_per_worker: int = 1, force: bool = False,
               views_per_task: int = DEFAULT_VIEWS_PER_TASK, retries: int = DEFAULT_RETRIES,
               in_flight: int | None = None, task=render_task, progress: bool = True,
-              stream=None, quiet_logs: bool = True) -> Summary:
+              stream=None, quiet_logs: bool = True, on_result=None) -> Summary:
     """Render `jobs` (renderer.batch_manifest.Job, from `read_manifest`) into folder `out`.
 
     scheduler: a Dask scheduler's address ("tcp://host:8786"), or None for a LocalCluster of
@@ -125,7 +128,8 @@ def run_batch(jobs, out, *, scheduler: str | None = None, workers: int | None = 
     submitted at a time (default: twice the workers' task threads, at least 4). task: the task
     function (renderer.batch_task.render_task; tests wrap it). progress: the frame counter on
     `stream` (default stderr), with the dashboard's address. quiet_logs: Dask's own log lines
-    below ERROR are dropped (a restarted worker is expected here, not news).
+    below ERROR are dropped (a restarted worker is expected here, not news). on_result(spec,
+    result): called with each task's result dict as it comes in (benchmarks read it).
     Returns a `Summary`."""
     stream = sys.stderr if stream is None else stream
     out = os.path.abspath(os.fspath(out))
@@ -142,6 +146,7 @@ def run_batch(jobs, out, *, scheduler: str | None = None, workers: int | None = 
                   file=stream)
         return summary
 
+    started = time.perf_counter()
     with _cluster(scheduler, workers, threads_per_worker, quiet_logs) as client:
         if progress:
             print(f"{PROG}: batch: {len(specs)} tasks, {total - skipped} frames to render"
@@ -155,10 +160,13 @@ def run_batch(jobs, out, *, scheduler: str | None = None, workers: int | None = 
         client.register_plugin(WarmupPlugin(warm_jobs(spec["job"] for _, spec in specs)))
         window = in_flight or max(4, 2 * _task_threads(client))
         bar = Progress(total, skipped, stream, enabled=progress)
+        rendering = time.perf_counter()
+        summary.startup_seconds = rendering - started
         try:
-            _run(client, specs, window, retries, task, bar, summary, out)
+            _run(client, specs, window, retries, task, bar, summary, out, on_result)
         finally:
             bar.close()
+            summary.render_seconds = time.perf_counter() - rendering
     for scene in scenes:
         if not scene.pending and not scene.failed:
             _finish_scene(scene)
@@ -166,7 +174,7 @@ def run_batch(jobs, out, *, scheduler: str | None = None, workers: int | None = 
     return summary
 
 
-def _run(client, specs, window, retries, task, bar, summary, out) -> None:
+def _run(client, specs, window, retries, task, bar, summary, out, on_result) -> None:
     from distributed import as_completed
 
     token = uuid.uuid4().hex[:8]
@@ -194,6 +202,8 @@ def _run(client, specs, window, retries, task, bar, summary, out) -> None:
             result = {"ok": False, "error": _task_failure(exc)}
         finally:
             future.release()
+        if on_result is not None:
+            on_result(spec, result)
         for message in result.get("warnings", []):
             if (scene.job.id, message) not in reported:
                 reported.add((scene.job.id, message))

@@ -635,6 +635,9 @@ def _cmd_batch(args) -> int:
                         views_per_task=args.views_per_task or DEFAULT_VIEWS_PER_TASK,
                         quiet_logs=not os.environ.get("RENDERER_DEBUG"))
     done = f"{summary.rendered} frames rendered"
+    if summary.rendered and summary.render_seconds > 0:
+        done += (f" in {summary.render_seconds:.1f} s ({summary.rendered / summary.render_seconds:.1f} "
+                 f"frames/s, after {summary.startup_seconds:.1f} s starting the workers)")
     if summary.skipped:
         done += f", {summary.skipped} done before"
     if summary.errors:

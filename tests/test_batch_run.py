@@ -235,7 +235,7 @@ def test_the_command_line_starts_its_own_local_cluster_and_reports_progress(scen
     assert err[0].startswith("renderer: batch: 10 tasks, 10 frames to render; dashboard: http")
     steps = [line for line in err if " frames (" in line]
     assert [s.split()[2] for s in steps] == [f"{k}/10" for k in range(1, 11)]  # every 10 %
-    assert err[-1] == f"renderer: batch: 10 frames rendered; output in {out}"
+    assert err[-1].startswith("renderer: batch: 10 frames rendered in ") and err[-1].endswith(f"; output in {out}")
     assert len(_files(out / "two_cubes")) == 10 + 2 + 10  # colour, the json files, markers
     assert main(["batch", manifest, "--out", str(out)]) == 0  # done: no cluster at all
     assert capsys.readouterr().err.splitlines()[0] == (

@@ -79,7 +79,7 @@ def test_a_batch_runs_on_workers_started_by_dask_worker(dask_cluster, tmp_path):
                           timeout=TIMEOUT)
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
-    assert proc.stderr.splitlines()[-1] == f"renderer: batch: 3 frames rendered; output in {out}"
+    assert proc.stderr.splitlines()[-1].startswith("renderer: batch: 3 frames rendered in ")
     names = sorted(os.listdir(out / "cubes"))
     assert names == sorted(["_done", "cameras.json", "transforms.json"] +
                            [f"{k:04d}{s}" for k in range(3)
