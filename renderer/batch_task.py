@@ -64,8 +64,15 @@ def _load(job) -> _Loaded:
     messages = [" ".join(str(w.message).split()) for w in caught
                 if issubclass(w.category, UserWarning) and w.category.__module__.startswith("renderer")]
     loaded = _SCENES[key] = _Loaded(scene, messages)
-    while len(_SCENES) > MAX_SCENES:
-        _SCENES.popitem(last=False)
+    if len(_SCENES) > MAX_SCENES:
+        while len(_SCENES) > MAX_SCENES:
+            _SCENES.popitem(last=False)
+        # The renderer's caches hold work for scenes this worker will not see again (decoded
+        # images are kept by file path until their byte budget): a worker going through
+        # thousands of scenes keeps a flat RSS only if it lets them go with the scene.
+        from .caches import clear_caches
+
+        clear_caches()
     return loaded
 
 
