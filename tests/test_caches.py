@@ -37,7 +37,7 @@ def test_rendering_stores_nothing_on_user_objects():
     mat = rd.Material(diffuse_texture=tex, normal_texture=rd.Texture(
         np.random.default_rng(1).random((8, 8, 3)).astype(np.float32), colorspace="linear"))
     v = np.array([[-1, -1, -3], [1, -1, -3], [0, 1, -3]], float)
-    mesh = rd.Mesh(v, [[0, 1, 2]], uvs=[[0, 0], [1, 0], [0, 1]], material=mat, colors=np.ones((3, 3)))
+    mesh = rd.Mesh(v, [[0, 1, 2]], uvs=[[0, 0], [1, 0], [0, 1]], material=mat)
     scene = rd.Scene(ambient=(0.1, 0.1, 0.1))
     scene.add(mesh)
     scene.add(rd.PointLight((0, 0, 0)))

@@ -58,14 +58,14 @@ def test_depth_is_the_analytic_plane_depth():
     scene = rd.Scene()
     depth0, sx, sy = 5.0, 0.9, -1.7  # steep: depth from 2.3 to 7.7 over the view
     scene.add(rd.Mesh(plane_in_camera_frame(pose, depth0, sx, sy), QUAD))
-    frame = rd.render(scene, cam, W, H, aovs=("depth", "triangle_id"))
+    frame = rd.render(scene, cam, W, H, aovs=("depth", "normal", "triangle_id"))
     X, Y = pixel_eye_xy()
     truth = depth0 + sx * X + sy * Y
     assert np.all(frame.triangle_id >= 0)
     np.testing.assert_allclose(frame.depth, truth, rtol=3e-7)
     # The far plane cuts the plane where the depth passes zfar, at the depth itself.
     cam_far = rd.Camera.orthographic(XMAG, YMAG, pose, znear=0.5, zfar=6.0)
-    cut = rd.render(scene, cam_far, W, H, aovs=("depth",)).depth
+    cut = rd.render(scene, cam_far, W, H, aovs=("depth", "normal", "triangle_id")).depth
     inside = truth < 6.0 - 0.02
     outside = truth > 6.0 + 0.02
     assert inside.sum() > 500 and outside.sum() > 500
@@ -86,7 +86,7 @@ def test_intersecting_planes_are_ordered_by_depth():
     clear = np.abs(d1 - d2) > 1e-3
     ref = reference_render(scene, cam, W, H)
     for kw in ({}, {"hierarchical_z": False}, {"visibility": "zbuffer", "tile_size": 16}):
-        ids = rd.render(scene, cam, W, H, aovs=("triangle_id",), **kw).triangle_id
+        ids = rd.render(scene, cam, W, H, aovs=("depth", "normal", "triangle_id"), **kw).triangle_id
         np.testing.assert_array_equal(ids[clear] >= 2, d2[clear] < d1[clear])
         np.testing.assert_array_equal(ids[clear], ref["triangle_id"][clear])
     assert (d2 < d1).sum() > 300 and (d1 < d2).sum() > 300
@@ -108,7 +108,7 @@ def test_lit_plane_matches_the_ray_caster(shading, record_property):
     light_pos = centre + 1.5 * pose[:3, 2] + 0.8 * pose[:3, 0]
     scene.add(rd.PointLight(light_pos, (3.0, 3.0, 3.0)))
     scene.add(rd.DirectionalLight(-pose[:3, 2] - 0.5 * pose[:3, 1], (0.4, 0.4, 0.4)))
-    frame = rd.render(scene, cam, W, H, shading=shading, aovs=("depth",))
+    frame = rd.render(scene, cam, W, H, shading=shading, aovs=("depth", "normal", "triangle_id"))
     ref = reference_render(scene, cam, W, H, shading=shading, snap_bits=8)
     assert np.all(frame.depth > 0)
     err = np.abs(frame.color - ref["color"]).max()

@@ -44,13 +44,13 @@ def test_two_sided_lighting_matches_the_ray_caster(shading):
     assert err[same].max() < 2e-5, err[same].max()
     np.testing.assert_allclose(frame.normal[same], ref["normal"][same], atol=1e-6)
     # lit from inside: one-sided lighting would leave the inner walls at the ambient term
-    one_sided = rd.render(_open_box(False), CAMERA, W, H, shading=shading, aovs=())
+    one_sided = rd.render(_open_box(False), CAMERA, W, H, shading=shading)  # default AOVs: a shared variant
     assert (frame.color[same] - one_sided.color[same]).max() > 0.1
 
 
 def test_cull_back_spares_double_sided_materials():
     for double_sided, drawn in ((False, False), (True, True)):
-        frame = rd.render(_open_box(double_sided), CAMERA, W, H, cull="back", aovs=("triangle_id",))
+        frame = rd.render(_open_box(double_sided), CAMERA, W, H, cull="back", aovs=("triangle_id", "normal"))
         assert (frame.triangle_id >= 0).any() == drawn  # every wall is seen from behind
 
 

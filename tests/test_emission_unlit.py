@@ -49,7 +49,7 @@ def test_emission_matches_the_ray_caster(shading):
     assert worst < 1e-6, worst
     # and the emission is there: the same scene without it is darker by the emission's amount
     plain, _ = _scene(rd.Material(diffuse_texture=mat.diffuse_texture))
-    dark = rd.render(plain, CAMERA, W, H, shading=shading, texture_filter="bilinear", aovs=())
+    dark = rd.render(plain, CAMERA, W, H, shading=shading, texture_filter="bilinear")
     quad = frame.triangle_id <= 1
     assert (frame.color[quad & (frame.triangle_id >= 0)] - dark.color[quad & (frame.triangle_id >= 0)]).min() > 0.005
 

@@ -45,7 +45,8 @@ CAMERA = rd.Camera(pose=np.eye(4), yfov=np.radians(60), znear=0.1)
 @pytest.mark.parametrize("kwargs", [{}, {"msaa": 4}, {"ssaa": 2}])
 def test_instances_and_labels_agree_with_triangle_ids(kwargs):
     scene = _scene()
-    frame = rd.render(scene, CAMERA, W, H, aovs=("triangle_id", "instance", "label"), **kwargs)
+    frame = rd.render(scene, CAMERA, W, H, aovs=("depth", "normal", "triangle_id", "instance", "label"),
+                      **kwargs)
     assert frame.instance_id.dtype == np.int32 and frame.label.dtype == np.int32
     want = _instances_from_triangles(scene, frame.triangle_id)
     np.testing.assert_array_equal(frame.instance_id, want)

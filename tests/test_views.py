@@ -95,12 +95,13 @@ def test_render_views_equals_render_and_shares_the_flatten_work(monkeypatch):
 
     rd.clear_caches()
     monkeypatch.setattr(flatten, "_mesh_world", counting)
-    frames = list(rd.render_views(scene, cams, 32, 32, aovs=("depth", "instance")))
+    aovs = ("depth", "normal", "triangle_id", "instance")  # the default variant's AOVs, and masks
+    frames = list(rd.render_views(scene, cams, 32, 32, aovs=aovs))
     assert len(calls) == 1  # world geometry made once, for the first view
     monkeypatch.undo()
     assert len(frames) == 3
     for cam, frame in zip(cams, frames):
-        alone = rd.render(scene, cam, 32, 32, aovs=("depth", "instance"))
+        alone = rd.render(scene, cam, 32, 32, aovs=aovs)
         np.testing.assert_array_equal(frame.color, alone.color)
         np.testing.assert_array_equal(frame.depth, alone.depth)
         np.testing.assert_array_equal(frame.instance_id, alone.instance_id)
