@@ -1470,28 +1470,9 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
                                  f"and emissiveStrength a number >= 0, got {factor!r}, {strength!r}") from None
         material.emission = rgb * float(strength)
         info = mat_json.get("emissiveTexture")
-        if not isinstance(info, dict) or not material.emission.any():
-            return
-        image_index, wrap, filt = texture_info({"emissiveTexture": info}, name, "emissiveTexture")
-        if image_index is None:
-            return
-        img_json = images[image_index] if isinstance(images[image_index], dict) else {}
-        uri = img_json.get("uri")
-        if image_index in missing_images:
-            _warn(f"{path}: material {name!r}: emissive texture {uri!r} not found; using the factor alone")
-            return
-        try:
-            if external(uri):
-                tex = converter.texture_from_path(reference_path(folder, uri), wrap, filt)
-            elif getattr(tmat, "emissiveTexture", None) is not None:
-                tex = converter.texture_from_image(tmat.emissiveTexture, wrap, filt)
-            else:
-                _warn(f"{path}: material {name!r}: emissive image {image_index} could not be "
-                      "decoded; using the factor alone")
-                return
-        except (ValueError, OSError, AttributeError) as exc:
-            raise SceneLoadError(f"{path}: material {name!r}: emissive texture: {_one_line(exc)}") from None
-        material.emission_texture = tex
+        if isinstance(info, dict) and material.emission.any():
+            material.emission_texture = map_texture(name, info, "emissiveTexture", "emissive texture",
+                                                    "using the factor alone", tmat, "srgb")
 
     def normal_map(material, info, tmat):
         """glTF normalTexture (linear data) with its scale onto `material`."""
@@ -1500,32 +1481,41 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
         if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not np.isfinite(scale):
             warn_once(f"{path}: material {name!r}: normalTexture scale {scale!r} is not a number; using 1")
             scale = 1.0
-        image_index, wrap, filt = texture_info({"normalTexture": info}, name, "normalTexture")
+        tex = map_texture(name, info, "normalTexture", "normal map", "rendering without the normal map",
+                          tmat, "linear")
+        if tex is not None:
+            material.normal_texture = tex
+            material.normal_scale = float(scale)
+
+    def map_texture(name, info, slot, what, fallback, tmat, colorspace):
+        """The Texture of a material's texture slot other than the base colour (glTF `slot`,
+        e.g. "normalTexture", its textureInfo `info`), or None with a warning ending in
+        `fallback` where the image is missing, refused or cannot be decoded; an image that is
+        there but unusable is a SceneLoadError naming `what`."""
+        image_index, wrap, filt = texture_info({slot: info}, name, slot)
         if image_index is None:
-            return
+            return None
         img_json = images[image_index] if isinstance(images[image_index], dict) else {}
         uri = img_json.get("uri")
         if image_index in missing_images:
-            _warn(f"{path}: material {name!r}: normal map {uri!r} not found; rendering without it")
-            return
+            _warn(f"{path}: material {name!r}: {what} {uri!r} not found; {fallback}")
+            return None
         if image_index in refused_images:
             warn_once(f"{path}: texture {uri!r} not read: {refused_images[image_index]}; "
-                      "rendering without the normal map")
-            return
+                      f"{fallback}")
+            return None
         try:
             if external(uri):
-                file_path = os.path.join(folder, unquote(uri))
-                tex = converter.texture_from_path(file_path, wrap, filt, colorspace="linear")
-            elif getattr(tmat, "normalTexture", None) is not None:
-                tex = converter.texture_from_image(tmat.normalTexture, wrap, filt, colorspace="linear")
-            else:
-                _warn(f"{path}: material {name!r}: normal map image {image_index} could not be "
-                      "decoded; rendering without it")
-                return
+                return converter.texture_from_path(reference_path(folder, uri), wrap, filt,
+                                                   colorspace=colorspace)
+            image = getattr(tmat, slot, None)  # trimesh's decoded image of an embedded one
+            if image is not None:
+                return converter.texture_from_image(image, wrap, filt, colorspace=colorspace)
+            _warn(f"{path}: material {name!r}: {what} image {image_index} could not be "
+                  f"decoded; {fallback}")
+            return None
         except (ValueError, OSError, AttributeError) as exc:
-            raise SceneLoadError(f"{path}: material {name!r}: normal map: {_one_line(exc)}") from None
-        material.normal_texture = tex
-        material.normal_scale = float(scale)
+            raise SceneLoadError(f"{path}: material {name!r}: {what}: {_one_line(exc)}") from None
 
     converter = _Converter(path, default_material, gltf_material, trimesh_colors=False)
     scene = converter.build(tscene, tscene.graph.nodes_geometry)

@@ -100,3 +100,28 @@ def test_mtl_ke_and_map_ke(tmp_path):
     tex = by_name["b"].emission_texture
     assert tex is not None and tex.colorspace == "srgb"
     np.testing.assert_allclose(tex.texels[0, 0], ((128 / 255 + 0.055) / 1.055) ** 2.4, rtol=1e-6)
+
+
+def test_gltf_emissive_texture_outside_the_folder_is_refused(tmp_path):
+    """The emissive texture follows the rule of every referenced file: outside the scene's
+    folder, not read (a warning, and the factor alone)."""
+    import json
+    import warnings
+
+    import imageio.v3 as iio
+
+    inside = tmp_path / "scene"
+    inside.mkdir()
+    iio.imwrite(tmp_path / "secret.png", np.full((2, 2, 3), 200, np.uint8))
+    materials = [{"name": "glow", "emissiveFactor": [1.0, 1.0, 1.0], "emissiveTexture": {"index": 0}}]
+    path = write_gltf(inside / "e.gltf", materials=materials,
+                      extra={"textures": [{"source": 0}], "images": [{"uri": "../secret.png"}]})
+    doc = json.loads(open(path).read())
+    doc["meshes"][0]["primitives"][0]["material"] = 0
+    open(path, "w").write(json.dumps(doc))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        mat = rd.Scene.load(path).meshes[0][0].material
+    assert mat.emission_texture is None and mat.emission.tolist() == [1.0, 1.0, 1.0]
+    assert any("secret.png" in str(w.message) and "using the factor alone" in str(w.message)
+               for w in caught), [str(w.message) for w in caught]
