@@ -235,9 +235,54 @@ _ALLOW_OUTSIDE_HELP = ("read textures, material libraries and buffers that the s
                        "from outside the scene file's folder (by default they are refused)")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _add_scene_options(parser, lighting: str = "lighting (default: the file's lights, else a headlight)") -> None:
+    """The options that change the scene: lights, ambient and background, surface detail maps,
+    the environment (`_apply_lighting` and `_apply_maps` read them)."""
     from .displacement import RELATIVE_SCALE
 
+    light = parser.add_argument_group(lighting)
+    light.add_argument("--light", type=_light, action="append", metavar="point:X,Y,Z:R,G,B|dir:X,Y,Z:R,G,B",
+                       help="a point light at X,Y,Z or a directional light travelling along X,Y,Z, "
+                            "with intensity R,G,B; repeatable; replaces the file's lights")
+    light.add_argument("--ambient", type=_color, metavar="R,G,B", help=f"ambient intensity Ia (default: the scene's, else {DEFAULT_AMBIENT:g})")
+    light.add_argument("--background", type=_color, metavar="R,G,B", help="background colour, linear (default 0,0,0)")
+    d = parser.add_argument_group("surface detail (applied to every mesh's material; maps need UVs)")
+    d.add_argument("--bump-map", metavar="FILE", help="height map (linear, first channel) for bump mapping")
+    d.add_argument("--bump-scale", type=_finite_float, metavar="S", help="bump mapping's c1 = c2 (default: the file's, else 1)")
+    d.add_argument("--normal-map", metavar="FILE", help="tangent-space normal map (linear, OpenGL convention: +Y up)")
+    d.add_argument("--normal-scale", type=_finite_float, metavar="S", help="scale of the normal map's x and y (default: the file's, else 1)")
+    d.add_argument("--displacement-map", metavar="FILE", help="height map (linear, first channel) moving real geometry along the normals")
+    d.add_argument("--displacement-scale", type=_finite_float, metavar="S",
+                   help=f"model-space height of a map value of 1 (default: {RELATIVE_SCALE * 100:g}%% "
+                        "of each mesh's bounding-box diagonal)")
+    e = parser.add_argument_group("environment")
+    e.add_argument("--env", metavar="FILE", help="environment map: the background, and what --reflectivity mirrors "
+                                                 "(.hdr, .exr, .png, .jpg; six comma-separated files for --env-format faces)")
+    e.add_argument("--env-format", choices=("latlong", "spheremap", "cross", "faces"), default="latlong",
+                   help="layout of --env (default latlong)")
+    e.add_argument("--env-rotate", type=_finite_float, default=0.0, metavar="DEG", help="turn the environment about +Y")
+    e.add_argument("--env-intensity", type=_finite_float, default=1.0, metavar="K", help="scale the environment's radiance")
+    e.add_argument("--reflectivity", type=_finite_float, metavar="R", help="mirror reflection weight in [0, 1] for every material")
+
+
+def _add_quality_options(group) -> None:
+    """The options of `rd.render` that change how a frame is drawn (`_render_options` reads them)."""
+    group.add_argument("--visibility", choices=VISIBILITIES, default="zbuffer", help="z-buffer or painter's algorithm")
+    group.add_argument("--cull", choices=CULLS, default="none", help="back-face culling (default none)")
+    group.add_argument("--filter", choices=tuple(TEXTURE_FILTERS), dest="texture_filter", help="texture filter (default: each texture's own, else trilinear)")
+    group.add_argument("--anisotropy", type=_positive_int, metavar="N", help="maximum anisotropy for --filter anisotropic")
+    group.add_argument("--ssaa", type=_positive_int, default=1, metavar="K", help="K x K supersampling (default 1)")
+    group.add_argument("--ssaa-filter", choices=SSAA_FILTERS, default="box",
+                       help="how --ssaa's samples make a pixel (default box)")
+    group.add_argument("--msaa", type=int, choices=MSAA_COUNTS, default=1, metavar="S",
+                       help="S coverage samples per pixel, one shading per triangle (1, 2, 4, 8; default 1)")
+    group.add_argument("--quality", choices=QUALITIES, default="fast",
+                       help="reference: float64, 8 x 8 (or --ssaa K) jittered samples, EWA; slow (default fast)")
+    group.add_argument("--threads", type=_positive_int, metavar="N", help="worker threads (default: all cores)")
+    group.add_argument("--tile-size", type=_tile_size, metavar="N", help="screen tile side in pixels, 1..1024 (default 64)")
+
+
+def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="A JIT-compiled, tile-based CPU renderer "
                      "(Blinn-Phong shading of OBJ/MTL, glTF, GLB, PLY, STL and OFF scenes).")
     parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
@@ -262,43 +307,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="for the framing camera: look from azimuth AZ (degrees about +Y, from +Z "
                           "towards +X) and elevation EL (default 0,0: from +Z)")
     cam.add_argument("--camera", type=_index, metavar="N", help="use camera N stored in the scene file (glTF)")
-    light = r.add_argument_group("lighting (default: the file's lights, else a headlight)")
-    light.add_argument("--light", type=_light, action="append", metavar="point:X,Y,Z:R,G,B|dir:X,Y,Z:R,G,B",
-                       help="a point light at X,Y,Z or a directional light travelling along X,Y,Z, "
-                            "with intensity R,G,B; repeatable; replaces the file's lights")
-    light.add_argument("--ambient", type=_color, metavar="R,G,B", help=f"ambient intensity Ia (default: the scene's, else {DEFAULT_AMBIENT:g})")
-    light.add_argument("--background", type=_color, metavar="R,G,B", help="background colour, linear (default 0,0,0)")
-    d = r.add_argument_group("surface detail (applied to every mesh's material; maps need UVs)")
-    d.add_argument("--bump-map", metavar="FILE", help="height map (linear, first channel) for bump mapping")
-    d.add_argument("--bump-scale", type=_finite_float, metavar="S", help="bump mapping's c1 = c2 (default: the file's, else 1)")
-    d.add_argument("--normal-map", metavar="FILE", help="tangent-space normal map (linear, OpenGL convention: +Y up)")
-    d.add_argument("--normal-scale", type=_finite_float, metavar="S", help="scale of the normal map's x and y (default: the file's, else 1)")
-    d.add_argument("--displacement-map", metavar="FILE", help="height map (linear, first channel) moving real geometry along the normals")
-    d.add_argument("--displacement-scale", type=_finite_float, metavar="S",
-                   help=f"model-space height of a map value of 1 (default: {RELATIVE_SCALE * 100:g}%% "
-                        "of each mesh's bounding-box diagonal)")
-    e = r.add_argument_group("environment")
-    e.add_argument("--env", metavar="FILE", help="environment map: the background, and what --reflectivity mirrors "
-                                                 "(.hdr, .exr, .png, .jpg; six comma-separated files for --env-format faces)")
-    e.add_argument("--env-format", choices=("latlong", "spheremap", "cross", "faces"), default="latlong",
-                   help="layout of --env (default latlong)")
-    e.add_argument("--env-rotate", type=_finite_float, default=0.0, metavar="DEG", help="turn the environment about +Y")
-    e.add_argument("--env-intensity", type=_finite_float, default=1.0, metavar="K", help="scale the environment's radiance")
-    e.add_argument("--reflectivity", type=_finite_float, metavar="R", help="mirror reflection weight in [0, 1] for every material")
+    _add_scene_options(r)
     q = r.add_argument_group("quality and output")
-    q.add_argument("--visibility", choices=VISIBILITIES, default="zbuffer", help="z-buffer or painter's algorithm")
-    q.add_argument("--cull", choices=CULLS, default="none", help="back-face culling (default none)")
-    q.add_argument("--filter", choices=tuple(TEXTURE_FILTERS), dest="texture_filter", help="texture filter (default: each texture's own, else trilinear)")
-    q.add_argument("--anisotropy", type=_positive_int, metavar="N", help="maximum anisotropy for --filter anisotropic")
-    q.add_argument("--ssaa", type=_positive_int, default=1, metavar="K", help="K x K supersampling (default 1)")
-    q.add_argument("--ssaa-filter", choices=SSAA_FILTERS, default="box",
-                   help="how --ssaa's samples make a pixel (default box)")
-    q.add_argument("--msaa", type=int, choices=MSAA_COUNTS, default=1, metavar="S",
-                   help="S coverage samples per pixel, one shading per triangle (1, 2, 4, 8; default 1)")
-    q.add_argument("--quality", choices=QUALITIES, default="fast",
-                   help="reference: float64, 8 x 8 (or --ssaa K) jittered samples, EWA; slow (default fast)")
-    q.add_argument("--threads", type=_positive_int, metavar="N", help="worker threads (default: all cores)")
-    q.add_argument("--tile-size", type=_tile_size, metavar="N", help="screen tile side in pixels, 1..1024 (default 64)")
+    _add_quality_options(q)
     q.add_argument("--aov", type=_aovs, default=(), metavar="depth,normal,id,instance,label",
                    help="also write OUT.depth.png (16-bit) + OUT.depth.npy, OUT.normal.png, OUT.id.npy, "
                         "OUT.instance.png (16-bit, instance + 1, 0 = background), OUT.label.png (16-bit)")
@@ -515,6 +526,21 @@ def _apply_maps(args, scene) -> None:
             material.displacement_scale = args.displacement_scale
 
 
+def _render_options(args) -> dict:
+    """`rd.render`'s keywords from --shading and the options of `_add_quality_options` (those
+    not given are left to render's defaults)."""
+    kwargs = dict(shading=args.shading, ssaa=args.ssaa, ssaa_filter=args.ssaa_filter,
+                  msaa=args.msaa, quality=args.quality, visibility=args.visibility,
+                  cull=args.cull, threads=args.threads)
+    if args.texture_filter is not None:
+        kwargs["texture_filter"] = args.texture_filter
+    if args.anisotropy is not None:
+        kwargs["anisotropy"] = args.anisotropy
+    if args.tile_size is not None:
+        kwargs["tile_size"] = args.tile_size
+    return kwargs
+
+
 def _cmd_render(args) -> int:
     import numpy as np
 
@@ -530,17 +556,9 @@ def _cmd_render(args) -> int:
 
     from .render import render
 
-    kwargs = dict(width=width, height=height, shading=args.shading, ssaa=args.ssaa,
-                  ssaa_filter=args.ssaa_filter, msaa=args.msaa, quality=args.quality,
-                  visibility=args.visibility, cull=args.cull, threads=args.threads,
+    kwargs = dict(width=width, height=height, **_render_options(args),
                   # Only the buffers that will be written: the others cost a frame nothing.
                   aovs=tuple(CLI_AOVS[name] for name in args.aov))
-    if args.texture_filter is not None:
-        kwargs["texture_filter"] = args.texture_filter
-    if args.anisotropy is not None:
-        kwargs["anisotropy"] = args.anisotropy
-    if args.tile_size is not None:
-        kwargs["tile_size"] = args.tile_size
     t1 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
