@@ -10,6 +10,9 @@ from .frame import Frame
 from .render import render, render_views
 from .scene import DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight
 from .texture import Texture
+from .turntable import turntable
+from .turntable_output import save_turntable
 
 __all__ = ["Camera", "DirectionalLight", "Environment", "Frame", "Material", "Mesh", "PointLight", "Scene", "SpotLight",
-           "Texture", "cache_sizes", "clear_caches", "render", "render_views", "views"]
+           "Texture", "cache_sizes", "clear_caches", "render", "render_views", "save_turntable", "turntable",
+           "views"]
