@@ -1,5 +1,7 @@
-"""The command line: `renderer render SCENE -o OUT.png [options]`, `renderer info SCENE`,
-`renderer warmup [--all]` and `renderer batch MANIFEST.jsonl --out DIR` (docs/batch.md).
+"""The command line: `renderer render SCENE -o OUT.png [options]`, `renderer turntable SCENE -o
+spin.gif | spin.mp4 | frames/ [options]` (renderer/turntable.py, renderer/turntable_output.py),
+`renderer info SCENE`, `renderer warmup [--all]` and `renderer batch MANIFEST.jsonl --out DIR`
+(docs/batch.md).
 
 `python -m renderer` is the same program. Every error in the input (a missing or malformed scene,
 a bad option, an output path that cannot be written) prints ONE line starting with
@@ -15,10 +17,12 @@ camera
     (`view_direction`; e.g. Spot faces -Z: --view 145,20 shows its face). With --eye and no
     --target it looks at the centre of the scene's bounds; znear and zfar follow from the
     distance to the bounds (`clip_planes`). --camera N uses the file's camera N (glTF)
-    instead; --yfov, --znear and --zfar override its values.
+    instead; --yfov, --znear and --zfar override its values. A turntable's cameras circle
+    the scene at --elevation, fitted to its bounding sphere (`turntable_cameras`).
 light
     When the scene has no lights and no --light is given: `headlight` (renderer/headlight.py),
     one white point light up and to the right of the eye, with I / r² = 1 at the bounds' centre.
+    A turntable moves it with the camera, frame by frame.
 ambient
     The scene's ambient intensity Ia, or DEFAULT_AMBIENT when the scene has none (files carry
     none). It is small, as in mesh viewers: files often say Ka 1 (Blender's exporter,
@@ -38,6 +42,10 @@ import warnings
 from .camera import DEFAULT_YFOV
 from .options import (CLI_AOVS, CULLS, MSAA_COUNTS, QUALITIES, SHADINGS, SSAA_FILTERS,
                       TEXTURE_FILTERS, VISIBILITIES)
+from .turntable import DEFAULT_ELEVATION as DEFAULT_TURNTABLE_ELEVATION
+from .turntable import DEFAULT_FRAMES as DEFAULT_TURNTABLE_FRAMES
+from .turntable import DEFAULT_SIZE as DEFAULT_TURNTABLE_SIZE
+from .turntable_output import VIDEO_INSTALL
 
 PROG = "renderer"
 COLOR_EXTENSIONS = (".png", ".jpg", ".jpeg")
@@ -173,6 +181,13 @@ def _view(text):
     return az, el
 
 
+def _elevation(text):
+    value = _finite_float(text)
+    if not -90.0 < value < 90.0:
+        raise argparse.ArgumentTypeError(f"must lie in (-90, 90) degrees, got {text!r}")
+    return value
+
+
 def _light(text):
     parts = str(text).split(":")
     kinds = {"point": "point", "dir": "dir", "directional": "dir"}
@@ -286,7 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="A JIT-compiled, tile-based CPU renderer "
                      "(Blinn-Phong shading of OBJ/MTL, glTF, GLB, PLY, STL and OFF scenes).")
     parser.add_argument("--version", action="version", version=f"{PROG} {_version()}")
-    sub = parser.add_subparsers(dest="command", metavar="{render,info,warmup,batch}", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="{render,turntable,info,warmup,batch}", parser_class=_Parser)
     sub.required = True
 
     r = sub.add_parser("render", help="render a scene to an image",
@@ -315,6 +330,45 @@ def build_parser() -> argparse.ArgumentParser:
                         "OUT.instance.png (16-bit, instance + 1, 0 = background), OUT.label.png (16-bit)")
     q.add_argument("--linear", action="store_true", help="write linear values clipped to [0, 1] instead of sRGB")
     q.add_argument("--stats", action="store_true", help="print per-stage timings to stderr")
+
+    t = sub.add_parser("turntable", help="render a spin around a scene: a GIF, an MP4 or PNG frames",
+                       description="Render SCENE from FRAMES cameras circling it about +Y, every one "
+                                   "fitted to the scene's bounding sphere so that the whole scene "
+                                   "is in every frame, to OUT: an animated GIF that loops forever "
+                                   "(.gif), an H.264 video (.mp4, with the video extra: "
+                                   f"{VIDEO_INSTALL}), or numbered PNGs 0000.png ... in a folder "
+                                   "(a path ending in / or naming an existing folder).")
+    t.add_argument("scene", metavar="SCENE", help="scene file: .obj (with .mtl), .gltf, .glb, .ply, .stl or .off")
+    t.add_argument("-o", "--output", metavar="OUT", required=True,
+                   help="spin.gif, spin.mp4 or frames/ (a folder of PNGs)")
+    t.add_argument("--frames", type=_positive_int, default=DEFAULT_TURNTABLE_FRAMES, metavar="N",
+                   help=f"number of frames, 360 / N degrees apart (default {DEFAULT_TURNTABLE_FRAMES})")
+    t.add_argument("--fps", type=_positive_float, default=30.0, metavar="F",
+                   help="frames a second (default 30; a GIF plays at most 50, each frame's delay "
+                        "rounded to a hundredth of a second)")
+    t.add_argument("--elevation", type=_elevation, default=DEFAULT_TURNTABLE_ELEVATION, metavar="DEG",
+                   help=f"the cameras' height above the scene's centre, in degrees in (-90, 90) "
+                        f"(default {DEFAULT_TURNTABLE_ELEVATION:g})")
+    t.add_argument("--azimuth", type=_finite_float, default=0.0, metavar="DEG",
+                   help="the first frame's azimuth, degrees about +Y from +Z towards +X, as "
+                        "--view's (default 0: from +Z; Spot faces -Z: 145 shows her face); the "
+                        "next frames turn towards +X")
+    t.add_argument("--size", type=_size, default=(DEFAULT_TURNTABLE_SIZE, DEFAULT_TURNTABLE_SIZE), metavar="WxH",
+                   help=f"frame size (default {DEFAULT_TURNTABLE_SIZE}x{DEFAULT_TURNTABLE_SIZE}; "
+                        "even for .mp4)")
+    t.add_argument("--rgba", action="store_true",
+                   help="transparent background from coverage alpha: RGBA PNGs, or a GIF whose "
+                        "pixels are transparent where alpha < 0.5 (GIF has 1-bit transparency); "
+                        "not for .mp4")
+    t.add_argument("--yfov", type=_yfov, metavar="DEG",
+                   help=f"vertical field of view in degrees (default {math.degrees(DEFAULT_YFOV):g})")
+    t.add_argument("--shading", choices=tuple(SHADINGS), default="phong", help="shading frequency (default phong)")
+    t.add_argument("--allow-outside-files", action="store_true", help=_ALLOW_OUTSIDE_HELP)
+    _add_scene_options(t, lighting="lighting (default: the file's lights, else a headlight that "
+                                   "turns with the camera)")
+    tq = t.add_argument_group("quality and output")
+    _add_quality_options(tq)
+    tq.add_argument("--linear", action="store_true", help="write linear values clipped to [0, 1] instead of sRGB")
 
     i = sub.add_parser("info", help="describe a scene file",
                        description="Print the meshes, materials, textures, cameras and bounds of SCENE.")
@@ -445,7 +499,9 @@ def _camera(args, scene, width: int, height: int):
                              znear=args.znear, zfar=args.zfar)
 
 
-def _apply_lighting(args, scene, camera) -> None:
+def _apply_lighting(args, scene, camera, headlight: bool = True) -> None:
+    """--light, --ambient and --background on `scene`; a scene left without lights gets the
+    headlight of `camera`, unless `headlight` is False (a turntable lights each frame itself)."""
     import numpy as np
 
     from .scene import DirectionalLight, PointLight
@@ -453,7 +509,7 @@ def _apply_lighting(args, scene, camera) -> None:
     if args.light:
         scene.lights = [PointLight(vec, rgb) if kind == "point" else DirectionalLight(vec, rgb)
                         for kind, vec, rgb in args.light]
-    elif not scene.lights:
+    elif not scene.lights and headlight:
         from .headlight import headlight
 
         scene.lights = [headlight(camera, scene.bounds())]
@@ -608,6 +664,43 @@ def _cmd_render(args) -> int:
     return 0
 
 
+def _counted(frames, progress):
+    """`frames`, counting each one on `progress` as it is drawn."""
+    for frame in frames:
+        progress.update(1)
+        yield frame
+
+
+def _cmd_turntable(args) -> int:
+    from .batch_progress import Progress
+    from .turntable import iter_turntable
+    from .turntable_output import MissingExtra, check_output, save_turntable
+
+    width, height = args.size
+    out = args.output
+    try:
+        # everything about the output that can be known before the scene is loaded
+        check_output(out, width, height, args.fps, args.rgba)
+    except MissingExtra as exc:
+        raise UsageError(str(exc)) from None
+    scene = _load(args.scene, args.allow_outside_files)
+    _apply_lighting(args, scene, None, headlight=False)
+    _apply_maps(args, scene)
+    yfov = DEFAULT_YFOV if args.yfov is None else math.radians(args.yfov)
+    frames = iter_turntable(scene, args.frames, args.elevation, width, height, args.azimuth,
+                            rgba=args.rgba, yfov=yfov, **_render_options(args))
+    progress = Progress(args.frames, label="turntable", log_lines=False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            save_turntable(_counted(frames, progress), out, fps=args.fps, alpha=args.rgba,
+                           linear=args.linear)
+        finally:
+            progress.close()
+            _print_warnings(caught)
+    return 0
+
+
 def _cmd_info(args) -> int:
     from .scene_info import describe
 
@@ -685,6 +778,7 @@ def main(argv=None) -> int:
               "\n"
               "commands:\n"
               "  render SCENE -o OUT.png   render a scene (.obj, .gltf, .glb, .ply, .stl, .off)\n"
+              "  turntable SCENE -o OUT    a spin around a scene: OUT.gif, OUT.mp4 or a folder/\n"
               "  info SCENE                describe a scene file\n"
               "  warmup [--all]            compile the kernels ahead of time\n"
               "  batch MANIFEST --out DIR  render many scenes and views (Dask)\n"
@@ -704,6 +798,8 @@ def main(argv=None) -> int:
         with np.errstate(all="ignore"):
             if args.command == "render":
                 return _cmd_render(args)
+            if args.command == "turntable":
+                return _cmd_turntable(args)
             if args.command == "warmup":
                 return _cmd_warmup(args)
             if args.command == "batch":
