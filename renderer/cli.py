@@ -302,6 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--aov", type=_aovs, default=(), metavar="depth,normal,id,instance,label",
                    help="also write OUT.depth.png (16-bit) + OUT.depth.npy, OUT.normal.png, OUT.id.npy, "
                         "OUT.instance.png (16-bit, instance + 1, 0 = background), OUT.label.png (16-bit)")
+    q.add_argument("--rgba", action="store_true",
+                   help="write a PNG with alpha: coverage (antialiased under --msaa and --ssaa) over a transparent "
+                        "background; --background and the environment's backdrop are not drawn then")
     q.add_argument("--linear", action="store_true", help="write linear values clipped to [0, 1] instead of sRGB")
     q.add_argument("--stats", action="store_true", help="print per-stage timings to stderr")
 
@@ -520,6 +523,8 @@ def _cmd_render(args) -> int:
 
     out = args.output
     _check_output(out)
+    if args.rgba and os.path.splitext(out)[1].lower() != ".png":
+        raise UsageError(f"--rgba needs a .png output ({os.path.splitext(out)[1]} has no alpha): {out}")
     width, height = args.size
     t0 = time.perf_counter()
     scene = _load(args.scene, args.allow_outside_files)
@@ -534,7 +539,7 @@ def _cmd_render(args) -> int:
                   ssaa_filter=args.ssaa_filter, msaa=args.msaa, quality=args.quality,
                   visibility=args.visibility, cull=args.cull, threads=args.threads,
                   # Only the buffers that will be written: the others cost a frame nothing.
-                  aovs=tuple(CLI_AOVS[name] for name in args.aov))
+                  aovs=tuple(CLI_AOVS[name] for name in args.aov) + (("alpha",) if args.rgba else ()))
     if args.texture_filter is not None:
         kwargs["texture_filter"] = args.texture_filter
     if args.anisotropy is not None:
@@ -551,7 +556,7 @@ def _cmd_render(args) -> int:
     t_render = time.perf_counter() - t1
 
     from .image_output import (write_color_image, write_depth_png, write_normal_png, write_npy,
-                               write_uint16_png)
+                               write_rgba_image, write_uint16_png)
 
     t2 = time.perf_counter()
     written = []
@@ -574,7 +579,10 @@ def _cmd_render(args) -> int:
         if "label" in args.aov:
             write_uint16_png(aov["label"][0], frame.label, "label")
             written.append(aov["label"][0])
-        write_color_image(out, frame.color, linear=args.linear)
+        if args.rgba:
+            write_rgba_image(out, frame.rgba(), linear=args.linear)
+        else:
+            write_color_image(out, frame.color, linear=args.linear)
         written.append(out)
     except BaseException:
         for p in written:

@@ -88,6 +88,27 @@ def write_color_image(path, color: np.ndarray, linear: bool = False) -> None:
     _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG" if ext == ".png" else "JPEG"))
 
 
+def encode_rgba_8bit(rgba: np.ndarray, linear: bool = False) -> np.ndarray:
+    """(H, W, 4) float linear straight (not premultiplied) colour and alpha -> (H, W, 4) uint8:
+    colour sRGB-encoded unless `linear`, alpha (coverage, linear by definition) as round(255 a)."""
+    rgba = np.asarray(rgba)
+    out = np.empty(rgba.shape, np.uint8)
+    out[..., :3] = encode_8bit(rgba[..., :3], linear)
+    a = np.nan_to_num(np.asarray(rgba[..., 3], np.float64), nan=0.0, posinf=1.0, neginf=0.0)
+    out[..., 3] = np.round(np.clip(a, 0.0, 1.0) * 255.0)
+    return out
+
+
+def write_rgba_image(path, rgba: np.ndarray, linear: bool = False) -> None:
+    """Write (H, W, 4) float linear straight colour and alpha (`Frame.rgba()`) to a PNG with an
+    alpha channel; ValueError for another format (JPEG has no alpha)."""
+    ext = os.path.splitext(os.fspath(path))[1].lower()
+    if ext != ".png":
+        raise ValueError(f"{ext or '(no extension)'} cannot hold alpha: write RGBA images as .png")
+    pixels = encode_rgba_8bit(rgba, linear)
+    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
+
+
 def write_depth_png(path, depth: np.ndarray) -> float:
     """Write (H, W) float depth as a 16-bit grey PNG, the drawn range [0, max] scaled to [0, 65535]
     (background stays 0). Returns the depth that 65535 stands for."""

@@ -6,7 +6,7 @@ line can build its choices from here without importing Numba.
 """
 from __future__ import annotations
 
-from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, FILTER_ANISOTROPIC, FILTER_BICUBIC,
+from .kernels.layout import (AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, FILTER_ANISOTROPIC, FILTER_BICUBIC,
                              FILTER_BILINEAR, FILTER_EWA, FILTER_NEAREST, FILTER_TRILINEAR,
                              SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
 
@@ -37,7 +37,7 @@ MSAA_COUNTS = tuple(MSAA_PATTERNS)
 # The buffers a frame can carry beside colour: library name -> kernel AOV_* bit. Instance ids and
 # labels are looked up from the triangle ids, so they are exact wherever those are.
 AOVS = {"depth": AOV_DEPTH, "normal": AOV_NORMAL, "triangle_id": AOV_ID, "instance": AOV_ID,
-        "label": AOV_ID}
+        "label": AOV_ID, "alpha": AOV_ALPHA}
 DEFAULT_AOVS = ("depth", "normal", "triangle_id")
 
 # The command line's shorter AOV names (`--aov depth,normal,id`, files OUT.id.npy) -> the

@@ -15,7 +15,7 @@ from .camera import Camera
 from .flatten import flatten_geometry, flatten_scene
 from .frame import Frame
 from .kernels.layout import M_DOUBLE_SIDED, M_EMISSION, M_UNLIT, MAP_EMISSION
-from .kernels.layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, EI_FORMAT, M_KS, SHADE_FLAT, SHADE_GOURAUD,
+from .kernels.layout import (AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, EI_FORMAT, M_KS, SHADE_FLAT, SHADE_GOURAUD,
                              SHADE_PHONG, TI_FILTER, Bins, Environment, Geometry, Grid, Lights,
                              Materials, Target, Textures)
 from .kernels.variants import Features
@@ -109,7 +109,9 @@ def render(scene: Scene, camera: Camera, width: int | None = None, height: int |
     three), "instance" (the index in scene.meshes of the instance seen, -1 for background) and
     "label" (its scene.labels entry, 0 for background); instance and label are looked up from
     the triangle ids, so they are exact (never antialiased) and agree with triangle_id on every
-    pixel. The Frame's others are None, and a frame that needs none of them does not pay for them.
+    pixel; "alpha", coverage: the share of each pixel's samples some triangle covers, antialiased
+    under msaa and ssaa (then `Frame.rgba()` gives the image over a transparent background).
+    The Frame's others are None, and a frame that needs none of them does not pay for them.
     hierarchical_z: skip triangles hidden behind a tile's depth bound (the image is the same
     either way; off is for benchmarks and tests).
 
@@ -138,24 +140,31 @@ def render(scene: Scene, camera: Camera, width: int | None = None, height: int |
     if quality == "reference":
         k = REFERENCE_SAMPLES if ssaa == 1 else ssaa
 
-        def draw():
+        def draw_scene(scene, aov_bits):
             return _render_reference(scene, camera, width, height, shading, k, visibility, cull,
                                      tile_size, aov_bits, bool(hierarchical_z))
     else:
-        def draw():
+        def draw_scene(scene, aov_bits):
             return _render(scene, camera, width, height, shading, texture_filter,
                            float(anisotropy), ssaa, visibility, cull, tile_size, aov_bits,
                            ssaa_filter=ssaa_filter, msaa=msaa,
                            hierarchical_z=bool(hierarchical_z))
+
+    def draw():
+        frame = _with_instances(draw_scene(scene, aov_bits), scene, names)
+        if "alpha" in names:
+            frame.background = _background_seen(scene, draw_scene)
+        return frame
+
     if threads is None:
-        return _with_instances(draw(), scene, names)
+        return draw()
     import numba
 
     # Numba's thread count is process-wide: restore it, so that `threads` applies to this frame only.
     previous = numba.get_num_threads()
     numba.set_num_threads(int(threads))
     try:
-        return _with_instances(draw(), scene, names)
+        return draw()
     finally:
         numba.set_num_threads(previous)
 
@@ -173,6 +182,18 @@ def render_views(scene: Scene, cameras, width: int | None = None, height: int | 
         if not isinstance(camera, Camera):
             raise TypeError(f"cameras[{k}] is a {type(camera).__name__}, not a renderer.Camera")
         yield render(scene, camera, width, height, **options)
+
+
+def _background_seen(scene: Scene, draw_scene) -> np.ndarray:
+    """What the frame's partly covered pixels were composited over, for Frame.rgba to take
+    out again: the flat background colour, (3,) float32, or, under an environment, the
+    environment drawn alone through the same camera, samples and resolve, (H, W, 3) (only
+    frames that ask for alpha under an environment pay for this second, triangle-free draw)."""
+    if scene.environment is None:
+        return np.asarray(scene.background, np.float32)
+    empty = Scene(scene.ambient, scene.background)
+    empty.environment = scene.environment
+    return draw_scene(empty, 0).color
 
 
 def _with_instances(frame: Frame, scene: Scene, names: set) -> Frame:
@@ -205,25 +226,29 @@ def _render_reference(scene, camera, width, height, shading, k, visibility, cull
     stats: dict = {}
     aov_pass = (k // 2, k // 2)  # the stratum holding (or, for even k, next to) the centre
     aov_frame = None
+    # Coverage is the mean over the samples, like colour; the other AOVs are one sample's.
+    alpha = np.zeros((height, width)) if aov_bits & AOV_ALPHA else None
     for sy in range(k):
         for sx in range(k):
             jx, jy = rng.random(2)
             offset = ((sx + jx) / k - 0.5, (sy + jy) / k - 0.5)
-            bits = aov_bits if (sx, sy) == aov_pass else 0
+            bits = aov_bits if (sx, sy) == aov_pass else aov_bits & AOV_ALPHA
             frame = _render(scene, camera, width, height, shading, "ewa", float(MAX_ANISOTROPY),
                             1, visibility, cull, tile_size, bits, precision=np.float64,
                             offset=offset, footprint=1.0 / k, hierarchical_z=hierarchical_z)
             total += frame.color
-            if bits:
+            if alpha is not None:
+                alpha += frame.alpha
+            if (sx, sy) == aov_pass:
                 aov_frame = frame
             for key, value in frame.stats.items():
                 stats[key] = stats.get(key, 0) + value if isinstance(value, float) else value
     total *= 1.0 / (k * k)
     stats["samples"] = k * k
-    depth = normal = triangle_id = None
-    if aov_frame is not None:
-        depth, normal, triangle_id = aov_frame.depth, aov_frame.normal, aov_frame.triangle_id
-    return Frame(total, depth, normal, triangle_id, stats)
+    if alpha is not None:
+        alpha *= 1.0 / (k * k)
+    return Frame(total, aov_frame.depth, aov_frame.normal, aov_frame.triangle_id, stats,
+                 alpha=alpha)
 
 
 def _in_precision(flat, dtype):
@@ -367,7 +392,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     eye = shading_eye(camera)
     specular = bool((flat.materials[:, M_KS:M_KS + 3] != 0).any())
 
-    def tile_args(bins, vertex_light, face_light, color, depth, normal, triangle_id, hidden):
+    def tile_args(bins, vertex_light, face_light, color, depth, normal, triangle_id, alpha, hidden):
         """The tile kernel's arguments after (worker, counter): specular and the bundles."""
         return (specular, bins,
                 Grid(W, H, tile_size, tiles_x, n_workers, float(footprint), sample_offsets),
@@ -379,7 +404,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                             env_camera),
                 Lights(flat.light_vec, flat.light_rgb, flat.light_kind, flat.ambient,
                        flat.background, eye),
-                Target(color, depth, normal, triangle_id, hidden))
+                Target(color, depth, normal, triangle_id, alpha, hidden))
 
     # A child process compiles the tile kernel meanwhile when it is not ready
     # (renderer/compile_ahead.py), for the types of stand-ins of the arrays the stages below
@@ -393,7 +418,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
              np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64)),
         np.zeros((1, 6), precision), np.zeros((1, 6), precision), np.zeros((1, 1, 3), precision),
         np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
-        np.zeros(1, np.int64))))
+        np.zeros((1, 1), np.float32), np.zeros(1, np.int64))))
     workers = kernels.run
     pass_workers = n_threads if max(n_vertices, len(flat.faces)) >= PARALLEL_MIN_ITEMS else 1
     workers(vertex.project_vertices, "vertex", pass_workers, flat.positions, camera.position,
@@ -494,9 +519,10 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     depth = aov(take, "depth", (H, W), np.float32, AOV_DEPTH)
     normal = aov(take, "normal", (H, W, 3), np.float32, AOV_NORMAL)
     triangle_id = aov(take, "triangle_id", (H, W), np.int32, AOV_ID)
+    alpha = aov(take, "alpha", (H, W), np.float32, AOV_ALPHA)
     hidden = np.zeros(n_workers, np.int64)
     worker_args = tile_args(Bins(corners, bbox, planes, sub_src, bins, tile_start), vertex_light,
-                            face_light, color, depth, normal, triangle_id, hidden)
+                            face_light, color, depth, normal, triangle_id, alpha, hidden)
     kernels.wait(compile_ahead.finish, ahead, "raster and shade")
     workers(tiles, "raster and shade", n_workers, *worker_args)
     lap("raster_shade")
@@ -506,13 +532,14 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         out_depth = aov(output, "depth", (height, width), np.float32, AOV_DEPTH)
         out_normal = aov(output, "normal", (height, width, 3), np.float32, AOV_NORMAL)
         out_id = aov(output, "triangle_id", (height, width), np.int32, AOV_ID)
-        call(resolve.resolve_box, "resolve", color, depth, normal, triangle_id, ssaa, out_color,
-             out_depth, out_normal, out_id, bool(aov_bits & AOV_DEPTH),
-             bool(aov_bits & AOV_NORMAL), bool(aov_bits & AOV_ID))
-        if ssaa_filter == "tent":  # colour again, over the neighbours' samples too
-            call(resolve.resolve_tent, "tent resolve", color, ssaa, resolve.tent_weights(ssaa),
-                 out_color)
-        color, depth, normal, triangle_id = out_color, out_depth, out_normal, out_id
+        out_alpha = aov(output, "alpha", (height, width), np.float32, AOV_ALPHA)
+        call(resolve.resolve_box, "resolve", color, depth, normal, triangle_id, alpha, ssaa,
+             out_color, out_depth, out_normal, out_id, out_alpha, bool(aov_bits & AOV_DEPTH),
+             bool(aov_bits & AOV_NORMAL), bool(aov_bits & AOV_ID), bool(aov_bits & AOV_ALPHA))
+        if ssaa_filter == "tent":  # colour (and coverage) again, over the neighbours' samples too
+            call(resolve.resolve_tent, "tent resolve", color, alpha, ssaa,
+                 resolve.tent_weights(ssaa), out_color, out_alpha, bool(aov_bits & AOV_ALPHA))
+        color, depth, normal, triangle_id, alpha = out_color, out_depth, out_normal, out_id, out_alpha
         lap("resolve")
     kernels.close()
     if not aov_bits & AOV_DEPTH:
@@ -521,6 +548,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         normal = None
     if not aov_bits & AOV_ID:
         triangle_id = None
+    if not aov_bits & AOV_ALPHA:
+        alpha = None
     stats["triangles"] = m
     stats["subtriangles"] = k
     stats["clipped"] = c
@@ -529,4 +558,4 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     stats["variant"] = features.describe()
     stats["compile"] = kernels.compile_s
     stats["cache_load"] = kernels.load_s
-    return Frame(color, depth, normal, triangle_id, stats)
+    return Frame(color, depth, normal, triangle_id, stats, alpha=alpha)

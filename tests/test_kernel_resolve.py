@@ -1,21 +1,28 @@
-"""kernels.resolve.resolve_box against numpy: colour is the box mean of each k x k block
-(reshape-mean in float64), depth, normal and triangle id are one sample of the block (never
-averaged), the same sample for all three, and the centre one when k is odd."""
+"""kernels.resolve.resolve_box against numpy: colour and coverage (alpha) are the box mean of each
+k x k block (reshape-mean in float64), depth, normal and triangle id are one sample of the block
+(never averaged), the same sample for all three, and the centre one when k is odd. The tent
+resolve filters colour and coverage with the same weights."""
 import numpy as np
 import pytest
 
 from renderer.kernels import resolve
 
 
-def run(color_hi, depth_hi, normal_hi, id_hi, k):
+def run(color_hi, depth_hi, normal_hi, id_hi, k, alpha_hi=None):
     H, W = depth_hi.shape[0] // k, depth_hi.shape[1] // k
     color = np.full((H, W, 3), np.nan, np.float32)
     depth = np.full((H, W), np.nan, np.float32)
     normal = np.full((H, W, 3), np.nan, np.float32)
     tid = np.full((H, W), -99, np.int32)
-    resolve.resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, tid,
-                        True, True, True)
-    return color, depth, normal, tid
+    alpha = np.full((H, W), np.nan, np.float32)
+    with_alpha = alpha_hi is not None
+    resolve.resolve_box(color_hi, depth_hi, normal_hi, id_hi,
+                        alpha_hi if with_alpha else np.zeros((1, 1), np.float32), k, color, depth,
+                        normal, tid, alpha, True, True, True, with_alpha)
+    if not with_alpha:
+        assert np.isnan(alpha).all()  # not asked for: left alone
+        return color, depth, normal, tid
+    return color, depth, normal, tid, alpha
 
 
 def make(rng, H, W, k):
@@ -36,10 +43,14 @@ def test_box_mean_and_single_sample(k):
     rng = np.random.default_rng(k)
     H, W = 5, 7  # non-square: swapped axes show
     color_hi, depth_hi, normal_hi, id_hi = make(rng, H, W, k)
-    color, depth, normal, tid = run(color_hi, depth_hi, normal_hi, id_hi, k)
+    alpha_hi = rng.uniform(0, 1, size=depth_hi.shape).astype(np.float32)
+    color, depth, normal, tid, alpha = run(color_hi, depth_hi, normal_hi, id_hi, k, alpha_hi)
     mean = color_hi.astype(np.float64).reshape(H, k, W, k, 3).mean(axis=(1, 3))
     # float32 output of a float64 mean: within one float32 rounding.
     np.testing.assert_allclose(color, mean, rtol=1.2e-7 * 2, atol=0)
+    coverage = alpha_hi.astype(np.float64).reshape(H, k, W, k).mean(axis=(1, 3))
+    np.testing.assert_allclose(alpha, coverage, rtol=1.2e-7 * 2, atol=0)
+    assert run(color_hi, depth_hi, normal_hi, id_hi, k)[0] is not None  # without alpha too
     # Which sample of each block was taken (decoded from the id), and it is the same for all.
     block = (np.arange(H)[:, None] * W + np.arange(W)[None, :]) * k * k
     local = tid - block
@@ -97,14 +108,20 @@ def test_tent_resolve_matches_numpy(k):
     H, W = 5, 7
     color_hi = rng.uniform(0, 10, size=(H * k, W * k, 3)).astype(np.float32)
     color = np.full((H, W, 3), np.nan, np.float32)
-    resolve.resolve_tent(color_hi, k, resolve.tent_weights(k), color)
+    alpha_hi = rng.uniform(0, 1, size=(H * k, W * k)).astype(np.float32)
+    alpha = np.full((H, W), np.nan, np.float32)
+    resolve.resolve_tent(color_hi, alpha_hi, k, resolve.tent_weights(k), color, alpha, True)
     np.testing.assert_allclose(color, tent_reference(color_hi.astype(np.float64), k), rtol=2e-6)
+    alpha_as_colour = np.repeat(alpha_hi[..., None].astype(np.float64), 3, axis=2)
+    np.testing.assert_allclose(alpha, tent_reference(alpha_as_colour, k)[..., 0], rtol=2e-6)
     if k == 1:  # sample t = -1, 0, 1: weights 0, 1, 0, the identity
         np.testing.assert_array_equal(color, color_hi)
     # A constant stays exactly that constant, at the border too (renormalised weights).
     const = np.full_like(color_hi, 0.375)
-    resolve.resolve_tent(const, k, resolve.tent_weights(k), color)
+    untouched = np.full((H, W), np.nan, np.float32)
+    resolve.resolve_tent(const, alpha_hi, k, resolve.tent_weights(k), color, untouched, False)
     np.testing.assert_array_equal(color, 0.375)
+    assert np.isnan(untouched).all()
 
 
 def test_tent_weights_sum_to_k_per_axis():

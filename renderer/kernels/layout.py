@@ -58,6 +58,7 @@ SHADE_PHONG = 2
 AOV_DEPTH = 1
 AOV_NORMAL = 2
 AOV_ID = 4
+AOV_ALPHA = 8  # coverage: the share of a pixel's samples that some triangle covers
 
 # The packed textures (renderer/kernels/texture_sample.py describes the layout).
 WRAP_REPEAT = 0
@@ -146,6 +147,6 @@ Environment = namedtuple("Environment", "texels levels info params camera")
 Lights = namedtuple("Lights", "vec rgb kind ambient background eye")
 
 # Outputs: color (H, W, 3) in the frame's precision, depth (H, W) float32, normal (H, W, 3)
-# float32, triangle_id (H, W) int32 (the AOVs a frame does not ask for may be 1-pixel stand-ins),
-# hidden (n_workers,) int64 triangles skipped by hierarchical z.
-Target = namedtuple("Target", "color depth normal triangle_id hidden")
+# float32, triangle_id (H, W) int32, alpha (H, W) float32 coverage (the AOVs a frame does not ask
+# for may be 1-pixel stand-ins), hidden (n_workers,) int64 triangles skipped by hierarchical z.
+Target = namedtuple("Target", "color depth normal triangle_id alpha hidden")

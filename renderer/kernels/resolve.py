@@ -1,16 +1,18 @@
-"""Resolve stage: k x k supersampled buffers -> the output frame (box or tent filter for colour; the
-centre sample for depth, normal and triangle id, which must not be averaged)."""
+"""Resolve stage: k x k supersampled buffers -> the output frame (box or tent filter for colour and
+coverage alike, so that colour over coverage stays the surface's own; the centre sample for
+depth, normal and triangle id, which must not be averaged)."""
 import numba as nb
 import numpy as np
 from .jit import kernel
 
 
 @kernel(parallel=True)
-def resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, triangle_id,
-                aov_depth, aov_normal, aov_id):
+def resolve_box(color_hi, depth_hi, normal_hi, id_hi, alpha_hi, k, color, depth, normal,
+                triangle_id, alpha, aov_depth, aov_normal, aov_id, aov_alpha):
     """color_hi (kH, kW, 3) float32 etc. -> color (H, W, 3) float32, depth (H, W) float32,
-    normal (H, W, 3) float32, triangle_id (H, W) int32; the AOVs only where their flag is set
-    (the others are left alone and may be any array)."""
+    normal (H, W, 3) float32, triangle_id (H, W) int32 (the centre sample's), alpha (H, W)
+    float32 (the mean coverage); the AOVs only where their flag is set (the others are left
+    alone and may be any array)."""
     height = color.shape[0]
     width = color.shape[1]
     c = k // 2
@@ -27,6 +29,12 @@ def resolve_box(color_hi, depth_hi, normal_hi, id_hi, k, color, depth, normal, t
             color[y, x, 0] = r * scale
             color[y, x, 1] = g * scale
             color[y, x, 2] = b * scale
+            if aov_alpha:
+                a = np.float64(0.0)
+                for sy in range(k):
+                    for sx in range(k):
+                        a += alpha_hi[y * k + sy, x * k + sx]
+                alpha[y, x] = a * scale
             if aov_depth:
                 depth[y, x] = depth_hi[y * k + c, x * k + c]
             if aov_normal:
@@ -45,10 +53,11 @@ def tent_weights(k):
 
 
 @kernel(parallel=True)
-def resolve_tent(color_hi, k, weights, color):
+def resolve_tent(color_hi, alpha_hi, k, weights, color, alpha, aov_alpha):
     """color_hi (kH, kW, 3) -> color (H, W, 3) float32: each output pixel the tent-weighted mean
     (separable, radius one output pixel, weights from tent_weights(k)) of the samples around it;
-    at the image border the weights of the samples that exist are renormalised."""
+    at the image border the weights of the samples that exist are renormalised. The same for
+    alpha_hi (kH, kW) float32 -> alpha (H, W) float32 when aov_alpha."""
     height = color.shape[0]
     width = color.shape[1]
     kh = color_hi.shape[0]
@@ -59,7 +68,7 @@ def resolve_tent(color_hi, k, weights, color):
         for x in range(width):
             sx0 = max((x - 1) * k, 0)
             sx1 = min((x + 2) * k, kw)
-            r = 0.0; g = 0.0; b = 0.0; total = 0.0
+            r = 0.0; g = 0.0; b = 0.0; a = 0.0; total = 0.0
             for sy in range(sy0, sy1):
                 wy = weights[sy - (y - 1) * k]
                 if wy == 0.0:
@@ -69,8 +78,12 @@ def resolve_tent(color_hi, k, weights, color):
                     r += w * color_hi[sy, sx, 0]
                     g += w * color_hi[sy, sx, 1]
                     b += w * color_hi[sy, sx, 2]
+                    if aov_alpha:
+                        a += w * alpha_hi[sy, sx]
                     total += w
             inv = 1.0 / total
             color[y, x, 0] = r * inv
             color[y, x, 1] = g * inv
             color[y, x, 2] = b * inv
+            if aov_alpha:
+                alpha[y, x] = a * inv

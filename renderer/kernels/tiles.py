@@ -21,7 +21,7 @@ import numpy as np
 
 from .gather import make_gather_row
 from .jit import borrowed, kernel
-from .layout import ENV_NONE, M_KA, M_KS, SHADE_PHONG
+from .layout import AOV_ALPHA, ENV_NONE, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
 from .msaa import make_partial_background, sort_passes
 from .raster import make_raster_tile
@@ -70,6 +70,7 @@ def make_render_tiles(features):
     raster_tile = make_raster_tile(features.depth_test, features.hierarchical_z)
     gather_row = make_gather_row(features)
     ADDITIVE = features.additive
+    ALPHA = bool(features.aovs & AOV_ALPHA)
     combine = _make_combine(ADDITIVE)
     partial_background = make_partial_background(
         features.environment_format if features.environment != ENV_NONE else -1)
@@ -98,7 +99,8 @@ def make_render_tiles(features):
         MSAA (grid.sample_offsets has S > 1 rows): each pixel shades each triangle covering any
         of its samples once, at the centroid of the samples it covers, weighted by their share;
         its AOVs are those of the triangle covering most samples, background only where no
-        sample is covered.
+        sample is covered. Coverage (target.alpha, when the variant has the alpha AOV): the
+        share of the pixel's samples some triangle covers, 0 or 1 without MSAA.
         """
         # Views without reference counts (jit.borrowed): the shared arrays' counts are atomic
         # adds that the workers would contend for, per pixel in the texture sampler.
@@ -109,6 +111,8 @@ def make_render_tiles(features):
         tiles_x = grid.tiles_x; sample_offsets = grid.sample_offsets
         tile_start = bins.tile_start
         color = target.color; hidden = target.hidden
+        if ALPHA:
+            alpha = target.alpha
         table = materials.table
         tiles_y = (height + tile_size - 1) // tile_size
         spans_x = (tiles_x + SPAN_TILES - 1) // SPAN_TILES
@@ -162,6 +166,12 @@ def make_render_tiles(features):
                                              pass_sid, pass_w, pass_dx, pass_dy, bg_w, found)
                         partial_background(y, xc, xe, pass_sid, bg_w, grid, environment,
                                            lights.background, color)
+                        if ALPHA:
+                            for x in range(xc, xe):
+                                alpha[y, x] = 1.0 - bg_w[x - xc]
+                    elif ALPHA:  # before the gather, which clears the span as it reads it
+                        for x in range(xc, xe):
+                            alpha[y, x] = 1.0 if sid[row_base + x] >= 0 else 0.0
                     for p in range(n_pass):
                         first = p == 0  # writes the AOVs and the empty pixels
                         # One call site: each inlined copy of gather_row costs seconds of

@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from typing import NamedTuple
 
-from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_CUBE, ENV_LATLONG, ENV_NONE,
+from .layout import (AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_CUBE, ENV_LATLONG, ENV_NONE,
                      ENV_REFLECTED, SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
 from .layout import FILTER_NAMES, FIRST_MIP_FILTER
 
@@ -91,7 +91,7 @@ class Features(NamedTuple):
         if self.msaa:
             parts.append("msaa")
         aovs = [name for bit, name in ((AOV_DEPTH, "depth"), (AOV_NORMAL, "normal"),
-                                       (AOV_ID, "id")) if self.aovs & bit]
+                                       (AOV_ID, "id"), (AOV_ALPHA, "alpha")) if self.aovs & bit]
         if aovs:
             parts.append("aov:" + ",".join(aovs))
         if not self.depth_test:

@@ -9,9 +9,10 @@ float32) drawn by this renderer, with pyrender's output conventions:
 - depth: (H, W) float32 eye depth (distance along the view axis), 0 where nothing is drawn.
 - SEG: each node of seg_node_map drawn in its colour (an int is grey), the others not at all;
   back faces culled, as pyrender always does for SEG and DEPTH_ONLY.
-- RGBA alpha is coverage (this renderer's kernels have no alpha channel yet): the fraction of
-  a pixel's MSAA samples covered, from the colour resolved over two backgrounds, plus bg_color's
-  alpha over the rest. Material alpha (baseColorFactor[3], texture alpha) is not drawn.
+- RGBA alpha is coverage (the renderer's "alpha" AOV): the share of a pixel's MSAA samples some
+  triangle covers, plus bg_color's alpha over the rest; the colour stays composited over bg_color,
+  as pyrender's framebuffer resolves it. Material alpha (baseColorFactor[3], texture alpha) is not
+  drawn.
 """
 from __future__ import annotations
 
@@ -95,7 +96,7 @@ class Renderer:
         settings = dict(width=W, height=H, shading="phong", cull="back" if cull_back else "none",
                         msaa=MSAA if shaded else 1,
                         # DEPTH_ONLY asks for the instance AOV too, to share SEG's kernel variant.
-                        aovs=("depth", "instance"))
+                        aovs=("depth", "instance") + (("alpha",) if flags & RenderFlags.RGBA else ()))
         out = rd.render(frame.scene, camera, **settings)
         depth = np.asarray(out.depth, np.float32)
         if mode == "depth":
@@ -110,7 +111,7 @@ class Renderer:
             return color, depth
         color = encode(out.color, gamma=mode == "color")
         if flags & RenderFlags.RGBA:
-            coverage = _coverage(frame.scene, camera, settings, out.color)
+            coverage = np.asarray(out.alpha, np.float64)
             alpha = coverage + (1.0 - coverage) * float(bg[3])
             color = np.concatenate([color, np.rint(np.clip(alpha, 0, 1) * 255.0).astype(np.uint8)[..., None]],
                                    axis=2)
@@ -119,21 +120,3 @@ class Renderer:
     def delete(self):
         """Nothing to free: no OpenGL context or buffers are held."""
 
-
-def _coverage(scene, camera, settings, color) -> np.ndarray:
-    """(H, W) float64 in [0, 1]: the share of each pixel's samples that some triangle covers.
-
-    The MSAA resolve gives C = sum_i w_i c_i + (1 - sum_i w_i) b for background b, so a second
-    frame over another background b' gives the uncovered share (C' - C) / (b' - b), exactly
-    the coverage the colour was resolved with (no kernel change needed)."""
-    import renderer as rd
-
-    first = np.asarray(scene.background, np.float64).copy()
-    second = np.where(first < 0.5, 1.0, 0.0)
-    scene.background = second
-    try:
-        other = np.asarray(rd.render(scene, camera, **settings).color, np.float64)
-    finally:
-        scene.background = first
-    uncovered = (other - color) / (second - first)
-    return np.clip(1.0 - uncovered.mean(axis=2), 0.0, 1.0)
