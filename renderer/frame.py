@@ -37,5 +37,19 @@ class Frame:
         """Write `color` to a PNG or JPEG: sRGB-encoded, or linear values clipped to [0, 1]."""
         write_color_image(path, self.color, linear=linear)
 
+    def _repr_png_(self) -> bytes:
+        """PNG bytes of the image `save` writes (sRGB; RGBA when the frame has alpha), which
+        Jupyter and IPython display inline (renderer/frame_display.py)."""
+        from .frame_display import png_bytes
+
+        return png_bytes(self)
+
+    def show(self, aovs: bool = True):
+        """A matplotlib Figure of `color` and, when `aovs`, of each buffer the frame has (depth
+        with a colour bar, normal, ids); needs matplotlib (renderer/frame_display.py)."""
+        from .frame_display import show
+
+        return show(self, aovs=aovs)
+
     def __repr__(self):
         return f"Frame({self.width}x{self.height})"
