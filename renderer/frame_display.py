@@ -9,7 +9,7 @@ import io
 
 import numpy as np
 
-from .image_output import PNG_COMPRESS_LEVEL, encode_8bit
+from .image_output import PNG_COMPRESS_LEVEL, encode_8bit, encode_rgba_8bit
 
 INSTALL_HINT = "pip install 'renderer[notebook]' (in a clone: pip install -e '.[notebook]')"
 PANEL_INCHES = 3.0  # the height of one image in the grid
@@ -24,12 +24,9 @@ def display_pixels(frame) -> np.ndarray:
     """The 8-bit image `Frame.save` writes for `frame`: (H, W, 3) uint8 sRGB-encoded colour, or
     (H, W, 4) uint8 when the frame has an `alpha` that is not None (straight colour from
     `frame.rgba()`, sRGB-encoded, and alpha as round(255 a), which PNG stores linear)."""
-    alpha = getattr(frame, "alpha", None)
-    if alpha is None:
+    if frame.alpha is None:
         return encode_8bit(frame.color)
-    rgba = np.asarray(frame.rgba())
-    # encode_8bit(linear=True) clips and rounds the coverage as the PNG writer does
-    return np.concatenate([encode_8bit(rgba[..., :3]), encode_8bit(rgba[..., 3:], linear=True)], axis=2)
+    return encode_rgba_8bit(frame.rgba())
 
 
 def png_bytes(frame) -> bytes:

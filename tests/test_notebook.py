@@ -95,32 +95,27 @@ def test_repr_png_encodes_out_of_range_values_as_save_does(tmp_path):
     assert np.array_equal(_decode(frame._repr_png_()), _saved(frame, tmp_path))
 
 
-def _alpha_frame(straight: np.ndarray, alpha: np.ndarray) -> rd.Frame:
-    """A frame with coverage `alpha`, its colour composited over a black background. Before
-    `Frame` has alpha of its own, the attribute and `rgba()` are set here as it defines them:
-    (H, W, 4) float32 linear straight colour and alpha."""
-    frame = rd.Frame((straight * alpha[..., None]).astype(np.float32), None, None, None)
-    frame.alpha = alpha
-    if not hasattr(frame, "rgba"):
-        frame.rgba = lambda: np.dstack([straight, alpha]).astype(np.float32)
-    return frame
-
-
 def test_repr_png_of_a_frame_with_alpha_is_rgba(tmp_path):
     rng = np.random.default_rng(7)
     straight = rng.random((6, 5, 3), dtype=np.float32)
     alpha = np.array([0.0, 0.25, 0.5, 1.0, 1.0], np.float32)[None, :].repeat(6, axis=0)
-    frame = _alpha_frame(straight, alpha)
+    background = np.array([0.2, 0.7, 0.1], np.float32)
+    # composited over the background, as a render with the "alpha" AOV returns it
+    color = straight * alpha[..., None] + (1 - alpha[..., None]) * background
+    frame = rd.Frame(color.astype(np.float32), None, None, None, alpha=alpha, background=background)
     pixels = _decode(frame._repr_png_())
     assert pixels.shape == (6, 5, 4)
     assert np.array_equal(pixels[..., 3], np.round(alpha * 255))  # alpha is linear in PNG
-    # the colour channels: the straight colour, sRGB-encoded as save encodes colour
-    assert np.array_equal(pixels[..., :3], _saved(rd.Frame(straight, None, None, None), tmp_path))
+    # the colour channels: the straight colour, sRGB-encoded as save encodes colour; none where
+    # nothing is covered
+    expected = _saved(rd.Frame(straight, None, None, None), tmp_path).astype(int)
+    expected[alpha == 0] = 0
+    assert np.abs(pixels[..., :3].astype(int) - expected).max() <= 1  # float32 un-compositing
+    assert np.array_equal(pixels, _saved(frame, tmp_path))  # what save writes (RGBA too)
 
 
 def test_a_frame_without_alpha_gives_rgb():
     frame = rd.Frame(np.zeros((2, 3, 3), np.float32), None, None, None)
-    frame.alpha = None  # the attribute as frames rendered without "alpha" will have it
     assert _decode(frame._repr_png_()).shape == (2, 3, 3)
 
 
