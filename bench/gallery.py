@@ -1,9 +1,10 @@
 """The README's pictures: Spot in each shading frequency, the z-buffer against the painter's
 algorithm, the AOV buffers, antialiasing, files as exporters write them, and the texture filters (magnification on a zoomed texture,
-minification on the grazing checkerboard beside its supersampled truth). Writes PNGs to
-bench/results/gallery/.
+minification on the grazing checkerboard beside its supersampled truth). Spot on a turntable (a GIF).
+Writes them to bench/results/gallery/.
 
-    python bench/gallery.py
+    python bench/gallery.py              # every picture
+    python bench/gallery.py turntable    # only those named (the functions below)
 """
 from __future__ import annotations
 
@@ -177,18 +178,32 @@ def real_files():
                 raise SystemExit(f"rendering {name} failed")
 
 
-def main():
+def turntable():
+    """Spot on a turntable, drawn by the command line as the README's command does: 36 frames of
+    200 x 200 at 20 degrees elevation, her face first (she faces -Z: azimuth 145), a GIF that
+    loops forever at 30 frames a second."""
+    from renderer.cli import main as cli
+
+    code = cli(["turntable", str(SPOT), "-o", str(OUT / "spot_turntable.gif"), "--frames", "36",
+                "--size", "200x200", "--elevation", "20", "--azimuth", "145"])
+    if code != 0:
+        raise SystemExit("rendering the turntable failed")
+
+
+PICTURES = {f.__name__: f for f in (real_files, antialiasing, surface_detail, environment, spot_frames,
+                                      painter_vs_zbuffer, magnification, minification, turntable)}
+
+
+def main(names=()):
+    """Write the pictures of the functions `names` (default: all of them)."""
+    unknown = [n for n in names if n not in PICTURES]
+    if unknown:
+        raise SystemExit(f"unknown picture(s) {', '.join(unknown)}: choose from {', '.join(PICTURES)}")
     OUT.mkdir(parents=True, exist_ok=True)
-    real_files()
-    antialiasing()
-    surface_detail()
-    environment()
-    spot_frames()
-    painter_vs_zbuffer()
-    magnification()
-    minification()
-    print(f"wrote {sorted(p.name for p in OUT.glob('*.png'))}")
+    for name in names or PICTURES:
+        PICTURES[name]()
+    print(f"wrote {sorted(p.name for p in OUT.iterdir() if p.suffix in ('.png', '.gif'))}")
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])
