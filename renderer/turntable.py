@@ -127,8 +127,9 @@ def turntable(scene: Scene, frames: int = DEFAULT_FRAMES, elevation: float = DEF
     `aovs` defaults to none beside colour here, since a spin is many frames and its files hold
     colour only. yfov: vertical field of view in radians.
 
-    The list holds every frame's buffers (about 12 bytes a pixel for colour and alpha): for a
-    long or large spin, `iter_turntable` yields the same frames one at a time. Write them with
+    The list holds every frame's buffers (12 bytes a pixel of float32 colour, 16 with alpha:
+    60 frames of 400 x 400 take 115 MB): for a long or large spin, `iter_turntable` yields the
+    same frames one at a time. Write them with
     `renderer.turntable_output.save_turntable(frames, path, fps)`.
     """
     return list(iter_turntable(scene, frames, elevation, width, height, azimuth, rgba, yfov=yfov,
