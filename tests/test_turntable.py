@@ -19,15 +19,12 @@ import renderer as rd
 from renderer import batch_progress, cli, turntable_output
 from renderer.headlight import headlight
 from renderer.image_output import encode_8bit
-from renderer.options import AOVS
 from renderer.turntable import iter_turntable, turntable_cameras
 from renderer.turntable_output import MissingExtra, save_turntable
 from test_cli import assert_one_error_line, run
 from test_loading import SPOT
 
 turntable_module = sys.modules["renderer.turntable"]  # `renderer.turntable` is the function
-HAS_ALPHA = "alpha" in AOVS  # coverage alpha (frame.alpha, frame.rgba()) from main
-needs_alpha = pytest.mark.skipif(not HAS_ALPHA, reason="the renderer has no coverage alpha AOV yet")
 N = 4
 SIZE = "32x32"
 
@@ -269,7 +266,6 @@ def test_save_turntable_from_the_library(tmp_path):
 # RGBA (coverage alpha)
 
 
-@needs_alpha
 def test_rgba_gif_is_transparent_where_alpha_is_below_one_half(tmp_path, capsys):
     out = tmp_path / "spin.gif"
     code, _, err = run(["turntable", SPOT, "-o", out, "--frames", N, "--size", SIZE, "--rgba"], capsys)
@@ -283,7 +279,6 @@ def test_rgba_gif_is_transparent_where_alpha_is_below_one_half(tmp_path, capsys)
         assert got[0, 0, 3] == 0 and (got[..., 3] == 255).mean() > 0.05
 
 
-@needs_alpha
 def test_rgba_frames_folder_keeps_the_whole_alpha(tmp_path, capsys):
     code, _, err = run(["turntable", SPOT, "-o", f"{tmp_path / 'frames'}/", "--frames", 2, "--size", SIZE,
                         "--rgba"], capsys)
