@@ -153,7 +153,7 @@ def render(scene: Scene, camera: Camera, width: int | None = None, height: int |
     def draw():
         frame = _with_instances(draw_scene(scene, aov_bits), scene, names)
         if "alpha" in names:
-            frame.background = _background_seen(scene, draw_scene)
+            frame.background = _background_seen(scene, draw_scene, aov_bits)
         return frame
 
     if threads is None:
@@ -184,16 +184,17 @@ def render_views(scene: Scene, cameras, width: int | None = None, height: int | 
         yield render(scene, camera, width, height, **options)
 
 
-def _background_seen(scene: Scene, draw_scene) -> np.ndarray:
+def _background_seen(scene: Scene, draw_scene, aov_bits: int) -> np.ndarray:
     """What the frame's partly covered pixels were composited over, for Frame.rgba to take
     out again: the flat background colour, (3,) float32, or, under an environment, the
     environment drawn alone through the same camera, samples and resolve, (H, W, 3) (only
-    frames that ask for alpha under an environment pay for this second, triangle-free draw)."""
+    frames that ask for alpha under an environment pay for this second, triangle-free draw;
+    it asks for the frame's own AOVs, so that an untextured scene's draw shares its kernels)."""
     if scene.environment is None:
         return np.asarray(scene.background, np.float32)
     empty = Scene(scene.ambient, scene.background)
     empty.environment = scene.environment
-    return draw_scene(empty, 0).color
+    return draw_scene(empty, aov_bits).color
 
 
 def _with_instances(frame: Frame, scene: Scene, names: set) -> Frame:

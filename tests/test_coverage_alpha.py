@@ -9,7 +9,6 @@ so the expected coverage of every pixel is an exact count.
 """
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 
@@ -190,20 +189,32 @@ def test_rgba_needs_alpha_and_save_writes_it(tmp_path):
 
 
 def test_cli_rgba_writes_a_transparent_png(tmp_path):
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    out = tmp_path / "spot.png"
-    run = subprocess.run([sys.executable, "-m", "renderer", "render", os.path.join(root, "scenes/spot/spot.obj"),
-                          "--size", "48x48", "--msaa", "4", "--rgba", "--background", "1,0,0", "-o", str(out)],
-                         capture_output=True, text=True)
+    # The quad as an OBJ whose material has only the ambient term, so that every covered pixel
+    # has one colour; drawn with the kernels of the library tests above.
+    world = np.column_stack([QUAD_PX[:, 0] - N / 2, N / 2 - QUAD_PX[:, 1], np.zeros(4)])
+    (tmp_path / "quad.mtl").write_text("newmtl flat\nKa 0.3 0.5 0.7\nKd 0 0 0\nKs 0 0 0\n")
+    obj = tmp_path / "quad.obj"
+    obj.write_text("mtllib quad.mtl\nusemtl flat\n"
+                   + "".join(f"v {float(x)!r} {float(y)!r} {float(z)!r}\n" for x, y, z in world)
+                   + "".join("f " + " ".join(str(i + 1) for i in f) + "\n" for f in QUAD_FACES))
+    out = tmp_path / "quad.png"
+    args = [sys.executable, "-m", "renderer", "render", str(obj), "--size", f"{N}x{N}", "--msaa", "4",
+            "--eye", "0,0,40", "--target", "0,0,0", "--yfov", "40", "--ambient", "1,1,1",
+            "--background", "1,0,0"]
+    run = subprocess.run(args + ["--rgba", "-o", str(out)], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     from PIL import Image
 
     pixels = np.asarray(Image.open(out))
-    assert pixels.shape == (48, 48, 4)
-    assert pixels[0, 0, 3] == 0 and pixels[24, 24, 3] == 255
-    assert ((pixels[..., 3] > 0) & (pixels[..., 3] < 255)).any()  # antialiased edges
-    assert not pixels[pixels[..., 3] == 0].any()  # --background is not drawn
-    bad = subprocess.run([sys.executable, "-m", "renderer", "render", os.path.join(root, "scenes/spot/spot.obj"),
-                          "--rgba", "-o", str(tmp_path / "spot.jpg")], capture_output=True, text=True)
+    assert pixels.shape == (N, N, 4)
+    alpha = pixels[..., 3]
+    assert alpha[0, 0] == 0 and alpha[N // 2, N // 2] == 255
+    assert ((alpha > 0) & (alpha < 255)).any()  # antialiased edges
+    assert not pixels[alpha == 0].any()  # --background is not drawn
+    # Partly covered pixels have the surface's colour, not a mix with the red background
+    # (their 8-bit alpha rounds the coverage, which the colour was divided by exactly).
+    colors = pixels[alpha > 0][:, :3].astype(int)
+    assert np.abs(colors - colors[0]).max() <= 1
+    bad = subprocess.run(args + ["--rgba", "-o", str(tmp_path / "quad.jpg")], capture_output=True, text=True)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
-    assert "--rgba" in bad.stderr and not (tmp_path / "spot.jpg").exists()
+    assert "--rgba" in bad.stderr and not (tmp_path / "quad.jpg").exists()

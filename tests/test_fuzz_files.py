@@ -25,7 +25,9 @@ from renderer.cli import main
 
 SEED = 20261216
 CASES_PER_KIND = 50
-CASE_SECONDS = 20  # the alarm: a case slower than this is a hang (most take a few milliseconds)
+CASE_SECONDS = 60  # the alarm: a case slower than this is a hang (most take a few milliseconds;
+# a case whose file needs a kernel variant not yet compiled waits for that compile, which took
+# more than 20 s on a loaded 2-core machine)
 SIZE = "32x32"
 
 HOSTILE_TOKENS = ["1e300", "-1e300", "-1", "0", "nan", "inf", "9999", "4294967296", "-0", "1e-300",

@@ -39,7 +39,7 @@ def test_codes_are_the_kernels():
         list(options.TEXTURE_FILTERS)
     assert options.AOVS == {"depth": layout.AOV_DEPTH, "normal": layout.AOV_NORMAL,
                             "triangle_id": layout.AOV_ID, "instance": layout.AOV_ID,
-                            "label": layout.AOV_ID}
+                            "label": layout.AOV_ID, "alpha": layout.AOV_ALPHA}
     assert options.DEFAULT_AOVS == ("depth", "normal", "triangle_id")
     assert options.MSAA_COUNTS == (1, 2, 4, 8)
     assert all(len(options.MSAA_PATTERNS[n]) == n for n in options.MSAA_COUNTS)
@@ -47,7 +47,8 @@ def test_codes_are_the_kernels():
 
 def test_cli_aov_names_map_onto_the_library_names():
     assert list(options.CLI_AOVS) == ["depth", "normal", "id", "instance", "label"]
-    assert list(options.CLI_AOVS.values()) == list(options.AOVS)
+    # Coverage is the command line's --rgba, which writes it into the PNG, not a file of its own.
+    assert list(options.CLI_AOVS.values()) == [name for name in options.AOVS if name != "alpha"]
 
 
 def test_the_library_refuses_a_name_outside_the_vocabulary():

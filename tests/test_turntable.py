@@ -266,13 +266,29 @@ def test_save_turntable_from_the_library(tmp_path):
 # RGBA (coverage alpha)
 
 
+def _plain_box(tmp_path) -> str:
+    """An untextured box as an OBJ (its RGBA frames share the coverage tests' kernel variant)."""
+    import trimesh
+
+    path = tmp_path / "box.obj"
+    trimesh.creation.box((1.0, 0.6, 0.4)).export(path)
+    return str(path)
+
+
+def _box_scene(path):
+    scene = rd.Scene.load(path)
+    scene.ambient = np.full(3, cli.DEFAULT_AMBIENT)
+    return scene
+
+
 def test_rgba_gif_is_transparent_where_alpha_is_below_one_half(tmp_path, capsys):
+    box = _plain_box(tmp_path)
     out = tmp_path / "spin.gif"
-    code, _, err = run(["turntable", SPOT, "-o", out, "--frames", N, "--size", SIZE, "--rgba"], capsys)
+    code, _, err = run(["turntable", box, "-o", out, "--frames", N, "--size", SIZE, "--rgba"], capsys)
     assert code == 0, err
     back = iio.imread(out, plugin="pillow", mode="RGBA")
     assert back.shape == (N, 32, 32, 4)
-    frames = rd.turntable(_spot(), N, width=32, height=32, rgba=True)
+    frames = rd.turntable(_box_scene(box), N, width=32, height=32, rgba=True)
     for got, frame in zip(back, frames):
         assert set(np.unique(got[..., 3])) <= {0, 255}  # 1-bit transparency
         np.testing.assert_array_equal(got[..., 3] == 255, frame.alpha >= 0.5)
@@ -280,10 +296,11 @@ def test_rgba_gif_is_transparent_where_alpha_is_below_one_half(tmp_path, capsys)
 
 
 def test_rgba_frames_folder_keeps_the_whole_alpha(tmp_path, capsys):
-    code, _, err = run(["turntable", SPOT, "-o", f"{tmp_path / 'frames'}/", "--frames", 2, "--size", SIZE,
+    box = _plain_box(tmp_path)
+    code, _, err = run(["turntable", box, "-o", f"{tmp_path / 'frames'}/", "--frames", 2, "--size", SIZE,
                         "--rgba"], capsys)
     assert code == 0, err
-    frames = rd.turntable(_spot(), 2, width=32, height=32, rgba=True)
+    frames = rd.turntable(_box_scene(box), 2, width=32, height=32, rgba=True)
     for k, frame in enumerate(frames):
         png = iio.imread(tmp_path / "frames" / f"{k:04d}.png")
         assert png.shape == (32, 32, 4)
