@@ -227,15 +227,16 @@ def _render_reference(scene, camera, width, height, shading, k, visibility, cull
     stats: dict = {}
     aov_pass = (k // 2, k // 2)  # the stratum holding (or, for even k, next to) the centre
     aov_frame = None
-    # Coverage is the mean over the samples, like colour; the other AOVs are one sample's.
+    # Coverage is the mean over the samples, like colour; the other AOVs are one sample's. Every
+    # pass asks for the same AOVs all the same: one float64 variant to compile, not two, for
+    # writes that cost next to nothing beside the reference's shading.
     alpha = np.zeros((height, width)) if aov_bits & AOV_ALPHA else None
     for sy in range(k):
         for sx in range(k):
             jx, jy = rng.random(2)
             offset = ((sx + jx) / k - 0.5, (sy + jy) / k - 0.5)
-            bits = aov_bits if (sx, sy) == aov_pass else aov_bits & AOV_ALPHA
             frame = _render(scene, camera, width, height, shading, "ewa", float(MAX_ANISOTROPY),
-                            1, visibility, cull, tile_size, bits, precision=np.float64,
+                            1, visibility, cull, tile_size, aov_bits, precision=np.float64,
                             offset=offset, footprint=1.0 / k, hierarchical_z=hierarchical_z)
             total += frame.color
             if alpha is not None:

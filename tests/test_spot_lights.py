@@ -41,7 +41,7 @@ def test_spot_light_matches_the_ray_caster(shading):
     spot = rd.SpotLight(position=(0.5, 1.5, -4.0), direction=(-0.2, -1.0, -0.3), intensity=(6, 6, 6),
                         inner_cone=0.25, outer_cone=0.55)
     scene = _floor_scene(spot)
-    frame = rd.render(scene, CAMERA, W, H, shading=shading, aovs=("triangle_id",))
+    frame = rd.render(scene, CAMERA, W, H, shading=shading)  # the default AOVs: shared kernels
     ref = reference_render(scene, CAMERA, W, H, shading=shading, snap_bits=8)
     same = (frame.triangle_id == ref["triangle_id"]) & (ref["triangle_id"] >= 0)
     err = np.abs(frame.color.astype(np.float64) - ref["color"]).max(axis=2)

@@ -108,7 +108,8 @@ def test_anisotropic_footprint_follows_the_major_axis():
     rng = np.random.default_rng(5)
     tex = rd.Texture(rng.random((32, 128, 3)).astype(np.float32), colorspace="linear", wrap="clamp")
     scene, camera = screen_quad_scene(tex, 16, 48)
-    aniso = covered(rd.render(scene, camera, SIZE, SIZE, texture_filter="anisotropic", anisotropy=16), 16, 48)
+    aniso = covered(rd.render(scene, camera, SIZE, SIZE, texture_filter="anisotropic", anisotropy=16,
+                              aovs=()), 16, 48)
     t = tex.texels.astype(np.float64)
     box4 = t.reshape(32, 32, 4, 3).mean(axis=2)  # the exact box footprint of each pixel
     np.testing.assert_allclose(aniso, box4, rtol=0, atol=1e-6)

@@ -95,10 +95,12 @@ class Renderer:
             frame.scene.background = bg[:3]
         settings = dict(width=W, height=H, shading="phong", cull="back" if cull_back else "none",
                         msaa=MSAA if shaded else 1,
-                        # DEPTH_ONLY asks for the instance AOV too, to share SEG's kernel
-                        # variant; shaded frames ask for coverage with or without RGBA, so
-                        # that both share one variant (writing it costs next to nothing).
-                        aovs=("depth", "instance") + (("alpha",) if shaded else ()))
+                        # Shaded frames ask for coverage with or without RGBA, so that both
+                        # share one kernel variant (writing it costs next to nothing); SEG and
+                        # DEPTH_ONLY ask for the library's default AOVs (plus the instance
+                        # lookup), whose variant a plain untextured render shares.
+                        aovs=("depth", "instance", "alpha") if shaded
+                        else ("depth", "normal", "triangle_id", "instance"))
         out = rd.render(frame.scene, camera, **settings)
         depth = np.asarray(out.depth, np.float32)
         if mode == "depth":
