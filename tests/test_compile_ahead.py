@@ -9,13 +9,15 @@ from renderer import compile_ahead
 from renderer.kernels import jit, variants
 from renderer.warmup import _scene
 
+# Feature sets whose kernel variants other tests compile too (the command line's, the library's
+# default AOVs): each case checks the prediction without a compile of its own.
 CASES = (
     ({"texture": True}, {"aovs": ()}),
     ({}, {}),
-    ({"texture": True}, {"aovs": (), "shading": "gouraud"}),
-    ({"texture": True}, {"aovs": (), "shading": "flat"}),
+    ({}, {"shading": "gouraud"}),
+    ({}, {"shading": "flat"}),
     ({"texture": True}, {"aovs": (), "msaa": 4}),
-    ({"texture": True}, {"quality": "reference", "ssaa": 2}),
+    ({"texture": True}, {"aovs": (), "quality": "reference", "ssaa": 2}),
 )
 
 
