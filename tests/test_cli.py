@@ -162,20 +162,22 @@ def test_map_options_match_the_library(tmp_path, capsys, option, field):
     out = tmp_path / "spot.png"
     scale = {"bump_texture": "--bump-scale", "normal_texture": "--normal-scale",
              "displacement_texture": "--displacement-scale"}[field]
+    # Bilinear and the library's default AOVs: the kernel variants of the surface-detail tests.
     argv = ["render", SPOT, "-o", out, "--size", SIZE, "--linear", option, tmp_path / "map.png",
-            scale, "-0.5"]
+            scale, "-0.5", "--filter", "bilinear", "--aov", "depth,normal,id"]
     code, _, err = run(argv, capsys)
     assert code == 0, err
     args, scene, camera = spot_as_the_cli_sees_it(argv)
     for mesh, _ in scene.meshes:
         setattr(mesh.material, field, rd.Texture(tmp_path / "map.png", colorspace="linear"))
         setattr(mesh.material, field.replace("texture", "scale"), -0.5)
-    frame = rd.render(scene, camera, 64, 48, aovs=())
+    frame = rd.render(scene, camera, 64, 48, texture_filter="bilinear")
     expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
     np.testing.assert_array_equal(iio.imread(out), expected)
+    np.testing.assert_array_equal(np.load(tmp_path / "spot.depth.npy"), frame.depth)
     plain_scene = rd.Scene.load(SPOT)
     cli._apply_lighting(args, plain_scene, camera)
-    plain = rd.render(plain_scene, camera, 64, 48, aovs=())
+    plain = rd.render(plain_scene, camera, 64, 48, texture_filter="bilinear")
     assert np.abs(plain.color - frame.color).max() > 0.01  # the map made a difference
 
 
