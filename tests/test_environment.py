@@ -535,6 +535,22 @@ def _fd_lambda(uv, d, a, b, width, height, eps=1e-6):
     return math.log2(max(np.linalg.norm(deriv(a)), np.linalg.norm(deriv(b))))
 
 
+def _arc_lambda(d, a, b, width, height, eps=1e-6):
+    """log2 of the larger footprint on the sphere: central differences of the unit direction
+    along a and b, split into east (along the parallel) and north parts, at width / 2π and
+    height / π texels per radian."""
+    n = unit(d)
+    ring = math.hypot(n[0], n[2])
+    east = np.array([-n[2], 0.0, n[0]]) / ring if ring > 1e-12 else np.zeros(3)
+
+    def rho(v):
+        dn = (unit(d + eps * v) - unit(d - eps * v)) / (2 * eps)
+        e = dn @ east
+        north = math.sqrt(max(dn @ dn - e * e, 0.0))
+        return math.hypot(e * width / (2 * math.pi), north * height / math.pi)
+    return math.log2(max(rho(a), rho(b)))
+
+
 def test_lod_against_finite_differences():
     rng = np.random.default_rng(8)
     for _ in range(200):
@@ -544,9 +560,8 @@ def test_lod_against_finite_differences():
         got = ks.cube_lod(*d, *a, *b, 64.0)
         want = _fd_lambda(lambda x: ref_face_uv(x, f)[1:], d, a, b, 64, 64)
         assert got == pytest.approx(want, abs=1e-5)
-        if abs(unit(d)[1]) < 0.95 and abs(math.atan2(d[0], -d[2])) < 3.0:  # off poles, seam
-            got = ks.latlong_lod(*d, *a, *b, 256.0, 128.0)
-            assert got == pytest.approx(_fd_lambda(ref_latlong_uv, d, a, b, 256, 128), abs=1e-5)
+        got = ks.latlong_lod(*d, *a, *b, 256.0, 128.0)  # anywhere: poles and seam included
+        assert got == pytest.approx(_arc_lambda(d, a, b, 256, 128), abs=1e-5)
         if unit(d)[2] > -0.9:
             got = ks.spheremap_lod(*d, *a, *b, 128.0, 128.0)
             assert got == pytest.approx(_fd_lambda(ref_spheremap_uv, d, a, b, 128, 128), abs=1e-5)
@@ -562,19 +577,20 @@ def test_lod_grows_by_one_when_the_derivative_doubles():
             assert lod(*d, *(2 * a), *(2 * b), *size) - lod(*d, *a, *b, *size) == pytest.approx(1.0, abs=1e-12)
 
 
-def test_latlong_lod_carries_the_cos_latitude_stretch():
+def test_latlong_lod_is_the_footprint_on_the_sphere_up_to_the_poles():
+    # eps radians of arc east or north read the same level at every latitude (a 2:1 map has
+    # width / 2π = height / π texels per radian), the poles themselves included: the texture's
+    # du, eps / cos(latitude), would pick ever coarser levels there.
     eps = 1e-3
-    for lat in (0.0, 60.0, 75.5224878140701):  # cos = 1, 1/2, 1/4
+    want = math.log2(eps * 512 / math.pi)
+    for lat in (0.0, 60.0, 89.0, 89.999, 90.0, -90.0):
         phi = math.radians(lat)
         d = np.array([0.0, math.sin(phi), -math.cos(phi)])
-        east = np.array([eps, 0.0, 0.0])  # along the parallel, eps radians of arc
+        east = np.array([eps, 0.0, 0.0])  # along the parallel (any tangent at the pole)
         north = np.array([0.0, math.cos(phi), math.sin(phi)]) * eps
         zero = np.zeros(3)
-        lam_e = ks.latlong_lod(*d, *east, *zero, 1024.0, 512.0)
-        lam_n = ks.latlong_lod(*d, *north, *zero, 1024.0, 512.0)
-        stretch = -math.log2(math.cos(phi))
-        assert lam_e == pytest.approx(math.log2(eps * 1024 / (2 * math.pi)) + stretch, abs=1e-9)
-        assert lam_n == pytest.approx(math.log2(eps * 512 / math.pi), abs=1e-9)
+        assert ks.latlong_lod(*d, *east, *zero, 1024.0, 512.0) == pytest.approx(want, abs=1e-9)
+        assert ks.latlong_lod(*d, *north, *zero, 1024.0, 512.0) == pytest.approx(want, abs=1e-9)
 
 
 @pytest.mark.parametrize("fmt", ["latlong", "spheremap", "faces", "cross"])

@@ -292,20 +292,33 @@ def _unit_derivative(nx, ny, nz, length, ax, ay, az):
 
 @kernel
 def latlong_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height):
-    """Level of detail lambda of a lat-long lookup on a width x height base level: with n the
-    unit direction, du = (-nz dnx + nx dnz) / (2π (nx² + nz²)) (angle over 2π cos(latitude))
-    and dv = dny / (π cos(latitude)) (angle over π), in texels."""
+    """Level of detail lambda of a lat-long lookup on a width x height base level, from the
+    footprint's true extent on the sphere: with n the unit direction and dn its derivative (a
+    tangent of the sphere), its east component (along the parallel: the longitude's change
+    times cos(latitude)) in texels of width / 2π per radian and its north component (the
+    latitude's change) in texels of height / π per radian. The texture's own du, which is the
+    east arc over cos(latitude), grows without bound towards the poles, where the map's texels
+    crowd together: a footprint there read the coarsest level. The north component is taken
+    as what the east one leaves of |dn|, which holds at the pole itself, where east and north
+    have no direction."""
     length = math.sqrt(dx * dx + dy * dy + dz * dz)
     nx = dx / length
     ny = dy / length
     nz = dz / length
-    ring2 = max(nx * nx + nz * nz, TINY)  # cos² latitude
-    ring = math.sqrt(ring2)
     ax, ay, az = _unit_derivative(nx, ny, nz, length, dxdx, dydx, dzdx)
     bx, by, bz = _unit_derivative(nx, ny, nz, length, dxdy, dydy, dzdy)
-    ku = width / (TWO_PI * ring2)
-    kv = height / (math.pi * ring)
-    return _lambda((-nz * ax + nx * az) * ku, ay * kv, (-nz * bx + nx * bz) * ku, by * kv)
+    ring = math.sqrt(nx * nx + nz * nz)  # cos latitude
+    ex = 0.0; ez = 0.0  # the unit east vector (-nz, 0, nx) / ring; none at a pole
+    if ring > 1e-12:
+        ex = -nz / ring
+        ez = nx / ring
+    a_east = ax * ex + az * ez
+    b_east = bx * ex + bz * ez
+    a_north = math.sqrt(max(ax * ax + ay * ay + az * az - a_east * a_east, 0.0))
+    b_north = math.sqrt(max(bx * bx + by * by + bz * bz - b_east * b_east, 0.0))
+    ku = width / TWO_PI
+    kv = height / math.pi
+    return _lambda(a_east * ku, a_north * kv, b_east * ku, b_north * kv)
 
 
 # --- sphere maps ---------------------------------------------------------------------------
