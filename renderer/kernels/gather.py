@@ -17,7 +17,8 @@ from .jit import kernel
 from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, M_EMISSION, M_KD,
                      M_DOUBLE_SIDED, M_SHININESS, M_UNLIT, MAP_BUMP, MAP_EMISSION, MAP_NORMAL, MAP_REFLECTIVITY,
                      SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
-from .shade import F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ, F_SHIN
+from .shade import (F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ, F_SHIN,
+                    F_SPEC)
 from .surface_detail import make_perturb_normal
 from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, make_sample_texture
 
@@ -149,6 +150,7 @@ def make_gather_row(features):
     REFLECTED = features.environment == ENV_REFLECTED
     ADDITIVE = features.additive  # the F_ER..F_EB rows: reflection, emission, unlit colour
     MSAA = features.msaa
+    TOKSVIG = features.toksvig  # normal maps in Phong shading: their filtered length widens highlights
     AOV_D = bool(features.aovs & AOV_DEPTH)
     AOV_N = bool(features.aovs & AOV_NORMAL)
     AOV_I = bool(features.aovs & AOV_ID)
@@ -361,12 +363,13 @@ def make_gather_row(features):
                         nx *= inv; ny *= inv; nz *= inv
                     else:  # opposite or zero vertex normals: fall back to the face's own
                         nx = fnx; ny = fny; nz = fnz
+                    spread = 1.0  # the filtered normal map's length (1: its normals agree)
                     if DETAIL and detail:
                         tx = b0 * tangents[i0, 0] + b1 * tangents[i1, 0] + b2 * tangents[i2, 0]
                         ty = b0 * tangents[i0, 1] + b1 * tangents[i1, 1] + b2 * tangents[i2, 1]
                         tz = b0 * tangents[i0, 2] + b1 * tangents[i1, 2] + b2 * tangents[i2, 2]
                         hand = b0 * tangents[i0, 3] + b1 * tangents[i1, 3] + b2 * tangents[i2, 3]
-                        nx, ny, nz = perturb(nx, ny, nz, tx, ty, tz, hand, u, v, dudx, dvdx, dudy,
+                        nx, ny, nz, spread = perturb(nx, ny, nz, tx, ty, tz, hand, u, v, dudx, dvdx, dudy,
                                              dvdy, normal_tex, map_scale[mat, MAP_NORMAL], bump_tex,
                                              map_scale[mat, MAP_BUMP], texels, levels, tex_info,
                                              tex_lod, max_aniso)
@@ -381,6 +384,16 @@ def make_gather_row(features):
                         F[F_PZ, n] = b0 * p0z + b1 * p1z + b2 * p2z
                         F[F_NX, n] = nx; F[F_NY, n] = ny; F[F_NZ, n] = nz
                         F[F_SHIN, n] = shin
+                        if TOKSVIG:
+                            # Toksvig (2005): normals averaged by the mip filter to length L < 1
+                            # spread the highlight as exponent s' = f s, f = L / (L + s (1 - L)),
+                            # with its peak scaled by (1 + s') / (1 + s) to keep its energy.
+                            scale = 1.0
+                            if spread < 1.0:
+                                f = spread / (spread + shin * (1.0 - spread))
+                                F[F_SHIN, n] = shin * f
+                                scale = (1.0 + shin * f) / (1.0 + shin)
+                            F[F_SPEC, n] = scale
                 if ADDITIVE:  # what combine adds on top of ka Ia + kd D + ks S
                     er = 0.0; eg = 0.0; eb = 0.0
                     if REFLECTED and reflectivity > 0.0:

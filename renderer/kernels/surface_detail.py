@@ -77,18 +77,24 @@ def make_perturb_normal(normal_map: bool, bump_map: bool, sample):
                        normal_tex, normal_scale, bump_tex, bump_scale, texels, levels, tex_info,
                        tex_lod, max_aniso):
         """The shading normal after the material's normal map (normal_tex >= 0) and bump map
-        (bump_tex >= 0), in that order, as (nx, ny, nz) float64. N is the unit interpolated normal,
+        (bump_tex >= 0), in that order, as (nx, ny, nz, length) float64: length is that of the
+        normal map's filtered tangent-space normal (1 without a normal map), below 1 where the
+        filter averaged normals that disagree (Toksvig's measure of their spread). N is the unit interpolated normal,
         (tx, ty, tz, handedness) the interpolated vertex tangent, u, v and their screen-space
         derivatives the perspective-correct texture coordinates; the packed textures as
         renderer/kernels/texture_sample.py says (arrays, not a bundle: this runs per pixel,
         where reading a bundle's field would count a reference)."""
         tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
+        length = 1.0
         if NORMAL_MAP and normal_tex >= 0:
             r, g, b, _ = sample(texels, levels, tex_info, tex_lod, normal_tex, u, v,
                                 dudx, dvdx, dudy, dvdy, max_aniso)
-            lx = (2.0 * r - 1.0) * normal_scale
-            ly = (2.0 * g - 1.0) * normal_scale
+            lx = 2.0 * r - 1.0
+            ly = 2.0 * g - 1.0
             lz = 2.0 * b - 1.0
+            length = min(math.sqrt(lx * lx + ly * ly + lz * lz), 1.0)  # before the scale: the map's own
+            lx *= normal_scale
+            ly *= normal_scale
             nx, ny, nz = _to_world(lx, ly, lz, tx, ty, tz, bx, by, bz, nx, ny, nz)
             if BUMP_MAP and bump_tex >= 0:  # the bump map then perturbs the mapped normal
                 tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
@@ -105,7 +111,7 @@ def make_perturb_normal(normal_map: bool, bump_map: bool, sample):
             dpdu = bump_scale * (hu - h)
             dpdv = bump_scale * (hv - h)
             nx, ny, nz = _to_world(-dpdu, -dpdv, 1.0, tx, ty, tz, bx, by, bz, nx, ny, nz)
-        return nx, ny, nz
+        return nx, ny, nz, length
 
     return perturb_normal
 

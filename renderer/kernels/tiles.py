@@ -25,8 +25,8 @@ from .layout import AOV_ALPHA, ENV_NONE, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
 from .msaa import make_partial_background, sort_passes
 from .raster import make_raster_tile
-from .shade import (F_DB, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_SB, F_SG, F_SR,
-                    N_FIELDS, light_sums_span)
+from .shade import (F_DB, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_SB, F_SG, F_SPEC,
+                    F_SR, N_FIELDS, light_sums_span)
 from .work_queue import next_unit
 
 SPAN_TILES = 8  # tiles per work unit, along x
@@ -71,6 +71,7 @@ def make_render_tiles(features):
     gather_row = make_gather_row(features)
     ADDITIVE = features.additive
     ALPHA = bool(features.aovs & AOV_ALPHA)
+    TOKSVIG = features.toksvig
     combine = _make_combine(ADDITIVE)
     partial_background = make_partial_background(
         features.environment_format if features.environment != ENV_NONE else -1)
@@ -185,6 +186,10 @@ def make_render_tiles(features):
                         if PHONG:
                             light_sums_span(n, F, lights.vec, lights.rgb, lights.kind,
                                             lights.eye, scratch_i, specular)
+                            if TOKSVIG:  # the filtered normal maps' highlight scale (gather)
+                                for i in range(n):
+                                    s = F[F_SPEC, i]
+                                    F[F_SR, i] *= s; F[F_SG, i] *= s; F[F_SB, i] *= s
                         if MSAA:
                             msaa_combine(n, y, xc, first, F, xs, mats, table, lights.ambient,
                                          ADDITIVE, pass_w[p], bg_w, color)

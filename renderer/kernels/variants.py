@@ -57,6 +57,11 @@ class Features(NamedTuple):
         return self.shading == SHADE_PHONG and (self.normal_map or self.bump_map)
 
     @property
+    def toksvig(self) -> bool:
+        """Normal maps drawn in Phong shading, whose filtered length adjusts the highlight."""
+        return self.shading == SHADE_PHONG and self.normal_map
+
+    @property
     def additive(self) -> bool:
         """Whether some pixel adds a term on top of ka Ia + kd D + ks S: the environment's
         reflection, emission or an unlit colour."""
