@@ -1,10 +1,12 @@
 """`python -m renderer.pyrender SCRIPT [ARGS...]` (renderer/pyrender/__main__.py): an unchanged
 pyrender script runs on this renderer as `python SCRIPT ARGS...` would run it, and
-examples/pyrender_offscreen.py through it writes Spot's picture and depth."""
+examples/pyrender_offscreen.py through it writes Spot's picture and depth. The README's figures
+beside pyrender are those of bench/results/pyrender_side_by_side.md."""
 from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -13,6 +15,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXAMPLE = os.path.join(ROOT, "examples", "pyrender_offscreen.py")
+RESULTS = os.path.join(ROOT, "bench", "results", "pyrender_side_by_side.md")
 SIZE = 128  # small; the facade's default settings, so no kernel variant of its own is compiled
 
 
@@ -81,3 +84,20 @@ def test_a_missing_script_is_one_line_and_status_2(tmp_path):
     usage = _run([], cwd=tmp_path)
     assert usage.returncode == 2 and "usage:" in usage.stderr
 
+
+def test_the_readmes_pyrender_figures_come_from_the_results_file():
+    """Every figure of the README's section beside pyrender (a number with a unit) and every
+    error it quotes is in the bench's results file, which bench/pyrender_side_by_side.py writes."""
+    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as fh:
+        readme = fh.read()
+    section = re.search(r"^## Coming from pyrender\n(.*?)^## ", readme, re.M | re.S)
+    assert section, "README.md has no 'Coming from pyrender' section"
+    text = re.sub(r"^```.*?^```", "", section.group(1), flags=re.M | re.S)  # the prose and table
+    with open(RESULTS, encoding="utf-8") as fh:
+        results = fh.read()
+    figures = re.findall(r"\d+(?:\.\d+)?\s*(?:s|MB|%)(?!\w)", text)
+    errors = [e for e in re.findall(r"`([^`]+)`", text) if re.match(r"\w+(Error|Exception):", e)]
+    assert len(figures) >= 5 and len(errors) >= 3
+    where = os.path.relpath(RESULTS, ROOT)
+    for quoted in figures + errors:
+        assert quoted in results, f"README quotes {quoted!r}, which is not in {where}"
