@@ -76,8 +76,8 @@ class FlatScene:
     levels: np.ndarray           # (L, 3) int64 offset, width, height of each packed level
     tex_info: np.ndarray         # (t, TEX_INFO_FIELDS) int64, see kernels.texture_sample
     tex_lod: np.ndarray          # (t, 3) float64 lod bias, min lod, max lod
-    map_tex: np.ndarray          # (q, MAP_TEXTURES) int32 normal, bump and emission texture, -1 = none
-    map_scale: np.ndarray        # (q, 3) float32 normal scale, bump scale, reflectivity
+    map_tex: np.ndarray          # (q, MAP_TEXTURES) int32 normal, bump, emission and occlusion texture, -1 = none
+    map_scale: np.ndarray        # (q, MAP_TEXTURES) float32 normal scale, bump scale, reflectivity, occlusion strength
     tangents: np.ndarray         # (n, 4) float32 world tangent xyz, handedness; zeros where unused
     colors: np.ndarray           # (n, 4) float32 linear vertex RGBA; (1, 4) ones when no mesh has any
     vertex_colors: bool          # whether some mesh has vertex colours
@@ -354,8 +354,10 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
                 _check_normal_map(mat.normal_texture)
             map_rows.append((texture_index(mat.normal_texture) if has_uvs else -1,
                              texture_index(mat.bump_texture) if has_uvs else -1,
-                             texture_index(mat.emission_texture) if has_uvs else -1))
-            map_scales.append((mat.normal_scale, mat.bump_scale, mat.reflectivity))
+                             texture_index(mat.emission_texture) if has_uvs else -1,
+                             texture_index(mat.occlusion_texture) if has_uvs else -1))
+            map_scales.append((mat.normal_scale, mat.bump_scale, mat.reflectivity,
+                               mat.occlusion_strength))
         mesh_material[i] = seen[key]
         needs_tangents[i] = max(map_rows[seen[key]][:2]) >= 0
     materials = np.array(rows, np.float32).reshape(-1, MATERIAL_FIELDS)
@@ -363,7 +365,7 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         materials = np.zeros((1, MATERIAL_FIELDS), np.float32)
         tex_ids = [-1]
         map_rows = [(-1,) * MAP_TEXTURES]
-        map_scales = [(1.0, 1.0, 0.0)]
+        map_scales = [(1.0, 1.0, 0.0, 1.0)]
     if texture_filter is None:
         filters = [TEXTURE_FILTER_CODES[t.filter or DEFAULT_FILTER] for t in textures]
     else:
@@ -394,7 +396,7 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         materials=materials, material_texture=np.array(tex_ids, np.int32),
         textures=textures, texels=texels, levels=levels, tex_info=tex_info, tex_lod=tex_lod,
         map_tex=np.array(map_rows, np.int32).reshape(-1, MAP_TEXTURES),
-        map_scale=np.array(map_scales, np.float32).reshape(-1, 3),
+        map_scale=np.array(map_scales, np.float32).reshape(-1, MAP_TEXTURES),
         **_environment(scene, map_scales),
         tangents=_scene_tangents(geo, needs_tangents),
         colors=geo.colors if geo.colors is not None else _NO_COLORS,

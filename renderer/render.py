@@ -14,7 +14,7 @@ from .buffers import output, scratch
 from .camera import Camera
 from .flatten import flatten_geometry, flatten_scene
 from .frame import Frame
-from .kernels.layout import M_DOUBLE_SIDED, M_EMISSION, M_UNLIT, MAP_EMISSION
+from .kernels.layout import M_DOUBLE_SIDED, M_EMISSION, M_UNLIT, MAP_EMISSION, MAP_OCCLUSION
 from .kernels.layout import (AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, EI_FORMAT, M_KS, SHADE_FLAT, SHADE_GOURAUD,
                              SHADE_PHONG, TI_FILTER, Bins, Environment, Geometry, Grid, Lights,
                              Materials, Target, Textures)
@@ -296,6 +296,7 @@ def _features(flat, mode, aov_bits, msaa, visibility, hierarchical_z, precision)
         emission=bool((flat.materials[:, M_EMISSION:M_EMISSION + 3] != 0).any()
                       or (flat.map_tex[:, MAP_EMISSION] >= 0).any()),
         unlit=bool((flat.materials[:, M_UNLIT] > 0).any()),
+        occlusion=bool((flat.map_tex[:, MAP_OCCLUSION] >= 0).any()),
         double_sided=bool((flat.materials[:, M_DOUBLE_SIDED] > 0).any()),
         normal_map=bool((flat.map_tex[:, 0] >= 0).any()),
         bump_map=bool((flat.map_tex[:, 1] >= 0).any()),

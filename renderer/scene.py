@@ -58,6 +58,8 @@ class Material:
     `double_sided` (glTF's doubleSided): never culled, and lit on both sides: the back of a
     triangle is shaded with its normals reversed. A single-sided material (the default) is
     culled when back-facing under cull="back", and its back is lit with the front's normals.
+    `occlusion_texture` (glTF's occlusionTexture: its first channel, read as linear data, where
+    the mesh has UVs) scales the ambient term ka Ia by 1 + `occlusion_strength` (ao - 1).
     """
 
     def __init__(self, ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
@@ -67,7 +69,8 @@ class Material:
                  displacement_texture: Texture | None = None, displacement_scale: float | None = None,
                  reflectivity: float = 0.0, emission=(0.0, 0.0, 0.0),
                  emission_texture: Texture | None = None, unlit: bool = False,
-                 double_sided: bool = False):
+                 double_sided: bool = False, occlusion_texture: Texture | None = None,
+                 occlusion_strength: float = 1.0):
         self.ambient = _rgb(ambient, "ambient")
         self.diffuse = _rgb(diffuse, "diffuse")
         self.specular = _rgb(specular, "specular")
@@ -78,7 +81,8 @@ class Material:
         for field, tex in (("diffuse_texture", diffuse_texture), ("bump_texture", bump_texture),
                            ("normal_texture", normal_texture),
                            ("displacement_texture", displacement_texture),
-                           ("emission_texture", emission_texture)):
+                           ("emission_texture", emission_texture),
+                           ("occlusion_texture", occlusion_texture)):
             if tex is not None and not isinstance(tex, Texture):
                 raise TypeError(f"{field} must be a renderer.Texture")
         self.diffuse_texture = diffuse_texture
@@ -87,6 +91,10 @@ class Material:
         self.displacement_texture = displacement_texture
         self.emission = _rgb(emission, "emission")
         self.emission_texture = emission_texture
+        self.occlusion_texture = occlusion_texture
+        self.occlusion_strength = _finite(occlusion_strength, "occlusion_strength")
+        if not 0.0 <= self.occlusion_strength <= 1.0:
+            raise ValueError(f"occlusion_strength must lie in [0, 1], got {occlusion_strength!r}")
         if not isinstance(unlit, (bool, np.bool_)):
             raise TypeError(f"unlit must be True or False, got {unlit!r}")
         self.unlit = bool(unlit)
@@ -105,7 +113,7 @@ class Material:
     def __repr__(self):
         extras = ""
         for field in ("diffuse_texture", "bump_texture", "normal_texture", "displacement_texture",
-                      "emission_texture"):
+                      "emission_texture", "occlusion_texture"):
             tex = getattr(self, field)
             if tex is not None:
                 extras += f", {field}={tex!r}"

@@ -9,7 +9,8 @@ the public attributes of the scene objects (duck typing: anything with the same 
                       SpotLight(.position, .direction, .intensity, .inner_cone, .outer_cone)
     scene.ambient     Ia (3,)        scene.background (3,)
     material          .ambient, .diffuse, .specular, .shininess, .diffuse_texture, and optionally
-                      .emission (3,), .emission_texture, .unlit, .double_sided
+                      .emission (3,), .emission_texture, .unlit, .double_sided,
+                      .occlusion_texture, .occlusion_strength (ka Ia times 1 + s (ao - 1))
     texture           .texels (H, W, 3) linear, row 0 at v = 0; .wrap "repeat" | "clamp" | "mirror"
     camera            .pose (camera-to-world), .yfov, .znear, .zfar (None = infinite); an
                       orthographic camera has .projection == "orthographic" and .xmag, .ymag
@@ -453,7 +454,17 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
         if shading == "phong":
             dsum, ssum = light_sums(P, n_out, eye, lights, pexp[mid], view_vec)
 
-    col = ka[mid] * Ia[None, :] + kd[mid] * tex_factor * dsum + ks[mid] * ssum
+    # Ambient occlusion: the ambient term times 1 + strength (ao - 1), ao the map's first channel.
+    occlusion = np.ones(len(ids))
+    for m_index, mat in enumerate(materials):
+        otex = getattr(mat, "occlusion_texture", None)
+        sel = (mid == m_index) & has_uv[ids]
+        if otex is not None and sel.any():
+            uv = np.einsum("nk,nkc->nc", b[sel], uvs[ids[sel]])
+            ao = sample_bilinear(otex, uv)[:, 0]
+            occlusion[sel] = 1.0 + float(getattr(mat, "occlusion_strength", 1.0)) * (ao - 1.0)
+    col = (ka[mid] * Ia[None, :] * occlusion[:, None] + kd[mid] * tex_factor * dsum
+           + ks[mid] * ssum)
     # Emission (times its texture) on top; an unlit material is kd x texture x colour alone.
     for m_index, mat in enumerate(materials):
         sel = mid == m_index

@@ -15,10 +15,11 @@ import numpy as np
 from .environment_sample import ENV_FILTER_TRILINEAR, make_sample_environment
 from .jit import kernel
 from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, M_EMISSION, M_KD,
-                     M_DOUBLE_SIDED, M_SHININESS, M_UNLIT, MAP_BUMP, MAP_EMISSION, MAP_NORMAL, MAP_REFLECTIVITY,
+                     M_DOUBLE_SIDED, M_SHININESS, M_UNLIT, MAP_BUMP, MAP_EMISSION, MAP_NORMAL,
+                     MAP_OCCLUSION, MAP_REFLECTIVITY,
                      SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
-from .shade import (F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY, F_PZ, F_SHIN,
-                    F_SPEC)
+from .shade import (F_AO, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY,
+                    F_PZ, F_SHIN, F_SPEC)
 from .surface_detail import make_perturb_normal
 from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, make_sample_texture
 
@@ -142,9 +143,10 @@ def make_gather_row(features):
     COLORS = features.vertex_colors
     DETAIL = features.detail
     EMISSIVE = features.emission
+    OCCLUSION = features.occlusion  # an ambient occlusion map scales some material's ka Ia
     UNLIT = features.unlit
     TWO_SIDED = features.double_sided
-    UVS = TEXTURED or DETAIL or EMISSIVE
+    UVS = TEXTURED or DETAIL or EMISSIVE or OCCLUSION
     DERIVATIVES = features.derivatives
     ENVIRONMENT = features.environment != ENV_NONE
     REFLECTED = features.environment == ENV_REFLECTED
@@ -192,9 +194,9 @@ def make_gather_row(features):
             colors = geometry.colors
         if DETAIL:
             tangents = geometry.tangents
-        if DETAIL or EMISSIVE:
+        if DETAIL or EMISSIVE or OCCLUSION:
             map_tex = materials.map_tex
-        if DETAIL or REFLECTED:
+        if DETAIL or REFLECTED or OCCLUSION:
             map_scale = materials.map_scale
         if FLAT:
             face_light = geometry.face_light
@@ -279,7 +281,13 @@ def make_gather_row(features):
                 emr = np.float64(table[mat, M_EMISSION]); emg = np.float64(table[mat, M_EMISSION + 1])
                 emb = np.float64(table[mat, M_EMISSION + 2])
             unlit = UNLIT and table[mat, M_UNLIT] > 0.0
-            uses_uv = tex >= 0 or detail or emission_tex >= 0
+            occlusion_tex = -1
+            if OCCLUSION:
+                occlusion_tex = map_tex[mat, MAP_OCCLUSION]
+                if occlusion_tex >= 0 and tex_info[occlusion_tex, TI_FILTER] >= FIRST_MIP_FILTER:
+                    mipmapped = True
+                strength = np.float64(map_scale[mat, MAP_OCCLUSION])
+            uses_uv = tex >= 0 or detail or emission_tex >= 0 or occlusion_tex >= 0
             u0 = 0.0; u1 = 0.0; u2 = 0.0; v0 = 0.0; v1 = 0.0; v2 = 0.0
             if UVS and uses_uv:
                 u0 = np.float64(uvs[i0, 0]); u1 = np.float64(uvs[i1, 0]); u2 = np.float64(uvs[i2, 0])
@@ -349,6 +357,13 @@ def make_gather_row(features):
                     tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, tex, u, v, dudx,
                                            dvdx, dudy, dvdy, max_aniso)
                     kr *= tr; kg *= tg; kb *= tb
+                if OCCLUSION:  # glTF: ka Ia times 1 + strength (ao - 1), ao the map's first channel
+                    ao = 1.0
+                    if occlusion_tex >= 0:
+                        ao, _, _, _ = sample(texels, levels, tex_info, tex_lod, occlusion_tex, u, v,
+                                             dudx, dvdx, dudy, dvdy, max_aniso)
+                        ao = 1.0 + strength * (ao - 1.0)
+                    F[F_AO, n] = ao
                 if FLAT:
                     nx = fnx; ny = fny; nz = fnz
                     for c in range(6):

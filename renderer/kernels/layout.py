@@ -19,12 +19,14 @@ M_UNLIT = 13  # 1: kd drawn as it is, without light (ka and ks are then 0)
 M_DOUBLE_SIDED = 14  # 1: never culled, and lit on both sides (the normal turned to the viewer)
 MATERIAL_FIELDS = 15
 
-# Columns of the per-material map tables: `map_tex` (q, 3) int32 and `map_scale` (q, 3) float32.
+# Columns of the per-material map tables: `map_tex` (q, MAP_TEXTURES) int32 and `map_scale`
+# (q, MAP_TEXTURES) float32.
 MAP_NORMAL = 0  # normal map texture index (-1: none) / its scale
 MAP_BUMP = 1  # bump map texture index / its scale
 MAP_REFLECTIVITY = 2  # map_scale only: how much of the environment a surface mirrors
 MAP_EMISSION = 2  # map_tex only: the emission texture index (-1: none)
-MAP_TEXTURES = 3
+MAP_OCCLUSION = 3  # ambient occlusion texture index / its strength
+MAP_TEXTURES = 4
 
 # light_kind codes.
 LIGHT_POINT = 0
@@ -127,7 +129,7 @@ Geometry = namedtuple("Geometry", "faces rel_pos normals uvs face_normals face_m
                                   "vertex_light face_light colors")
 
 # Materials: table (q, MATERIAL_FIELDS) float32, texture (q,) int32 diffuse texture (-1: none),
-# map_tex (q, MAP_TEXTURES) int32 and map_scale (q, 3) float32 (the MAP_* columns).
+# map_tex (q, MAP_TEXTURES) int32 and map_scale (q, MAP_TEXTURES) float32 (the MAP_* columns).
 Materials = namedtuple("Materials", "table texture map_tex map_scale")
 
 # Textures, packed as renderer/kernels/texture_sample.py describes: texels (T, 3) float32,

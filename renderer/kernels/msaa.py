@@ -11,21 +11,24 @@ from .gather import make_environment_lookups
 from .jit import kernel
 from .layout import M_KA, M_KS
 from .setup import SUBPIXEL
-from .shade import F_DR, F_ER, F_KR, F_SR
+from .shade import F_AO, F_DR, F_ER, F_KR, F_SR
 
 
 @kernel
-def combine(n, y, xc, first, F, xs, mats, materials, ambient, additive, weight, bg_w, color):
+def combine(n, y, xc, first, F, xs, mats, materials, ambient, additive, occlusion, weight, bg_w,
+            color):
     """Add each gathered pixel's shading (ka Ia + kd D + ks S, + the additive rows F_ER..F_EB,
-    the environment's reflection, emission and unlit colour, when `additive`) times its triangle's share of the samples (weight, indexed by x - xc);
+    the environment's reflection, emission and unlit colour, when `additive`; ka Ia times the
+    F_AO row when `occlusion`) times its triangle's share of the samples (weight, indexed by x - xc);
     the first pass starts from the background's share of what partial_background wrote
     (nothing where no sample is empty). materials: the (q, MATERIAL_FIELDS) table."""
     for i in range(n):
         x = xs[i]
         mat = mats[i]
         w = weight[x - xc]
+        ao = F[F_AO, i] if occlusion else 1.0
         for c in range(3):
-            value = (materials[mat, M_KA + c] * ambient[c] + F[F_KR + c, i] * F[F_DR + c, i]
+            value = (materials[mat, M_KA + c] * ambient[c] * ao + F[F_KR + c, i] * F[F_DR + c, i]
                      + materials[mat, M_KS + c] * F[F_SR + c, i])
             if additive:
                 value += F[F_ER + c, i]

@@ -25,8 +25,8 @@ from .layout import AOV_ALPHA, ENV_NONE, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
 from .msaa import make_partial_background, sort_passes
 from .raster import make_raster_tile
-from .shade import (F_DB, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_SB, F_SG, F_SPEC,
-                    F_SR, N_FIELDS, light_sums_span)
+from .shade import (F_AO, F_DB, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_SB, F_SG,
+                    F_SPEC, F_SR, N_FIELDS, light_sums_span)
 from .work_queue import next_unit
 
 SPAN_TILES = 8  # tiles per work unit, along x
@@ -34,10 +34,11 @@ SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the 
 
 
 @functools.lru_cache(maxsize=None)
-def _make_combine(additive: bool):
+def _make_combine(additive: bool, occlusion: bool):
     """combine compiled with or without the additive term (the environment's reflection,
-    emission, unlit colour: the F_ER..F_EB rows)."""
+    emission, unlit colour: the F_ER..F_EB rows) and the ambient occlusion factor (F_AO)."""
     ADDITIVE = additive
+    OCCLUSION = occlusion
 
     @kernel
     def combine(n, y, F, xs, mats, table, ambient, color):
@@ -46,11 +47,12 @@ def _make_combine(additive: bool):
         for i in range(n):
             x = xs[i]
             mat = mats[i]
-            r = (table[mat, M_KA] * ambient[0] + F[F_KR, i] * F[F_DR, i]
+            ao = F[F_AO, i] if OCCLUSION else 1.0
+            r = (table[mat, M_KA] * ambient[0] * ao + F[F_KR, i] * F[F_DR, i]
                  + table[mat, M_KS] * F[F_SR, i])
-            g = (table[mat, M_KA + 1] * ambient[1] + F[F_KG, i] * F[F_DG, i]
+            g = (table[mat, M_KA + 1] * ambient[1] * ao + F[F_KG, i] * F[F_DG, i]
                  + table[mat, M_KS + 1] * F[F_SG, i])
-            b = (table[mat, M_KA + 2] * ambient[2] + F[F_KB, i] * F[F_DB, i]
+            b = (table[mat, M_KA + 2] * ambient[2] * ao + F[F_KB, i] * F[F_DB, i]
                  + table[mat, M_KS + 2] * F[F_SB, i])
             if ADDITIVE:  # the additive rows on top
                 r += F[F_ER, i]
@@ -72,7 +74,8 @@ def make_render_tiles(features):
     ADDITIVE = features.additive
     ALPHA = bool(features.aovs & AOV_ALPHA)
     TOKSVIG = features.toksvig
-    combine = _make_combine(ADDITIVE)
+    OCCLUSION = features.occlusion
+    combine = _make_combine(ADDITIVE, OCCLUSION)
     partial_background = make_partial_background(
         features.environment_format if features.environment != ENV_NONE else -1)
 
@@ -192,7 +195,7 @@ def make_render_tiles(features):
                                     F[F_SR, i] *= s; F[F_SG, i] *= s; F[F_SB, i] *= s
                         if MSAA:
                             msaa_combine(n, y, xc, first, F, xs, mats, table, lights.ambient,
-                                         ADDITIVE, pass_w[p], bg_w, color)
+                                         ADDITIVE, OCCLUSION, pass_w[p], bg_w, color)
                         else:
                             combine(n, y, F, xs, mats, table, lights.ambient, color)
 

@@ -27,7 +27,7 @@ class Features(NamedTuple):
     filters its textures are read with (0: no texture); diffuse_texture, normal_map, bump_map:
     whether some material has one (maps apply in Phong shading only); vertex_colors: whether some
     mesh has per-vertex colours (multiplying kd); emission: whether some material emits (a
-    colour or a texture); unlit: whether some material is unlit; double_sided: whether some
+    colour or a texture); occlusion: whether some material has an ambient occlusion map; unlit: whether some material is unlit; double_sided: whether some
     material is lit on both sides; environment: ENV_NONE |
     ENV_BACKGROUND | ENV_REFLECTED, environment_format: its ENV_LATLONG | ENV_SPHEREMAP |
     ENV_CUBE layout (ENV_LATLONG without one); msaa: more than one coverage sample per pixel; aovs: bit
@@ -41,6 +41,7 @@ class Features(NamedTuple):
     bump_map: bool = False
     vertex_colors: bool = False
     emission: bool = False
+    occlusion: bool = False
     unlit: bool = False
     double_sided: bool = False
     environment: int = ENV_NONE
@@ -85,6 +86,8 @@ class Features(NamedTuple):
             parts.append("vertex-colors")
         if self.emission:
             parts.append("emission")
+        if self.occlusion:
+            parts.append("occlusion")
         if self.unlit:
             parts.append("unlit")
         if self.double_sided:
