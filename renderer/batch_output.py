@@ -13,7 +13,7 @@ rerun skip finished work, the dataset's camera files and the error log.
     DIR/_errors.jsonl                     one JSON object per failed task of the latest run
 
 Every file is written under a temporary name beside it and renamed into place
-(renderer/image_output.py `_atomic_write`), so a file that exists is whole. A task's marker is
+(renderer/image_output.py `atomic_write`), so a file that exists is whole. A task's marker is
 written last and holds the hash of the task's spec: a task is done when its marker's hash
 matches and every file it lists exists.
 """
@@ -26,7 +26,7 @@ import math
 import os
 import re
 
-from .image_output import _atomic_write, _write_all
+from .image_output import write_bytes
 
 BATCH_FORMAT = 1  # bump when the files a task writes change, so that old markers stop matching
 DONE_FOLDER = "_done"
@@ -133,7 +133,7 @@ def write_marker(folder: str, first: int, stop: int, digest: str, files: list, c
 
 def remove_stale_temporaries(folder: str, names) -> None:
     """Remove the temporary files that a killed attempt at writing these views' files left
-    (`_atomic_write` names them ".<stem>.<random><ext>" beside the file)."""
+    (`atomic_write` names them ".<stem>.<random><ext>" beside the file)."""
     for name in names:
         for path in glob.glob(os.path.join(glob.escape(folder), f".{glob.escape(name)}.*")):
             try:
@@ -145,7 +145,7 @@ def remove_stale_temporaries(folder: str, names) -> None:
 def write_json(path: str, value, indent: int | None = None) -> None:
     """Write `value` as JSON (UTF-8, NaN refused) under a temporary name, then rename."""
     data = (json.dumps(value, indent=indent, allow_nan=False) + "\n").encode("utf-8")
-    _atomic_write(path, lambda tmp: _write_all(tmp, data))
+    write_bytes(path, data)
 
 
 _NUMBER_LIST = re.compile(r"\[\s*(-?[0-9][-+0-9.eE]*(?:,\s*-?[0-9][-+0-9.eE]*)*)\s*\]")
@@ -169,7 +169,7 @@ def write_json_if_changed(path: str, value) -> bool:
     except (OSError, ValueError):
         pass
     data = text.encode("utf-8")
-    _atomic_write(path, lambda tmp: _write_all(tmp, data))
+    write_bytes(path, data)
     return True
 
 
@@ -256,4 +256,4 @@ def write_errors(out: str, errors: list) -> None:
             pass
         return
     data = "".join(json.dumps(e, allow_nan=False) + "\n" for e in errors).encode("utf-8")
-    _atomic_write(path, lambda tmp: _write_all(tmp, data))
+    write_bytes(path, data)

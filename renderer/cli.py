@@ -629,8 +629,8 @@ def _cmd_render(args) -> int:
             _print_warnings(caught)
     t_render = time.perf_counter() - t1
 
-    from .image_output import (write_color_image, write_depth_png, write_normal_png, write_npy,
-                               write_rgba_image, write_uint16_png)
+    from .image_output import (remove_written, write_color_image, write_depth_png, write_normal_png,
+                               write_npy, write_rgba_image, write_uint16_png)
 
     t2 = time.perf_counter()
     written = []
@@ -659,11 +659,7 @@ def _cmd_render(args) -> int:
             write_color_image(out, frame.color, linear=args.linear)
         written.append(out)
     except BaseException:
-        for p in written:
-            try:
-                os.unlink(p)
-            except OSError:
-                pass
+        remove_written(written)
         raise
     t_write = time.perf_counter() - t2
     if args.stats:

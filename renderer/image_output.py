@@ -14,7 +14,7 @@ from .colorspace import linear_to_srgb
 COLOR_EXTENSIONS = (".png", ".jpg", ".jpeg")
 
 
-def _atomic_write(path, write) -> None:
+def atomic_write(path, write) -> None:
     """Call write(tmp_path) for a temporary file beside `path`, then rename it onto `path`."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
@@ -79,13 +79,18 @@ def _write_all(path: str, data) -> None:
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), path)
 
 
+def write_bytes(path, data) -> None:
+    """Write `data` (bytes) to `path` atomically: whole, or not at all (atomic_write)."""
+    atomic_write(path, lambda tmp: _write_all(tmp, data))
+
+
 def write_color_image(path, color: np.ndarray, linear: bool = False) -> None:
     """Write (H, W, 3) float32 linear colour to a PNG or JPEG, chosen by the extension."""
     ext = os.path.splitext(os.fspath(path))[1].lower()
     if ext not in COLOR_EXTENSIONS:
         raise ValueError(f"unsupported image format {ext or '(none)'!r}: use .png, .jpg or .jpeg")
     pixels = encode_8bit(color, linear)
-    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG" if ext == ".png" else "JPEG"))
+    atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG" if ext == ".png" else "JPEG"))
 
 
 def encode_rgba_8bit(rgba: np.ndarray, linear: bool = False) -> np.ndarray:
@@ -106,7 +111,7 @@ def write_rgba_image(path, rgba: np.ndarray, linear: bool = False) -> None:
     if ext != ".png":
         raise ValueError(f"{ext or '(no extension)'} cannot hold alpha: write RGBA images as .png")
     pixels = encode_rgba_8bit(rgba, linear)
-    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
+    atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
 
 
 def write_depth_png(path, depth: np.ndarray) -> float:
@@ -115,7 +120,7 @@ def write_depth_png(path, depth: np.ndarray) -> float:
     d = np.asarray(depth, dtype=np.float64)
     far = float(d.max()) if d.size and d.max() > 0 else 1.0
     pixels = np.round(np.clip(d / far, 0.0, 1.0) * 65535.0).astype(np.uint16)
-    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
+    atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
     return far
 
 
@@ -124,7 +129,7 @@ def write_normal_png(path, normal: np.ndarray) -> None:
     n = np.asarray(normal, dtype=np.float64)
     drawn = np.any(n != 0, axis=2, keepdims=True)
     pixels = np.where(drawn, np.round((np.clip(n, -1, 1) * 0.5 + 0.5) * 255.0), 0).astype(np.uint8)
-    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
+    atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
 
 
 def write_uint16_png(path, values: np.ndarray, what: str) -> None:
@@ -134,7 +139,17 @@ def write_uint16_png(path, values: np.ndarray, what: str) -> None:
     if v.size and (v.min() < 0 or v.max() > 65535):
         raise ValueError(f"{what} values {int(v.min())}..{int(v.max())} do not fit a 16-bit PNG")
     pixels = v.astype(np.uint16)
-    _atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
+    atomic_write(path, lambda tmp: _save(tmp, pixels, "PNG"))
+
+
+def remove_written(paths) -> None:
+    """Delete the files an interrupted write left complete so far (a frame's AOV files, a
+    turntable's frames), ignoring those already gone: outputs come whole or not at all."""
+    for p in paths:
+        try:
+            os.unlink(p)
+        except OSError:
+            pass
 
 
 def write_npy(path, array: np.ndarray) -> None:
@@ -143,4 +158,4 @@ def write_npy(path, array: np.ndarray) -> None:
         with open(tmp, "wb") as fh:
             np.save(fh, array)
 
-    _atomic_write(path, write)
+    atomic_write(path, write)

@@ -19,7 +19,7 @@ import warnings
 
 import numpy as np
 
-from .image_output import _atomic_write, _write_all, encode_8bit, write_color_image
+from .image_output import atomic_write, encode_8bit, remove_written, write_bytes, write_color_image
 
 __all__ = ["save_turntable", "output_kind", "check_output", "require_video", "MissingExtra",
            "GIF", "MP4", "FOLDER", "MAX_GIF_FPS", "ALPHA_THRESHOLD"]
@@ -179,7 +179,7 @@ def write_gif(path, frames, fps: float = 30.0, alpha: bool | None = None, linear
         options.update(transparency=transparent, disposal=2)
     data = iio.imwrite("<bytes>", np.stack(indices), plugin="pillow", extension=".gif", mode="P",
                        is_batch=True, palette=bytes(palette), **options)
-    _atomic_write(path, lambda tmp: _write_all(tmp, data))
+    write_bytes(path, data)
     return len(indices)
 
 
@@ -225,7 +225,7 @@ def write_mp4(path, frames, fps: float = 30.0, linear: bool = False) -> int:
         return count
 
     written = []
-    _atomic_write(path, lambda tmp: written.append(write(tmp)))
+    atomic_write(path, lambda tmp: written.append(write(tmp)))
     return written[0]
 
 
@@ -262,11 +262,7 @@ def write_folder(path, frames, alpha: bool | None = None, linear: bool = False) 
         if not written:
             raise ValueError("no frames to write")
     except BaseException:
-        for p in written:
-            try:
-                os.unlink(p)
-            except OSError:
-                pass
+        remove_written(written)
         if made:
             try:
                 os.rmdir(path)
