@@ -16,9 +16,8 @@ import pytest
 from PIL import Image
 
 import renderer as rd
-from renderer import file_access, gltf_prepare
 from renderer.cli import main
-from renderer.loading import SceneLoadError, SceneLoadWarning, load_scene
+from renderer.loading import SceneLoadError, SceneLoadWarning, file_access, gltf_prepare, load_scene
 from test_loading import TRIANGLE, write_gltf, write_text
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from renderer.loading import SceneLoadError, SceneLoadWarning, load_scene
-from renderer.obj_reader import ear_clip, parse_obj
+from renderer.loading.obj_reader import ear_clip, parse_obj
 
 SQUARE = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
 

@@ -1,4 +1,4 @@
-"""Loading scenes from files: Wavefront OBJ (with MTL), read by `renderer.obj_reader`; glTF 2.0
+"""Loading scenes from files: Wavefront OBJ (with MTL), read by `renderer.loading.obj_reader`; glTF 2.0
 (.gltf + .bin) and GLB, and the geometry formats PLY, STL and OFF, through trimesh.
 
 `load_scene(path)` reads a glTF with ``trimesh.load(..., force="scene", process=False,
@@ -90,12 +90,12 @@ glTF cameras and lights
     candela for point and spot lights, so I / r² is the irradiance in lux, and lux for
     directional lights), range ignored.
 
-Referenced files (renderer/file_access.py)
+Referenced files (renderer/loading/file_access.py)
     Textures, material libraries and buffers are read only when they lie, after symlinks, in the
     scene file's folder (or below it), are regular files (no FIFO, device or folder) and are at
     most 1 GiB; ``allow_outside=True`` lifts the folder rule. A refused texture or library is a
     warning and is dropped; a refused buffer is an error. glTF documents are checked and
-    flattened before trimesh reads them (renderer/gltf_prepare.py): required extensions, the
+    flattened before trimesh reads them (renderer/loading/gltf_prepare.py): required extensions, the
     node tree (any depth, each node once), references and byte ranges, triangle fans. World
     coordinates beyond ±1e18 are refused (renderer/scene_range.py).
 
@@ -109,7 +109,7 @@ Errors
     `SceneLoadError` (a ValueError) for an unsupported extension, an empty or malformed file, a
     file without triangles, face indices out of range, NaN or Inf coordinates and invalid material
     or camera values, and texture images that exist but cannot be used. Each message is one line
-    and names the file; for OBJ files, also the line (`renderer.obj_reader` lists what is
+    and names the file; for OBJ files, also the line (`renderer.loading.obj_reader` lists what is
     accepted, what is skipped with a warning and what is an error).
 """
 from __future__ import annotations
@@ -124,11 +124,11 @@ from urllib.parse import unquote
 
 import numpy as np
 
-from .camera import Camera
-from .colorspace import srgb_to_linear
+from ..camera import Camera
+from ..colorspace import srgb_to_linear
 from .file_access import RefusedFileError, check_referenced, read_referenced, reference_path, scene_resolver
-from .scene import DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight
-from .texture import Texture
+from ..scene import DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight
+from ..texture import Texture
 
 SUPPORTED_EXTENSIONS = (".obj", ".gltf", ".glb", ".ply", ".stl", ".off")
 _TRIMESH_FORMATS = {".ply": "ply", ".stl": "stl", ".off": "off"}  # geometry only, read by trimesh
@@ -178,7 +178,7 @@ def _wrap_key(wrap):
 def _check_pil_size(image) -> None:
     """Reject an absurd PIL image from its header, before it is decoded (Texture checks arrays
     only once they are decoded)."""
-    from .texture import MAX_DECODED_BYTES, MAX_SIDE
+    from ..texture import MAX_DECODED_BYTES, MAX_SIDE
 
     size = getattr(image, "size", None)
     if not (hasattr(image, "convert") and isinstance(size, tuple) and len(size) == 2):
@@ -255,7 +255,7 @@ def load_scene(path, *, default_material: Material | None = None, lights: bool =
             scene = _load_geometry_file(path, data, _TRIMESH_FORMATS[ext], default_material)
         else:
             scene = _load_gltf(path, data, default_material, lights, ext == ".glb", allow_outside)
-    from .scene_range import check_scene_range
+    from ..scene_range import check_scene_range
 
     try:  # coordinates the renderer cannot draw (v 1e300 0 0, a 1e300 node scale)
         check_scene_range(scene, path)
@@ -1244,7 +1244,7 @@ def _gltf_colors(path: str, mesh: Mesh, primitive: dict, buffers: _GltfBuffers) 
 
 def _attach_gltf_colors(path: str, header: dict, buffers: _GltfBuffers, scene: Scene) -> None:
     """Set ``mesh.colors`` on every mesh of `scene` from its glTF primitive's COLOR_0, or None."""
-    from .scene import vertex_colors
+    from ..scene import vertex_colors
 
     primitives = _gltf_primitives_by_name(header)
     seen = set()
@@ -1275,7 +1275,7 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
     def external(uri):
         return isinstance(uri, str) and not uri.startswith("data:")
 
-    # Referenced files, checked before trimesh is given them (renderer/file_access.py): a buffer
+    # Referenced files, checked before trimesh is given them (renderer/loading/file_access.py): a buffer
     # that may not be read is an error, an image a warning (the texture is dropped).
     for i, buf in enumerate(header.get("buffers", [])):
         uri = buf.get("uri") if isinstance(buf, dict) else None
@@ -1298,7 +1298,7 @@ def _load_gltf(path: str, data: bytes, default_material: Material | None, want_l
             except RefusedFileError as exc:
                 refused_images[i] = str(exc)
 
-    # Checked and flattened before trimesh sees it (renderer/gltf_prepare.py): required
+    # Checked and flattened before trimesh sees it (renderer/loading/gltf_prepare.py): required
     # extensions, node trees of any depth, triangle fans.
     transforms = _world_transforms(path, header)
     try:
