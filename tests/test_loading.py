@@ -808,14 +808,14 @@ def test_describe_prints_wrap_pairs_and_own_filters(tmp_path):
 def test_converter_shares_textures_per_wrap_pair_and_filter(tmp_path):
     import imageio.v3 as iio
 
-    from renderer.loading import _Converter
+    from renderer.loading.textures import TextureCache
 
     iio.imwrite(tmp_path / "t.png", np.full((2, 3, 3), 128, np.uint8))
-    conv = _Converter("x", None)
-    a = conv.texture_from_path(str(tmp_path / "t.png"), "clamp")
-    assert conv.texture_from_path(str(tmp_path / "t.png"), ("clamp", "clamp")) is a
-    b = conv.texture_from_path(str(tmp_path / "t.png"), ("clamp", "repeat"), "nearest")
-    c = conv.texture_from_path(str(tmp_path / "t.png"), ("clamp", "repeat"))
+    textures = TextureCache()
+    a = textures.from_path(str(tmp_path / "t.png"), "clamp")
+    assert textures.from_path(str(tmp_path / "t.png"), ("clamp", "clamp")) is a
+    b = textures.from_path(str(tmp_path / "t.png"), ("clamp", "repeat"), "nearest")
+    c = textures.from_path(str(tmp_path / "t.png"), ("clamp", "repeat"))
     assert b is not a and c is not b and b.filter == "nearest" and c.filter is None
     assert a.texels is b.texels is c.texels  # one decoded image
 
@@ -1100,7 +1100,7 @@ def test_gltf_non_finite_tangents_are_ignored_with_a_warning(tmp_path):
 def test_gltf_tangents_are_dropped_when_the_vertices_do_not_match_the_file(tmp_path):
     """The guard behind the alignment: a mesh whose vertices are not the file's POSITION values in
     order (as if trimesh had merged or reordered them) gets no tangents, with a warning."""
-    from renderer import loading
+    from renderer.loading import gltf_attributes, gltf_buffers
 
     pos, nrm, tan, idx, uv = _tangent_quad()
     path = write_tangent_gltf(tmp_path / "order.gltf", pos, nrm, tan, idx, uv)
@@ -1108,20 +1108,20 @@ def test_gltf_tangents_are_dropped_when_the_vertices_do_not_match_the_file(tmp_p
         header = json.load(fh)
     with open(path, "rb") as fh:
         data = fh.read()
-    buffers = loading._GltfBuffers(header, data, False, str(tmp_path))
+    buffers = gltf_buffers.GltfBuffers(header, data, False, str(tmp_path))
     primitive = header["meshes"][0]["primitives"][0]
     same = rd.Mesh(pos, np.reshape(idx, (-1, 3)), normals=nrm, name="quad")
-    np.testing.assert_array_equal(loading._gltf_tangents(path, same, primitive, buffers),
+    np.testing.assert_array_equal(gltf_attributes.gltf_tangents(path, same, primitive, buffers),
                                   tan.astype(np.float32))
     perm = np.array([1, 0, 2, 3, 4, 5])
     inv = np.argsort(perm)
     reordered = rd.Mesh(pos[perm], inv[np.reshape(idx, (-1, 3))], normals=nrm[perm], name="quad")
     with pytest.warns(SceneLoadWarning, match="not the file's POSITION values in file order"):
-        assert loading._gltf_tangents(path, reordered, primitive, buffers) is None
+        assert gltf_attributes.gltf_tangents(path, reordered, primitive, buffers) is None
     welded = rd.Mesh(pos[:4], np.where(np.reshape(idx, (-1, 3)) == 4, 0, np.reshape(idx, (-1, 3))),
                      normals=nrm[:4], name="quad")
     with pytest.warns(SceneLoadWarning, match="not the file's POSITION values"):
-        assert loading._gltf_tangents(path, welded, primitive, buffers) is None
+        assert gltf_attributes.gltf_tangents(path, welded, primitive, buffers) is None
 
 
 def test_gltf_missing_tangent_buffer_file_warns(tmp_path):
@@ -1134,14 +1134,14 @@ def test_gltf_missing_tangent_buffer_file_warns(tmp_path):
     views = doc["bufferViews"]
     views.append({"buffer": 1, "byteOffset": 0, "byteLength": 96})
     doc["accessors"][doc["meshes"][0]["primitives"][0]["attributes"]["TANGENT"]]["bufferView"] = len(views) - 1
-    from renderer import loading
+    from renderer.loading import gltf_attributes, gltf_buffers
 
     with open(path, "w") as fh:
         json.dump(doc, fh)
-    buffers = loading._GltfBuffers(doc, b"", False, str(tmp_path))
+    buffers = gltf_buffers.GltfBuffers(doc, b"", False, str(tmp_path))
     mesh = rd.Mesh(pos, np.reshape(idx, (-1, 3)), normals=nrm, name="quad")
     with pytest.warns(SceneLoadWarning, match="TANGENT ignored.*gone.bin"):
-        assert loading._gltf_tangents(path, mesh, doc["meshes"][0]["primitives"][0], buffers) is None
+        assert gltf_attributes.gltf_tangents(path, mesh, doc["meshes"][0]["primitives"][0], buffers) is None
 
 
 def test_gltf_tangents_of_a_mesh_used_by_two_nodes(tmp_path):
@@ -1172,14 +1172,14 @@ def test_gltf_tangents_of_a_mesh_used_by_two_nodes(tmp_path):
 ])
 def test_gltf_accessor_reader_checks_bounds(tmp_path, accessor, fragment):
     """trimesh itself rejects such files (a SceneLoadError); our reader says what is wrong too."""
-    from renderer import loading
+    from renderer.loading import gltf_buffers
 
     pos, nrm, tan, idx, uv = _tangent_quad()
     path = write_tangent_gltf(tmp_path / "b.gltf", pos, nrm, tan, idx, uv, tangent_accessor=accessor)
     with open(path) as fh:
         doc = json.load(fh)
     index = doc["meshes"][0]["primitives"][0]["attributes"]["TANGENT"]
-    buffers = loading._GltfBuffers(doc, b"", False, str(tmp_path))
+    buffers = gltf_buffers.GltfBuffers(doc, b"", False, str(tmp_path))
     with pytest.raises(ValueError, match=fragment):
         buffers.accessor(index, 4, normalize=True)
     if "bufferView" not in accessor:
@@ -1190,7 +1190,7 @@ def test_gltf_accessor_reader_checks_bounds(tmp_path, accessor, fragment):
 def test_gltf_accessor_reader_strides_and_offsets(tmp_path):
     """An interleaved view with padding: every attribute read back through its byteOffset and
     byteStride, whatever the alignment."""
-    from renderer import loading
+    from renderer.loading import gltf_buffers
 
     pos, nrm, tan, idx, uv = _tangent_quad()
     path = write_tangent_gltf(tmp_path / "s.gltf", pos, nrm, tan, idx, uv, interleaved=True)
@@ -1198,7 +1198,7 @@ def test_gltf_accessor_reader_strides_and_offsets(tmp_path):
         doc = json.load(fh)
     attrs = doc["meshes"][0]["primitives"][0]["attributes"]
     assert doc["bufferViews"][doc["accessors"][attrs["TANGENT"]]["bufferView"]]["byteStride"] > 48
-    buffers = loading._GltfBuffers(doc, b"", False, str(tmp_path))
+    buffers = gltf_buffers.GltfBuffers(doc, b"", False, str(tmp_path))
     np.testing.assert_array_equal(buffers.accessor(attrs["POSITION"], 3, normalize=False), pos)
     np.testing.assert_array_equal(buffers.accessor(attrs["NORMAL"], 3, normalize=False), nrm)
     np.testing.assert_array_equal(buffers.accessor(attrs["TEXCOORD_0"], 2, normalize=False), uv)

@@ -204,12 +204,12 @@ def test_regular_and_careful_reads_agree(tmp_path):
 def test_corner_keys_too_large_for_int64_take_the_row_path(tmp_path, monkeypatch):
     # (v, vt, vn) corners are merged on one int64 key when the index ranges allow it; a file
     # whose ranges multiply past 2**62 merges rows of indices instead, with the same result
-    import renderer.loading as loading
+    from renderer.loading import obj as obj_loading
 
     text = (SQUARE + "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\nvn 0 0 1\nvn 0 0 -1\n"
             "f 3/3/1 4/4/1 1/1/1\nf 1/5/2 2/2/1 3/3/1\n")
     fast = load_quiet(write(tmp_path, text)).meshes[0][0]
-    monkeypatch.setattr(loading.math, "prod", lambda sizes: 2 ** 63)
+    monkeypatch.setattr(obj_loading.math, "prod", lambda sizes: 2 ** 63)
     rows = load_quiet(write(tmp_path, text)).meshes[0][0]
     assert len(fast.vertices) == len(rows.vertices) == 5
     for attr in ("vertices", "uvs", "normals"):

@@ -1,6 +1,6 @@
 """Reading Wavefront OBJ text: statements -> positions, texture coordinates, normals and
 triangulated faces grouped by material. Materials (MTL) and the building of meshes are
-`renderer.loading`'s; this module knows only the OBJ grammar.
+`renderer.loading.mtl`'s and `renderer.loading.obj`'s; this module knows only the OBJ grammar.
 
 What is accepted, as real exporters write it:
 - ``v x y z`` (a fourth value, w, is ignored) and ``v x y z r g b`` (vertex colours, kept in

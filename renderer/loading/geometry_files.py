@@ -1,0 +1,52 @@
+"""The geometry formats PLY (ASCII and binary), STL (ASCII and binary) and OFF, read by trimesh.
+
+They carry triangles (trimesh triangulates their polygons), PLY's vertex normals, vertex colours
+and face colours, and no material: every mesh gets the default material. A file of points or
+lines only is a SceneLoadError saying so.
+"""
+from __future__ import annotations
+
+import io
+import os
+import warnings
+
+import numpy as np
+
+from ..scene import Material, Scene
+from .errors import SceneLoadError, one_line
+from .trimesh_scene import TrimeshConverter
+
+#: Extension -> trimesh's file type, for the formats read through trimesh as geometry only.
+TRIMESH_FORMATS = {".ply": "ply", ".stl": "stl", ".off": "off"}
+
+
+def load_geometry_file(path: str, data: bytes, file_type: str,
+                       default: Material | None) -> Scene:
+    """The scene of a PLY, STL or OFF file (`file_type` "ply", "stl" or "off") whose bytes are
+    `data`: triangles (its polygons triangulated by trimesh), file normals when PLY has them,
+    the default material (`default`, else `DEFAULT_MATERIAL`)."""
+    import trimesh
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            loaded = trimesh.load(io.BytesIO(data), file_type=file_type, process=False,
+                                  maintain_order=True)
+    except Exception as exc:  # trimesh raises many types on malformed data
+        raise SceneLoadError(f"{path}: malformed {file_type.upper()}: {one_line(exc)}") from None
+    if isinstance(loaded, trimesh.Trimesh):
+        tscene = trimesh.Scene()
+        tscene.add_geometry(loaded, geom_name=os.path.basename(path))
+    elif isinstance(loaded, trimesh.Scene):
+        tscene = loaded
+    else:  # a PointCloud or Path
+        raise SceneLoadError(f"{path}: no triangles found (points or lines only)")
+    for geom in tscene.geometry.values():
+        if isinstance(geom, trimesh.Trimesh) and len(geom.vertices) and \
+                not np.all(np.isfinite(np.asarray(geom.vertices))):
+            raise SceneLoadError(f"{path}: vertex coordinates include NaN or Inf")
+        if isinstance(geom, trimesh.Trimesh) and len(geom.faces) and \
+                (geom.faces.min() < 0 or geom.faces.max() >= len(geom.vertices)):
+            raise SceneLoadError(f"{path}: face indices out of range")
+    converter = TrimeshConverter(path, default)
+    return converter.build(tscene, tscene.graph.nodes_geometry)
