@@ -1,13 +1,18 @@
 """glTF 2.0 scenes (.gltf + .bin, and GLB): the document parsed once, checked and flattened
 (`renderer.loading.gltf_prepare`), its geometry decoded by trimesh, everything else read from the
-JSON: materials (`gltf_materials`), TANGENT and COLOR_0 (`gltf_attributes`), cameras and lights
-(`gltf_nodes`).
+JSON: materials, textures and images (`gltf_materials`), TANGENT and COLOR_0 (`gltf_attributes`),
+cameras and lights (`gltf_nodes`).
 
-`load_gltf` reads the file with ``trimesh.load(..., force="scene", process=False,
-maintain_order=True)`` and turns every mesh of the default scene into
-``scene.add(Mesh(...), pose=T)`` with its node's world transform T. Nothing is merged, welded
-or reordered. Vertex normals are passed on only when the file has them; otherwise
-``normals=None`` and the renderer computes them.
+trimesh is given a copy of the document holding one mesh per primitive, each tagged with the
+(mesh, primitive) indices it comes from (`gltf_prepare.for_trimesh`), and reads it with
+``trimesh.load(..., force="scene", process=False, maintain_order=True)``; its geometry is tied
+back to the file's primitives by that tag, never by trimesh's names. Every triangle primitive of
+every mesh node of the default scene then becomes ``scene.add(Mesh(...), pose=T)`` with the
+node's world transform T (one Mesh per primitive, shared by the nodes that place it, named as
+trimesh names the file's primitives: the mesh's name, or "GLTF", made unique in file order), with
+the material the primitive's ``material`` index names. Nothing is merged, welded or reordered.
+UVs are trimesh's TEXCOORD_0, V flipped. Vertex normals are passed on only when the file has them;
+otherwise ``normals=None`` and the renderer computes them.
 
 Referenced files (`renderer.loading.file_access`) are checked before trimesh is given the
 document: a buffer that may not be read is an error, an image a warning (the texture is dropped).
@@ -25,7 +30,7 @@ from .errors import SceneFileNotFoundError, SceneLoadError, one_line
 from .file_access import RefusedFileError, check_referenced, reference_path, scene_resolver
 from .gltf_attributes import attach_gltf_colors, attach_gltf_tangents
 from .gltf_buffers import GltfBuffers, buffer_size, glb_binary_chunk
-from .gltf_materials import GltfMaterials, external, gltf_primitive_materials
+from .gltf_materials import GltfMaterials, external
 from .gltf_nodes import cameras_and_lights, world_transforms
 from .textures import TextureCache
 from .trimesh_scene import TrimeshConverter
@@ -118,17 +123,17 @@ def load_gltf(path: str, data: bytes, default: Material | None, want_lights: boo
     # Checked and flattened before trimesh sees it (renderer/loading/gltf_prepare.py): required
     # extensions, node trees of any depth, triangle fans.
     transforms = world_transforms(path, header)
+    buffers = GltfBuffers(header, data, is_glb, folder)  # each buffer read once, for all that follows
     try:
         gltf_prepare.check_extensions(header)
-        file_buffers = GltfBuffers(header, data, is_glb, folder)
         gltf_prepare.check_structure(header, lambda i: buffer_size(header, i, data, is_glb, folder))
-        tri_header = gltf_prepare.for_trimesh(
-            header, transforms, lambda i: file_buffers.accessor(i, 1, normalize=False))
+        tri_header = gltf_prepare.for_trimesh(header, lambda i: buffers.accessor(i, 1, normalize=False))
     except RefusedFileError as exc:
         raise SceneLoadError(f"{path}: {exc}") from None
     except (ValueError, TypeError, OSError) as exc:
         raise SceneLoadError(f"{path}: {one_line(exc)}") from None
     tri_data = gltf_prepare.encode(tri_header, is_glb, glb_binary_chunk(data) if is_glb else None)
+    del tri_header
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -143,18 +148,77 @@ def load_gltf(path: str, data: bytes, default: Material | None, want_lights: boo
         raise SceneFileNotFoundError(f"{path}: referenced file not found: {one_line(exc)}") from None
     except Exception as exc:
         raise SceneLoadError(f"{path}: malformed glTF: {gltf_prepare.trimesh_failure(exc)}") from None
-
     del tri_data
+
     textures = TextureCache()
-    materials = GltfMaterials(path, header, data, is_glb, folder, missing_images, refused_images,
-                              textures, gltf_primitive_materials(tri_header))
-    converter = TrimeshConverter(path, default, materials.material, trimesh_colors=False,
-                                 textures=textures)
-    scene = converter.build(tscene, tscene.graph.nodes_geometry)
-    buffers = GltfBuffers(tri_header, data, is_glb, folder)  # each buffer read once for both
-    attach_gltf_tangents(path, tri_header, buffers, scene)
-    attach_gltf_colors(path, tri_header, buffers, scene)
+    materials = GltfMaterials(path, header, buffers, folder, missing_images, refused_images, textures)
+    converter = TrimeshConverter(path, default, trimesh_colors=False, textures=textures)
+    scene, primitives = _place_primitives(path, header, transforms, _primitive_geometry(path, tscene),
+                                          converter, materials)
+    # once every mesh is built, all tangents, then all colours: the order of their warnings
+    attach_gltf_tangents(path, scene, primitives, buffers)
+    attach_gltf_colors(path, scene, primitives, buffers)
     cameras, lights = cameras_and_lights(path, header, want_lights, transforms)
     scene.cameras.extend(cameras)
     scene.lights.extend(lights)
     return scene
+
+
+def _primitive_geometry(path: str, tscene) -> dict:
+    """(mesh index, primitive index) -> (trimesh's name, trimesh geometry) of every primitive
+    trimesh decoded, from the tag `for_trimesh` gave each (trimesh decodes no geometry for
+    LINE_LOOP and LINE_STRIP primitives)."""
+    from .gltf_prepare import PRIMITIVE_KEY
+
+    out: dict = {}
+    for gname, geom in tscene.geometry.items():
+        metadata = getattr(geom, "metadata", None)
+        tag = metadata.get(PRIMITIVE_KEY) if isinstance(metadata, dict) else None
+        key = tuple(tag) if isinstance(tag, (list, tuple)) and len(tag) == 2 else None
+        if key is None or key in out:  # not what for_trimesh wrote: a trimesh we do not know
+            raise SceneLoadError(f"{path}: trimesh gave geometry {gname!r} that is not one of the "
+                                 "file's primitives")
+        out[key] = (gname, geom)
+    return out
+
+
+def _place_primitives(path: str, header: dict, transforms: list, geometry: dict,
+                      converter: TrimeshConverter, materials: GltfMaterials):
+    """The Scene of every triangle primitive of every mesh node of `transforms` (node index, world
+    matrix), one Mesh per primitive (shared by the nodes that place it) named as trimesh names its
+    geometry, with the material of the primitive's ``material`` index; and id(Mesh) -> its glTF
+    primitive (dict)."""
+    import trimesh
+
+    nodes, meshes = header.get("nodes", []), header["meshes"]
+    scene = Scene()
+    built: dict = {}  # (mesh index, primitive index) -> Mesh
+    primitives: dict = {}
+    skipped = 0
+    placed = [(i, world) for i, world in transforms if "mesh" in nodes[i]]
+    # Last node first, each mesh's primitives in file order: the order in which trimesh's reader
+    # placed the flattened nodes when it placed them (it walks them as a stack), kept so that
+    # scene.meshes, and the instance and triangle ids that follow it, stay what they were.
+    for i, world in reversed(placed):
+        m = nodes[i]["mesh"]
+        for j, primitive in enumerate(meshes[m]["primitives"]):
+            if (m, j) not in geometry:
+                continue
+            gname, geom = geometry[(m, j)]
+            if not isinstance(geom, trimesh.Trimesh):  # POINTS, LINES
+                skipped += 1
+                continue
+            if len(geom.faces) == 0:
+                continue
+            mesh = built.get((m, j))
+            if mesh is None:
+                if "material" in primitive:
+                    material = materials.material(primitive["material"])
+                else:
+                    material = converter.default_material()
+                mesh = converter.mesh(geom, gname, material)
+                built[(m, j)] = mesh
+                primitives[id(mesh)] = primitive
+            converter.place(scene, mesh, world, i)
+    converter.finish(scene, skipped)
+    return scene, primitives

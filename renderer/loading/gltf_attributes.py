@@ -29,30 +29,6 @@ from ..scene import Mesh, Scene
 from .errors import one_line, warn
 from .gltf_buffers import GltfBuffers, is_index
 
-# the primitive modes trimesh turns into geometry (POINTS, LINES, TRIANGLES, TRIANGLE_STRIP); it
-# names the others too but skips them
-_TRIMESH_MODES = (0, 1, 4, 5)
-
-
-def gltf_primitives_by_name(header: dict) -> dict:
-    """trimesh geometry name -> the glTF primitive (dict) it was made from, reproducing trimesh's
-    naming of primitives (one geometry per primitive, names made unique in file order)."""
-    from trimesh.util import unique_name
-
-    names: dict = {}
-    counts: dict = {}
-    for m in header.get("meshes", []):
-        if not isinstance(m, dict) or not isinstance(m.get("primitives"), list):
-            continue
-        for p in m["primitives"]:
-            if not isinstance(p, dict):
-                continue
-            name = unique_name(m.get("name", "GLTF"), names, counts=counts)
-            if p.get("mode", 4) in _TRIMESH_MODES:
-                names[name] = p
-    return names
-
-
 def gltf_tangents(path: str, mesh: Mesh, primitive: dict, buffers: GltfBuffers) -> np.ndarray | None:
     """The primitive's TANGENT as (n, 4) float32 aligned with mesh.vertices, or None (with a
     SceneLoadWarning saying why) when it cannot be used; None without a warning when it has none."""
@@ -87,16 +63,19 @@ def gltf_tangents(path: str, mesh: Mesh, primitive: dict, buffers: GltfBuffers) 
     return tangents
 
 
-def attach_gltf_tangents(path: str, header: dict, buffers: GltfBuffers, scene: Scene) -> None:
-    """Set ``mesh.tangents`` on every mesh of `scene` from its glTF primitive's TANGENT, or None."""
-    primitives = gltf_primitives_by_name(header)
+def _unique_meshes(scene: Scene):
     seen = set()
     for mesh, _ in scene.meshes:
-        if id(mesh) in seen:  # one Mesh per geometry, placed by several nodes
-            continue
-        seen.add(id(mesh))
-        primitive = primitives.get(mesh.name)
-        mesh.tangents = gltf_tangents(path, mesh, primitive, buffers) if primitive is not None else None
+        if id(mesh) not in seen:  # one Mesh per primitive, placed by several nodes
+            seen.add(id(mesh))
+            yield mesh
+
+
+def attach_gltf_tangents(path: str, scene: Scene, primitives: dict, buffers: GltfBuffers) -> None:
+    """Set ``mesh.tangents`` on every mesh of `scene` from its glTF primitive's TANGENT, or None.
+    `primitives` maps id(mesh) to the primitive (dict) the mesh was made from."""
+    for mesh in _unique_meshes(scene):
+        mesh.tangents = gltf_tangents(path, mesh, primitives[id(mesh)], buffers)
 
 
 def gltf_colors(path: str, mesh: Mesh, primitive: dict, buffers: GltfBuffers) -> np.ndarray | None:
@@ -131,18 +110,13 @@ def gltf_colors(path: str, mesh: Mesh, primitive: dict, buffers: GltfBuffers) ->
     return out
 
 
-def attach_gltf_colors(path: str, header: dict, buffers: GltfBuffers, scene: Scene) -> None:
-    """Set ``mesh.colors`` on every mesh of `scene` from its glTF primitive's COLOR_0, or None."""
+def attach_gltf_colors(path: str, scene: Scene, primitives: dict, buffers: GltfBuffers) -> None:
+    """Set ``mesh.colors`` on every mesh of `scene` from its glTF primitive's COLOR_0, or None.
+    `primitives` maps id(mesh) to the primitive (dict) the mesh was made from."""
     from ..scene import vertex_colors
 
-    primitives = gltf_primitives_by_name(header)
-    seen = set()
-    for mesh, _ in scene.meshes:
-        if id(mesh) in seen:
-            continue
-        seen.add(id(mesh))
-        primitive = primitives.get(mesh.name)
-        colors = gltf_colors(path, mesh, primitive, buffers) if primitive is not None else None
+    for mesh in _unique_meshes(scene):
+        colors = gltf_colors(path, mesh, primitives[id(mesh)], buffers)
         if colors is not None:
             colors = vertex_colors(colors, len(mesh.vertices))
             colors.setflags(write=False)  # frozen, like the mesh's other arrays

@@ -5,15 +5,12 @@ COLOR_0, embedded images).
 from __future__ import annotations
 
 import base64
-import io
 import os
 import struct
 
 import numpy as np
 
-from .errors import one_line
 from .file_access import read_referenced, reference_path
-from .textures import check_pil_size
 
 # componentType -> (numpy dtype, divisor of a normalized integer: the glTF 2.0 rules
 # max(c / (2^(b-1) - 1), -1) for signed and c / (2^b - 1) for unsigned types)
@@ -64,40 +61,6 @@ def buffer_size(header: dict, index: int, data: bytes, is_glb: bool, folder: str
         chunk = glb_binary_chunk(data)
         return 0 if chunk is None else len(chunk)
     return 0
-
-
-def embedded_image_problem(header: dict, data: bytes, is_glb: bool, folder: str, index: int) -> str:
-    """Why an embedded glTF image (bufferView or data URI) that trimesh could not decode cannot
-    be used, in a few words."""
-    try:
-        img = header["images"][index]
-        if isinstance(img.get("uri"), str):
-            blob = uri_bytes(img["uri"], folder)
-        else:
-            view = header["bufferViews"][img["bufferView"]]
-            buf = header["buffers"][view.get("buffer", 0)]
-            if "uri" in buf:
-                raw = uri_bytes(buf["uri"], folder)
-            else:
-                raw = glb_binary_chunk(data) if is_glb else None
-            if raw is None:
-                return "its buffer data cannot be found"
-            start = int(view.get("byteOffset", 0))
-            blob = raw[start:start + int(view["byteLength"])]
-    except Exception as exc:  # malformed references: say so, in one line
-        return f"its data cannot be located ({one_line(exc)})"
-    if not blob:
-        return "empty image data (0 bytes)"
-    try:
-        import PIL.Image
-
-        with PIL.Image.open(io.BytesIO(blob)) as im:
-            check_pil_size(im)
-    except PIL.Image.UnidentifiedImageError:
-        return "not a readable image (unknown or unsupported format)"
-    except Exception as exc:
-        return one_line(exc)
-    return "the image data cannot be decoded"
 
 
 class GltfBuffers:

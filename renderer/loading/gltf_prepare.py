@@ -12,10 +12,14 @@ module stands in front of it:
   (a chain of 100,000 nested nodes is fine), each node at most once (glTF's nodes form trees;
   this also stops cycles and diamond-shaped hierarchies that would expand exponentially), every
   matrix finite.
-- `for_trimesh`: a copy of the document whose nodes are flat: one node per placed mesh carrying
-  its world matrix and no children, so that trimesh's transform graph (whose path search is
-  quadratic in the depth of the hierarchy) has nothing to search. TRIANGLE_FAN primitives
-  (mode 6), which trimesh skips, become TRIANGLES with their indices in a new data-URI buffer.
+- `for_trimesh`: the copy of the document trimesh decodes the geometry of, and nothing else:
+  one mesh per primitive, tagged with the primitive it is (`PRIMITIVE_KEY`), each placed once by
+  a node of its own without a transform, so that trimesh's transform graph (whose path search is
+  quadratic in the depth of the hierarchy) has nothing to search: the loader places the
+  primitives itself with `node_transforms`' matrices. Materials are blank and there are no
+  textures, images or samplers: the loader reads them from the JSON, so trimesh opens no image.
+  TRIANGLE_FAN primitives (mode 6), which trimesh skips, become TRIANGLES with their indices in
+  a new data-URI buffer.
 - `encode`: that document as the bytes trimesh is given (.gltf JSON, or GLB with the original
   BIN chunk).
 
@@ -34,6 +38,12 @@ import numpy as np
 #: Draco one when DracoPy is installed, see `check_extensions`).
 SUPPORTED_REQUIRED_EXTENSIONS = frozenset({"KHR_lights_punctual"})
 DRACO = "KHR_draco_mesh_compression"
+
+#: The key of a geometry's trimesh metadata that names the glTF primitive it was decoded from,
+#: [mesh index, primitive index]: `for_trimesh` puts it in the ``extras`` of the one-primitive
+#: mesh it makes of each primitive, and trimesh copies a mesh's extras into the metadata of its
+#: primitives' geometry.
+PRIMITIVE_KEY = "renderer_gltf_primitive"
 
 _TRIANGLES, _TRIANGLE_FAN = 4, 6
 _IDENTITY = np.eye(4)
@@ -202,45 +212,28 @@ def _fan_indices(primitive: dict, header: dict, read_indices) -> np.ndarray:
     return np.stack([np.full(len(k), idx[0]), idx[k], idx[k + 1]], axis=1).astype("<u4").reshape(-1)
 
 
-def for_trimesh(header: dict, transforms: list, read_indices) -> dict:
-    """A shallow copy of `header` for trimesh: flat nodes (one per node of `transforms` that has
-    a mesh, with its world matrix), one scene of them, and triangle fans as triangles.
+def for_trimesh(header: dict, read_indices) -> dict:
+    """A shallow copy of `header` (checked by `check_structure`) for trimesh to decode the
+    geometry of:
+
+    - one mesh per primitive, in file order, with the name of the glTF mesh it belongs to, so that
+      trimesh names its geometry as it names the file's primitives (the mesh's name, made unique
+      in file order: "tri", "tri_1" ...), and ``extras`` holding `PRIMITIVE_KEY`;
+    - one node per such mesh, without a transform, all roots of the one scene;
+    - blank materials (the primitives keep their material index, which makes trimesh keep their
+      TEXCOORD_0), no textures, images, samplers or cameras;
+    - triangle fans as triangles.
+
     `read_indices(accessor index)` returns an index accessor's values."""
     out = dict(header)
-    nodes = header.get("nodes", [])
-    flat = []
-    for i, world in transforms:
-        node = nodes[i]
-        if "mesh" not in node:
-            continue
-        entry = {"mesh": node["mesh"], "name": str(node.get("name", i))}
-        if world is not _IDENTITY:
-            entry["matrix"] = world.T.reshape(-1).tolist()  # glTF is column-major
-        flat.append(entry)
-    out["nodes"] = flat
-    out["scenes"] = [{"nodes": list(range(len(flat)))}]
-    out["scene"] = 0
-    out.pop("cameras", None)  # cameras and lights are read from the original document
-    meshes = header.get("meshes")
-    if not isinstance(meshes, list) or not any(
-            isinstance(p, dict) and p.get("mode") == _TRIANGLE_FAN
-            for m in meshes if isinstance(m, dict)
-            for p in (m.get("primitives") if isinstance(m.get("primitives"), list) else [])):
-        return out
     buffers = list(header.get("buffers", []))
     views = list(header.get("bufferViews", []))
     accessors = list(header.get("accessors", []))
-    new_meshes = []
-    for m in meshes:
-        prims = m.get("primitives") if isinstance(m, dict) else None
-        if not isinstance(prims, list) or not any(isinstance(p, dict) and p.get("mode") == _TRIANGLE_FAN
-                                                  for p in prims):
-            new_meshes.append(m)
-            continue
-        m = dict(m)
-        m["primitives"] = []
-        for p in prims:
-            if isinstance(p, dict) and p.get("mode") == _TRIANGLE_FAN:
+    fans = False
+    meshes = []
+    for i, m in enumerate(header.get("meshes", [])):
+        for j, p in enumerate(m["primitives"]):
+            if p.get("mode") == _TRIANGLE_FAN:
                 tri = _fan_indices(p, header, read_indices)
                 blob = tri.tobytes()
                 buffers.append({"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
@@ -249,9 +242,21 @@ def for_trimesh(header: dict, transforms: list, read_indices) -> dict:
                 accessors.append({"bufferView": len(views) - 1, "componentType": 5125,
                                   "count": int(tri.size), "type": "SCALAR"})
                 p = dict(p, mode=_TRIANGLES, indices=len(accessors) - 1)
-            m["primitives"].append(p)
-        new_meshes.append(m)
-    out.update(meshes=new_meshes, buffers=buffers, bufferViews=views, accessors=accessors)
+                fans = True
+            entry = {"primitives": [p], "extras": {PRIMITIVE_KEY: [i, j]}}
+            if "name" in m:  # absent, trimesh names it "GLTF", as it would the file's mesh
+                entry["name"] = m["name"]
+            meshes.append(entry)
+    out["meshes"] = meshes
+    out["nodes"] = [{"mesh": k} for k in range(len(meshes))]
+    out["scenes"] = [{"nodes": list(range(len(meshes)))}]
+    out["scene"] = 0
+    if "materials" in header:
+        out["materials"] = [{} for _ in header["materials"]]
+    for key in ("textures", "images", "samplers", "cameras"):
+        out.pop(key, None)
+    if fans:
+        out.update(buffers=buffers, bufferViews=views, accessors=accessors)
     return out
 
 
@@ -366,6 +371,12 @@ def check_structure(header: dict, buffer_size) -> None:
     for i, node in enumerate(header.get("nodes", [])):
         if isinstance(node, dict) and "mesh" in node and not _index(node["mesh"], meshes):
             raise ValueError(f"malformed glTF: node {i} refers to mesh {node['mesh']!r}, which does not exist")
+    for i, mat in enumerate(materials):  # the loader reads them (renderer.loading.gltf_materials)
+        if not isinstance(mat, dict):
+            raise ValueError(f"malformed glTF: material {i} is not an object")
+        for key in ("pbrMetallicRoughness", "extensions"):  # null, [] or "" count as absent
+            if mat.get(key) and not isinstance(mat[key], dict):
+                raise ValueError(f"malformed glTF: material {i}: {key!r} is not an object")
 
 
 def trimesh_failure(exc: BaseException) -> str:

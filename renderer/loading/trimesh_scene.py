@@ -23,14 +23,13 @@ from .textures import TextureCache
 class TrimeshConverter:
     """Shared by every format trimesh reads: trimesh geometry + material objects -> Mesh / Material."""
 
-    def __init__(self, label: str, default: Material | None, material_hook=None,
-                 trimesh_colors: bool = True, textures: TextureCache | None = None):
+    def __init__(self, label: str, default: Material | None, trimesh_colors: bool = True,
+                 textures: TextureCache | None = None):
         self.label = label
         # False for glTF, whose COLOR_0 is read exactly from its accessor (gltf_attributes)
         # rather than from trimesh's 8-bit copy
         self.trimesh_colors = trimesh_colors
         self.default = default
-        self.material_hook = material_hook  # callable(trimesh material, geometry name) -> Material | None
         self.textures = TextureCache() if textures is None else textures
         self._materials: dict = {}
 
@@ -45,19 +44,15 @@ class TrimeshConverter:
             self._materials["__default__"] = mat
         return mat
 
-    def material(self, tmat, gname: str) -> Material:
+    def material(self, tmat) -> Material:
+        """The Material of a trimesh material object (None: the default material), one per object."""
         if tmat is None:
             return self.default_material()
         key = id(tmat)
-        if key in self._materials:
-            return self._materials[key][0]
-        mat = None
-        if self.material_hook is not None:
-            mat = self.material_hook(tmat, gname)
-        if mat is None:
+        if key not in self._materials:
             mat = trimesh_material(tmat, self.textures, self.label) or self.default_material()
-        self._materials[key] = (mat, tmat)
-        return mat
+            self._materials[key] = (mat, tmat)  # tmat kept: its id stays unique
+        return self._materials[key][0]
 
     # geometry -------------------------------------------------------------------------------
 
@@ -79,18 +74,28 @@ class TrimeshConverter:
             if mesh is None:
                 mesh = self.mesh(geom, gname)
                 meshes[gname] = mesh
-            try:
-                scene.add(mesh, pose=np.asarray(transform, dtype=np.float64))
-            except ValueError as exc:
-                raise SceneLoadError(f"{self.label}: node {node!r}: {one_line(exc)}") from None
+            self.place(scene, mesh, transform, node)
+        self.finish(scene, skipped)
+        return scene
+
+    def place(self, scene: Scene, mesh: Mesh, transform, node) -> None:
+        """scene.add(mesh, pose=transform), its error naming `node`."""
+        try:
+            scene.add(mesh, pose=np.array(transform, dtype=np.float64))
+        except ValueError as exc:
+            raise SceneLoadError(f"{self.label}: node {node!r}: {one_line(exc)}") from None
+
+    def finish(self, scene: Scene, skipped: int) -> None:
+        """Refuse a scene without triangles; warn of the `skipped` point and line geometries."""
         if scene.triangle_count == 0:
             what = f" ({skipped} point or line geometries only)" if skipped else ""
             raise SceneLoadError(f"{self.label}: no triangles found{what}")
         if skipped:
             warn(f"{self.label}: {skipped} point or line geometries skipped (triangles only)")
-        return scene
 
-    def mesh(self, geom, gname: str) -> Mesh:
+    def mesh(self, geom, gname: str, material: Material | None = None) -> Mesh:
+        """The Mesh of trimesh geometry `geom` named `gname`, with `material` (None: the Material
+        of its trimesh material object)."""
         cache = geom._cache.cache
         vertices = np.asarray(geom.vertices, dtype=np.float64)
         normals = None
@@ -106,7 +111,8 @@ class TrimeshConverter:
             if uv is not None and len(uv) == len(vertices) and np.ndim(uv) == 2 and np.shape(uv)[1] >= 2:
                 uvs = np.asarray(uv, dtype=np.float64)[:, :2]
             tmat = getattr(visual, "material", None)
-        material = self.material(tmat, gname)
+        if material is None:
+            material = self.material(tmat)
         if uvs is None and material.diffuse_texture is not None:
             warn(f"{self.label}: mesh {gname!r} has a textured material {material.name!r} "
                  "but no texture coordinates; the flat colour is used")
