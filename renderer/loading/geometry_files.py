@@ -23,8 +23,8 @@ TRIMESH_FORMATS = {".ply": "ply", ".stl": "stl", ".off": "off"}
 def load_geometry_file(path: str, data: bytes, file_type: str,
                        default: Material | None) -> Scene:
     """The scene of a PLY, STL or OFF file (`file_type` "ply", "stl" or "off") whose bytes are
-    `data`: triangles (its polygons triangulated by trimesh), file normals when PLY has them,
-    the default material (`default`, else `DEFAULT_MATERIAL`)."""
+    `data`: triangles (its polygons triangulated by trimesh), PLY's vertex normals when its
+    header lists nx, ny and nz, the default material (`default`, else `DEFAULT_MATERIAL`)."""
     import trimesh
 
     try:
@@ -48,5 +48,35 @@ def load_geometry_file(path: str, data: bytes, file_type: str,
         if isinstance(geom, trimesh.Trimesh) and len(geom.faces) and \
                 (geom.faces.min() < 0 or geom.faces.max() >= len(geom.vertices)):
             raise SceneLoadError(f"{path}: face indices out of range")
+    ply_normals = ply_vertex_normals(data) if file_type == "ply" else None
+
+    def file_normals(geom) -> bool:
+        # PLY normals are the vertex element's nx, ny, nz, which trimesh keeps while the vertices
+        # stay the file's (it splits vertices with several texture coordinates, and then drops
+        # them); STL's facet normals are per face, and OFF has none trimesh reads
+        return ply_normals is not None and ply_normals == len(geom.vertices)
+
     converter = TrimeshConverter(path, default)
-    return converter.build(tscene, tscene.graph.nodes_geometry)
+    return converter.build(tscene, tscene.graph.nodes_geometry, file_normals)
+
+
+def ply_vertex_normals(data: bytes) -> int | None:
+    """The vertex count of a PLY file whose vertex element has the properties nx, ny and nz (as
+    trimesh reads normals), from its header (ASCII, before ``end_header``, in every PLY
+    encoding); None when it has no such normals or the header cannot be read."""
+    end = data.find(b"end_header")
+    if not data.startswith(b"ply") or end < 0:
+        return None
+    element, count, names = None, None, set()
+    for line in data[:end].decode("latin-1").splitlines():
+        words = line.split()
+        if len(words) >= 3 and words[0] == "element":
+            element = words[1]
+            if element == "vertex":
+                try:
+                    count = int(words[2])
+                except ValueError:
+                    return None
+        elif len(words) >= 3 and words[0] == "property" and element == "vertex":
+            names.add(words[-1])
+    return count if {"nx", "ny", "nz"} <= names else None

@@ -29,7 +29,7 @@ from ..scene import Material, Scene
 from .errors import SceneFileNotFoundError, SceneLoadError, one_line
 from .file_access import RefusedFileError, check_referenced, reference_path, scene_resolver
 from .gltf_attributes import attach_gltf_colors, attach_gltf_tangents
-from .gltf_buffers import GltfBuffers, buffer_size, glb_binary_chunk
+from .gltf_buffers import GltfBuffers, buffer_size, glb_binary_chunk, is_index
 from .gltf_materials import GltfMaterials, external
 from .gltf_nodes import cameras_and_lights, world_transforms
 from .textures import TextureCache
@@ -216,9 +216,21 @@ def _place_primitives(path: str, header: dict, transforms: list, geometry: dict,
                     material = materials.material(primitive["material"])
                 else:
                     material = converter.default_material()
-                mesh = converter.mesh(geom, gname, material)
+                mesh = converter.mesh(geom, gname, material,
+                                      file_normals=_has_normals(header, primitive, len(geom.vertices)))
                 built[(m, j)] = mesh
                 primitives[id(mesh)] = primitive
             converter.place(scene, mesh, world, i)
     converter.finish(scene, skipped)
     return scene, primitives
+
+
+def _has_normals(header: dict, primitive: dict, vertex_count: int) -> bool:
+    """Whether trimesh holds the primitive's own NORMAL values: its attributes name a VEC3
+    accessor with one normal per vertex (trimesh keeps a NORMAL of another shape nowhere, and
+    would compute normals of its own)."""
+    index = primitive["attributes"].get("NORMAL")
+    accessors = header.get("accessors", [])
+    if not is_index(index, accessors):
+        return False
+    return accessors[index].get("type") == "VEC3" and accessors[index].get("count") == vertex_count

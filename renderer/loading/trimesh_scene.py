@@ -56,7 +56,10 @@ class TrimeshConverter:
 
     # geometry -------------------------------------------------------------------------------
 
-    def build(self, tscene, nodes) -> Scene:
+    def build(self, tscene, nodes, file_normals) -> Scene:
+        """The Scene of trimesh scene `tscene`'s geometry `nodes`, each placed by its transform;
+        `file_normals(geom)` says whether a geometry's ``vertex_normals`` are the file's (see
+        `mesh`)."""
         import trimesh
 
         scene = Scene()
@@ -72,7 +75,7 @@ class TrimeshConverter:
                 continue
             mesh = meshes.get(gname)
             if mesh is None:
-                mesh = self.mesh(geom, gname)
+                mesh = self.mesh(geom, gname, file_normals=file_normals(geom))
                 meshes[gname] = mesh
             self.place(scene, mesh, transform, node)
         self.finish(scene, skipped)
@@ -93,14 +96,20 @@ class TrimeshConverter:
         if skipped:
             warn(f"{self.label}: {skipped} point or line geometries skipped (triangles only)")
 
-    def mesh(self, geom, gname: str, material: Material | None = None) -> Mesh:
+    def mesh(self, geom, gname: str, material: Material | None = None, *,
+             file_normals: bool = False) -> Mesh:
         """The Mesh of trimesh geometry `geom` named `gname`, with `material` (None: the Material
-        of its trimesh material object)."""
-        cache = geom._cache.cache
+        of its trimesh material object).
+
+        `file_normals` says that ``geom.vertex_normals`` holds normals trimesh was given (by the
+        file): only then are they passed on. trimesh computes ``vertex_normals`` on first use when
+        it has none and keeps no public record of which it is, so the caller decides from the
+        file itself (`renderer.loading.gltf`, `renderer.loading.geometry_files`); otherwise the
+        renderer computes the normals, with its own `normal_weighting`."""
         vertices = np.asarray(geom.vertices, dtype=np.float64)
         normals = None
-        if "vertex_normals" in cache:
-            n = np.asarray(cache["vertex_normals"], dtype=np.float64)
+        if file_normals:
+            n = np.asarray(geom.vertex_normals, dtype=np.float64)
             if n.shape == vertices.shape:
                 normals = n
         visual = getattr(geom, "visual", None)
@@ -155,7 +164,8 @@ def scene_from_trimesh(obj, *, source: str | None = None,
                        default_material: Material | None = None) -> Scene:
     """Build a Scene from a trimesh.Trimesh or trimesh.Scene (meshes with their node transforms,
     materials as in `load_scene`, and the trimesh scene's camera if it has one). `source` names
-    the object in error messages."""
+    the object in error messages. Each mesh's normals are its ``vertex_normals``: those it was
+    built or loaded with, else the ones trimesh computes (trimesh cannot tell them apart)."""
     import trimesh
 
     label = source or "trimesh object"
@@ -169,7 +179,10 @@ def scene_from_trimesh(obj, *, source: str | None = None,
         raise TypeError(f"scene_from_trimesh needs a trimesh.Trimesh or trimesh.Scene, "
                         f"got {type(obj).__name__}")
     converter = TrimeshConverter(label, default_material)
-    scene = converter.build(obj_scene, obj_scene.graph.nodes_geometry)
+    # An object made in memory has no file to ask whether its normals were given: it is taken
+    # to have the normals trimesh gives it (those it was built or loaded with, else trimesh's
+    # own), as pyrender's Mesh.from_trimesh takes them.
+    scene = converter.build(obj_scene, obj_scene.graph.nodes_geometry, lambda geom: True)
     if isinstance(obj, trimesh.Scene) and getattr(obj, "has_camera", False):
         try:
             cam = obj.camera
