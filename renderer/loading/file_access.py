@@ -112,9 +112,13 @@ def reference_path(folder: str, uri: str) -> str:
     return os.path.join(folder, unquote(uri))
 
 
-def scene_resolver(scene_path: str, allow_outside: bool = False):
-    """A trimesh resolver for the files `scene_path` references, under this module's rules."""
+def scene_resolver(scene_path: str, allow_outside: bool = False, read=None):
+    """A trimesh resolver for the files `scene_path` references, under this module's rules.
+    `read(path, root, allow_outside)` reads a file; `read_referenced` when None (the glTF loader
+    passes a reader that keeps what it read, to share it)."""
     from trimesh.resolvers import FilePathResolver
+
+    read = read_referenced if read is None else read
 
     class SceneResolver(FilePathResolver):
         """trimesh's FilePathResolver, reading through `read_referenced`. Unlike trimesh's, it
@@ -127,7 +131,7 @@ def scene_resolver(scene_path: str, allow_outside: bool = False):
             self.root = self.parent if root is None else root  # what references must stay in
 
         def get(self, name: str) -> bytes:
-            return read_referenced(reference_path(self.parent, name), self.root, self.allow)
+            return read(reference_path(self.parent, name), self.root, self.allow)
 
         def namespaced(self, namespace: str):
             return SceneResolver(os.path.join(self.parent, namespace), self.allow, self.root)

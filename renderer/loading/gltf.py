@@ -138,7 +138,7 @@ def load_gltf(path: str, data: bytes, default: Material | None, want_lights: boo
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             tscene = trimesh.load(io.BytesIO(tri_data), file_type="glb" if is_glb else "gltf",
-                                  resolver=scene_resolver(path, allow_outside),
+                                  resolver=scene_resolver(path, allow_outside, buffers.read_file),
                                   force="scene", process=False, maintain_order=True)
     except (SceneLoadError, SceneFileNotFoundError):
         raise

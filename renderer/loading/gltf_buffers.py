@@ -37,12 +37,10 @@ def glb_binary_chunk(data: bytes) -> bytes | None:
         return None
 
 
-def uri_bytes(uri: str, folder: str) -> bytes:
-    """The bytes of a data URI, or of the file a uri names (the scene's folder rule was applied
-    before: `renderer.loading.gltf.load_gltf`); a regular file, capped."""
-    if uri.startswith("data:"):
-        return base64.b64decode(uri.split(",", 1)[1])
-    return read_referenced(reference_path(folder, uri), folder, allow_outside=True)
+def data_uri_bytes(uri: str) -> bytes:
+    """The bytes of a base64 data URI ("data:...;base64,..."). Raises ValueError (or IndexError
+    without a comma)."""
+    return base64.b64decode(uri.split(",", 1)[1])
 
 
 def buffer_size(header: dict, index: int, data: bytes, is_glb: bool, folder: str) -> int:
@@ -54,7 +52,7 @@ def buffer_size(header: dict, index: int, data: bytes, is_glb: bool, folder: str
         return os.path.getsize(reference_path(folder, uri))
     if isinstance(uri, str):
         try:
-            return len(uri_bytes(uri, folder))
+            return len(data_uri_bytes(uri))
         except (ValueError, IndexError):
             raise ValueError(f"buffer {index} has a data URI that is not base64") from None
     if is_glb and index == 0:
@@ -64,11 +62,26 @@ def buffer_size(header: dict, index: int, data: bytes, is_glb: bool, folder: str
 
 
 class GltfBuffers:
-    """The bytes of a glTF file's buffers, read once each: external files, data URIs, GLB BIN."""
+    """The bytes of a glTF file's buffers, read once each: external files, data URIs, GLB BIN.
+
+    `read_file` is also trimesh's way to the buffer files (`renderer.loading.file_access.
+    scene_resolver`), so that a file trimesh reads is not read again for what it does not pass
+    on, nor the reverse."""
 
     def __init__(self, header: dict, data: bytes, is_glb: bool, folder: str):
         self.header, self.data, self.is_glb, self.folder = header, data, is_glb, folder
-        self._cache: dict = {}
+        self._cache: dict = {}  # buffer index -> bytes
+        self._files: dict = {}  # absolute path -> bytes
+
+    def read_file(self, path: str, root: str, allow_outside: bool) -> bytes:
+        """The bytes of the referenced file `path`, read under `read_referenced`'s rules the first
+        time it is asked for. Only buffer files are asked for, each checked against the scene's
+        folder rule before any is read (`renderer.loading.gltf.load_gltf`), so the bytes may be
+        shared whatever `root` and `allow_outside` a later reader passes."""
+        key = os.path.abspath(path)
+        if key not in self._files:
+            self._files[key] = read_referenced(path, root, allow_outside)
+        return self._files[key]
 
     def buffer(self, index) -> bytes:
         buffers = self.header.get("buffers", [])
@@ -76,8 +89,10 @@ class GltfBuffers:
             raise ValueError(f"buffer {index!r} does not exist")
         if index not in self._cache:
             uri = buffers[index].get("uri")
-            if isinstance(uri, str):
-                raw = uri_bytes(uri, self.folder)
+            if isinstance(uri, str) and uri.startswith("data:"):
+                raw = data_uri_bytes(uri)
+            elif isinstance(uri, str):  # the scene's folder rule was applied before
+                raw = self.read_file(reference_path(self.folder, uri), self.folder, allow_outside=True)
             elif self.is_glb and index == 0:  # the GLB BIN chunk is buffer 0 without a uri
                 raw = glb_binary_chunk(self.data)
                 if raw is None:

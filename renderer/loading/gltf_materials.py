@@ -48,7 +48,7 @@ import numpy as np
 from ..scene import Material
 from .errors import SceneLoadError, one_line, warn
 from .file_access import reference_path
-from .gltf_buffers import GltfBuffers, is_index, uri_bytes
+from .gltf_buffers import GltfBuffers, data_uri_bytes, is_index
 from .materials import pbr_to_blinn_phong
 from .textures import TextureCache, texture_reason
 
@@ -185,8 +185,8 @@ class GltfMaterials:
                     return None, "its buffer data cannot be found"
                 start = int(view.get("byteOffset", 0))
                 blob = raw[start:start + int(view["byteLength"])]
-            elif isinstance(img.get("uri"), str):
-                blob = uri_bytes(img["uri"], self.folder)
+            elif isinstance(img.get("uri"), str):  # a data URI: files were read before
+                blob = data_uri_bytes(img["uri"])
             else:
                 return None, "it has neither a bufferView nor a uri"
         except Exception as exc:  # malformed references or data: say so, in one line
