@@ -27,7 +27,7 @@ ambient
     The scene's ambient intensity Ia, or DEFAULT_AMBIENT when the scene has none (files carry
     none). It is small, as in mesh viewers: files often say Ka 1 (Blender's exporter,
     photogrammetry tools), which then makes a dim ambient term rather than a white surface;
-    glTF materials and meshes without a material have ka = kd (renderer/loading.py).
+    glTF materials and meshes without a material have ka = kd (renderer/loading/).
 """
 from __future__ import annotations
 
