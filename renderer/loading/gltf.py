@@ -29,6 +29,7 @@ from ..scene import Material, Scene
 from .errors import SceneFileNotFoundError, SceneLoadError, one_line
 from .file_access import RefusedFileError, check_referenced, reference_path, scene_resolver
 from .gltf_attributes import attach_gltf_colors, attach_gltf_tangents
+from .gltf_uv_sets import apply_texture_coordinates
 from .gltf_buffers import GltfBuffers, buffer_size, glb_binary_chunk, is_index
 from .gltf_materials import GltfMaterials, external
 from .gltf_nodes import cameras_and_lights, world_transforms
@@ -158,6 +159,7 @@ def load_gltf(path: str, data: bytes, default: Material | None, want_lights: boo
     # once every mesh is built, all tangents, then all colours: the order of their warnings
     attach_gltf_tangents(path, scene, primitives, buffers)
     attach_gltf_colors(path, scene, primitives, buffers)
+    apply_texture_coordinates(path, scene, primitives, materials.coordinates, buffers)
     cameras, lights = cameras_and_lights(path, header, want_lights, transforms)
     scene.cameras.extend(cameras)
     scene.lights.extend(lights)

@@ -33,9 +33,10 @@ Other slots and extensions
     normalTexture -> normal_texture (linear data, with its sampler) and its scale -> normal_scale.
     emissiveFactor (default 0) x KHR_materials_emissive_strength -> emission, emissiveTexture ->
     emission_texture (sRGB). KHR_materials_unlit -> unlit; doubleSided -> double_sided.
+    occlusionTexture -> occlusion_texture (linear data; its first channel) and its strength ->
+    occlusion_strength. Every slot's texCoord set and KHR_texture_transform: gltf_uv_sets.
     Ignored: alpha (baseColorFactor[3], alphaMode and alphaCutoff, which must still be valid),
-    metallicRoughnessTexture, occlusion texture, texCoord sets other than 0,
-    KHR_texture_transform, KHR_materials_pbrSpecularGlossiness.
+    metallicRoughnessTexture, KHR_materials_pbrSpecularGlossiness.
 """
 from __future__ import annotations
 
@@ -49,6 +50,7 @@ from ..scene import Material
 from .errors import SceneLoadError, one_line, warn
 from .file_access import reference_path
 from .gltf_buffers import GltfBuffers, data_uri_bytes, is_index
+from .gltf_uv_sets import material_coordinates
 from .materials import pbr_to_blinn_phong
 from .textures import TextureCache, texture_reason
 
@@ -121,6 +123,7 @@ class GltfMaterials:
         self.images = header.get("images", [])
         self.samplers = header.get("samplers", [])
         self._materials: dict = {}  # material index -> Material
+        self.coordinates: dict = {}  # id(Material) -> (TEXCOORD set, UV map) its textures read, or None
         self._decoded: dict = {}  # image index -> (PIL image or None, why it is None)
         self._warned: set = set()
 
@@ -291,6 +294,9 @@ class GltfMaterials:
         if isinstance(mat_json.get("normalTexture"), dict):
             self.normal_map(material, mat_json["normalTexture"])
         self.emission(material, mat_json)
+        if isinstance(mat_json.get("occlusionTexture"), dict):
+            self.occlusion(material, mat_json["occlusionTexture"])
+        self.coordinates[id(material)] = material_coordinates(path, name, mat_json, material)
         extensions = mat_json.get("extensions")
         material.unlit = isinstance(extensions, dict) and "KHR_materials_unlit" in extensions
         material.double_sided = mat_json.get("doubleSided", False) is True
@@ -331,6 +337,21 @@ class GltfMaterials:
         if isinstance(info, dict) and material.emission.any():
             material.emission_texture = self.map_texture(name, info, "emissiveTexture", "emissive texture",
                                                          "using the factor alone", "srgb")
+
+    def occlusion(self, material, info):
+        """glTF occlusionTexture (linear data, its first channel) with its strength onto
+        `material`."""
+        name = material.name
+        strength = info.get("strength", 1.0)
+        if isinstance(strength, bool) or not isinstance(strength, (int, float)) or not 0.0 <= strength <= 1.0:
+            self.warn_once(f"{self.path}: material {name!r}: occlusionTexture strength {strength!r} is not "
+                           "a number in [0, 1]; using 1")
+            strength = 1.0
+        tex = self.map_texture(name, info, "occlusionTexture", "occlusion map",
+                               "rendering without ambient occlusion", "linear")
+        if tex is not None:
+            material.occlusion_texture = tex
+            material.occlusion_strength = float(strength)
 
     def normal_map(self, material, info):
         """glTF normalTexture (linear data) with its scale onto `material`."""

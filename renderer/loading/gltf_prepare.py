@@ -36,7 +36,7 @@ import numpy as np
 
 #: Extensions a file may list in ``extensionsRequired``: those the renderer implements (the
 #: Draco one when DracoPy is installed, see `check_extensions`).
-SUPPORTED_REQUIRED_EXTENSIONS = frozenset({"KHR_lights_punctual"})
+SUPPORTED_REQUIRED_EXTENSIONS = frozenset({"KHR_lights_punctual", "KHR_texture_transform"})
 DRACO = "KHR_draco_mesh_compression"
 
 #: The key of a geometry's trimesh metadata that names the glTF primitive it was decoded from,

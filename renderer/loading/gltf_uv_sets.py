@@ -1,0 +1,152 @@
+"""The texture coordinates a glTF material reads: its textures' texCoord sets and their
+KHR_texture_transform, applied to each primitive's UVs at load time.
+
+Each textureInfo of a material (baseColorTexture, normalTexture, occlusionTexture,
+emissiveTexture) names a TEXCOORD_n set (``texCoord``, default 0) and may carry
+KHR_texture_transform (``offset``, ``rotation``, ``scale``, and a ``texCoord`` that overrides
+the info's), the affine map T R S of glTF's UV space (v down):
+
+    T = [[1, 0, ox], [0, 1, oy]],  R = [[cos r, sin r], [-sin r, cos r]],  S = diag(sx, sy)
+
+The renderer's meshes carry one UV set, in trimesh's convention (v up, v_ours = 1 - v_glTF), so
+the map becomes F (T R S) F with F: (u, v) -> (u, 1 - v), and is applied to the primitive's UVs.
+Interpolating affinely mapped UVs equals mapping the interpolated UVs, so the image is exact,
+derivatives and mip levels included, and tangents made from the mapped UVs follow a rotation.
+A material's textures share the set and map of its base colour texture (else of its first
+textured slot); a slot whose set or map differs is dropped with a warning naming it, rather than
+drawn in the wrong place. A set other than TEXCOORD_0 is read from the file's own accessor
+(float, or normalized unsigned byte / short as KHR_mesh_quantization allows), where the loaded
+vertices are the file's in file order.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..scene import Scene
+from .errors import one_line, warn
+from .gltf_buffers import GltfBuffers
+
+# A material's texture slots, as Material fields, with where glTF keeps their textureInfo.
+SLOTS = (("diffuse_texture", ("pbrMetallicRoughness", "baseColorTexture")),
+         ("normal_texture", ("normalTexture",)),
+         ("occlusion_texture", ("occlusionTexture",)),
+         ("emission_texture", ("emissiveTexture",)))
+_FLIP = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, 1.0]])  # v -> 1 - v, its own inverse
+
+
+def _number_pair(value, default, what: str) -> tuple:
+    if value is None:
+        return default
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (ValueError, TypeError):
+        arr = np.zeros(0)
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"KHR_texture_transform {what} must be 2 finite numbers, got {value!r}")
+    return float(arr[0]), float(arr[1])
+
+
+def texture_coordinates(info: dict) -> tuple[int, np.ndarray]:
+    """(TEXCOORD set, (3, 3) float64 affine map of UVs in the renderer's convention) of a glTF
+    textureInfo. Raises ValueError for values glTF does not allow."""
+    tex_coord = info.get("texCoord", 0)
+    ext = info.get("extensions")
+    transform = ext.get("KHR_texture_transform") if isinstance(ext, dict) else None
+    matrix = np.eye(3)
+    if isinstance(transform, dict):
+        ox, oy = _number_pair(transform.get("offset"), (0.0, 0.0), "offset")
+        sx, sy = _number_pair(transform.get("scale"), (1.0, 1.0), "scale")
+        rotation = transform.get("rotation", 0.0)
+        if isinstance(rotation, bool) or not isinstance(rotation, (int, float)) or not math.isfinite(rotation):
+            raise ValueError(f"KHR_texture_transform rotation must be a finite number, got {rotation!r}")
+        c, s = math.cos(rotation), math.sin(rotation)
+        gltf = (np.array([[1.0, 0.0, ox], [0.0, 1.0, oy], [0.0, 0.0, 1.0]])
+                @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+                @ np.diag([sx, sy, 1.0]))
+        matrix = _FLIP @ gltf @ _FLIP
+        tex_coord = transform.get("texCoord", tex_coord)
+    if isinstance(tex_coord, bool) or not isinstance(tex_coord, int) or tex_coord < 0:
+        raise ValueError(f"texCoord must be an integer >= 0, got {tex_coord!r}")
+    return tex_coord, matrix
+
+
+def _slot_info(mat_json: dict, keys: tuple):
+    node = mat_json
+    for key in keys:
+        node = node.get(key) if isinstance(node, dict) else None
+    return node if isinstance(node, dict) else None
+
+
+def material_coordinates(path: str, name: str, mat_json: dict, material) -> tuple[int, np.ndarray] | None:
+    """The (set, map) the textures of `material` (built from `mat_json`) read, or None when it
+    has no texture; slots of another set or map are dropped from `material` with a warning."""
+    chosen = None
+    for field, keys in SLOTS:
+        info = _slot_info(mat_json, keys)
+        if info is None or getattr(material, field) is None:
+            continue
+        try:
+            coordinates = texture_coordinates(info)
+        except ValueError as exc:
+            warn(f"{path}: material {name!r}: {keys[-1]}: {one_line(exc)}; the texture is not drawn")
+            setattr(material, field, None)
+            continue
+        if chosen is None:
+            chosen = coordinates
+        elif coordinates[0] != chosen[0] or not np.allclose(coordinates[1], chosen[1], rtol=0, atol=1e-12):
+            warn(f"{path}: material {name!r}: {keys[-1]} reads TEXCOORD_{coordinates[0]} or a texture "
+                 f"transform other than the material's first texture's; it is not drawn (one UV set "
+                 f"per material)")
+            setattr(material, field, None)
+    return chosen
+
+
+def _texcoord(buffers: GltfBuffers, primitive: dict, mesh, n: int) -> np.ndarray:
+    """TEXCOORD_n of the primitive, (count, 2) float64 in the renderer's convention (v up)."""
+    attributes = primitive.get("attributes")
+    key = f"TEXCOORD_{n}"
+    if not isinstance(attributes, dict) or key not in attributes:
+        raise ValueError(f"the primitive has no {key}")
+    positions = buffers.accessor(attributes.get("POSITION"), 3, normalize=False)
+    if positions.shape != mesh.vertices.shape or not np.array_equal(positions, mesh.vertices):
+        raise ValueError("the loaded vertices are not the file's POSITION values in file order")
+    uv = buffers.accessor(attributes[key], 2, normalize=True, kinds=(5126, 5121, 5123))
+    if len(uv) != len(mesh.vertices) or not np.all(np.isfinite(uv)):
+        raise ValueError(f"{len(uv)} texture coordinates for {len(mesh.vertices)} vertices, or NaN / Inf")
+    return np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])
+
+
+def apply_texture_coordinates(path: str, scene: Scene, primitives: dict, materials: dict,
+                              buffers: GltfBuffers) -> None:
+    """Give every mesh of `scene` the UVs its material's textures read. `primitives` maps
+    id(mesh) to its glTF primitive, `materials` id(Material) to (set, map) or None
+    (material_coordinates)."""
+    seen = set()
+    for mesh, _ in scene.meshes:
+        if id(mesh) in seen:
+            continue
+        seen.add(id(mesh))
+        coordinates = materials.get(id(mesh.material))
+        if coordinates is None:
+            continue
+        n, matrix = coordinates
+        uvs = mesh.uvs
+        if n != 0:
+            try:
+                uvs = _texcoord(buffers, primitives[id(mesh)], mesh, n)
+            except (ValueError, TypeError, OSError) as exc:
+                warn(f"{path}: mesh {mesh.name!r}: TEXCOORD_{n} ignored ({one_line(exc)}); "
+                     "its textures read TEXCOORD_0")
+                uvs = mesh.uvs
+        if uvs is None:
+            continue
+        if not np.array_equal(matrix, np.eye(3)):
+            uvs = np.asarray(uvs, np.float64) @ matrix[:2, :2].T + matrix[:2, 2]
+        if uvs is not mesh.uvs:
+            uvs = np.ascontiguousarray(uvs, np.float64)
+            uvs.setflags(write=False)  # frozen, like the mesh's other arrays
+            mesh.uvs = uvs
+            # the file's tangents follow TEXCOORD_0 as it is: made again from these UVs instead
+            mesh.tangents = None
