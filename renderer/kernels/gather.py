@@ -5,7 +5,10 @@ loops. Empty pixels get the background (a colour or the environment).
 
 `make_gather_row` compiles it for one feature signature (renderer/kernels/variants.py): the
 branches of features the frame does not use are pruned before typing, so they cost neither
-compile time nor run time.
+compile time nor run time. It is a kernel of its own, called once per chunk of a row, not
+inlined into the tile kernel: it is then compiled and cached once for every tile kernel that
+shares its features (the tile kernel's own compile took twice as long with it inlined, and
+frames ran no faster).
 """
 import functools
 import math
@@ -161,7 +164,7 @@ def make_gather_row(features):
                                    if ENVIRONMENT else (None, None))
     perturb = make_perturb_normal(features.normal_map, features.bump_map, sample) if DETAIL else None
 
-    @kernel(inline=True)
+    @kernel
     def gather_row(y, x_begin, x_end, zbuf, sid, sid_base, first, shade_dx, shade_dy, bins,
                    grid, geometry, materials, textures, environment, lights, target, F, xs, mats):
         """Write the background and the AOVs of row y in [x_begin, x_end), and gather the

@@ -19,9 +19,12 @@ is writable the kernels still compile, once per process, after one warning.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
+import os
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -49,8 +52,9 @@ def _import_numba_math_without_the_blas_probe() -> None:
 
 _import_numba_math_without_the_blas_probe()
 
-from numba.core import types  # noqa: E402
+from numba.core import sigutils, types  # noqa: E402
 from numba.core.caching import FunctionCache, NullCache  # noqa: E402
+from numba.core.compiler_lock import global_compiler_lock  # noqa: E402
 from numba.core.cpu_options import ParallelOptions  # noqa: E402
 from numba.core.dispatcher import Dispatcher  # noqa: E402
 from numba.core.errors import NumbaPerformanceWarning  # noqa: E402
@@ -116,11 +120,85 @@ class SourceKeyedCache(FunctionCache):
     def save_overload(self, sig, data):
         """Numba's save, except that a cache that cannot be written (a full disk, a file-size
         limit) costs a warning and a compile next run, not the frame. Numba writes each file
-        under a temporary name and renames it, so nothing half-written is left to load."""
+        under a temporary name and renames it, so nothing half-written is left to load; the
+        index of a kernel's entries is read, extended and written back under a lock, so that
+        two processes saving two variants of one kernel at once keep both."""
         try:
-            super().save_overload(sig, data)
+            with _file_lock(self._cache_file._index_path + ".lock"):
+                super().save_overload(sig, data)
         except OSError as error:
             _warn_cache_not_saved(self._cache_path, error)
+
+    def compile_lock_path(self, sig, codegen) -> str:
+        """The lock file that one process holds while it compiles this kernel for `sig`."""
+        key = hashlib.sha256(repr(self._index_key(sig, codegen)).encode()).hexdigest()[:20]
+        return os.path.join(self._cache_path, f"{self._impl.filename_base}-{key}.lock")
+
+
+LOCK_WAIT_LIMIT = 600.0  # seconds a process waits for another's compile before its own
+
+
+@contextlib.contextmanager
+def _file_lock(path: str, limit: float = LOCK_WAIT_LIMIT):
+    """Hold an exclusive advisory lock on the file `path` (made when missing) for the block.
+    The system releases it when its holder exits, however it exits; a holder that is alive but
+    stuck is waited for at most `limit` seconds, after which the block runs without the lock
+    (correct, only possibly duplicated work). Without fcntl (not POSIX), no lock."""
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    try:
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError:  # a read-only or vanished cache folder: nothing to share anyway
+        yield
+        return
+    try:
+        deadline = time.monotonic() + limit
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    break
+                time.sleep(0.05)
+            except OSError:  # a file system without locks
+                break
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _compile_once_across_processes(dispatcher: Dispatcher) -> None:
+    """Let one process at a time compile `dispatcher` for a signature; the others wait and then
+    load its result from the shared on-disk cache.
+
+    Test workers, cluster workers and the compile-ahead child (renderer/compile_ahead.py) that
+    share a cache folder often need the same kernel at the same moment, and each would compile
+    it: seconds of duplicated work per kernel. Numba takes its in-process compiler lock first,
+    so a thread of this process never waits on the file while holding what another needs. The
+    call graph of kernels has no cycles, so nested compiles take their locks in one order."""
+    compile_here = dispatcher.compile
+
+    def compile(sig):
+        cache = dispatcher._cache
+        if not isinstance(cache, SourceKeyedCache):
+            return compile_here(sig)
+        args, _ = sigutils.normalize_signature(sig)
+        if tuple(args) in dispatcher.overloads:
+            return compile_here(sig)
+        with global_compiler_lock:
+            try:
+                path = cache.compile_lock_path(tuple(args), dispatcher.targetctx.codegen())
+            except Exception:
+                return compile_here(sig)
+            with _file_lock(path):
+                return compile_here(sig)  # loads what another process saved meanwhile
+
+    dispatcher.compile = compile
 
 
 def _warn_no_cache(error: Exception) -> None:
@@ -189,6 +267,7 @@ def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool =
         if not nb.config.DISABLE_JIT:
             _enable_cache(dispatcher)
             _compile_calls_unliteral(dispatcher)
+            _compile_once_across_processes(dispatcher)
         return dispatcher
 
     return wrap(function) if function is not None else wrap

@@ -33,6 +33,34 @@ SPAN_TILES = 8  # tiles per work unit, along x
 SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the L1 cache
 
 
+@kernel
+def worker_scratch(n_samples, plane, like):
+    """One worker's buffers for the tile kernel: its span's z-buffer (n_samples * plane, the
+    dtype of `like`: float64 for the reference) and visibility buffer, cleared once here (the
+    gather pass clears each pixel behind it), and the shading and MSAA scratch of one chunk.
+    A kernel of its own, shared by every variant: the allocations' code is compiled once, not
+    again in each variant's tile kernel."""
+    zbuf = np.zeros(n_samples * plane, like.dtype)
+    sid = np.full(n_samples * plane, -1, np.int32)
+    F = np.empty((N_FIELDS, SHADE_CHUNK))
+    xs = np.empty(SHADE_CHUNK, np.int64)
+    mats = np.empty(SHADE_CHUNK, np.int64)
+    scratch_i = np.empty(SHADE_CHUNK, np.int64)
+    # MSAA: per chunk of a row, the triangles of each pixel as passes (pass p holds each
+    # pixel's p-th most covering triangle), their weights and centroid offsets.
+    pass_sid = np.full((n_samples, SHADE_CHUNK), -1, np.int32)
+    pass_w = np.zeros((n_samples, SHADE_CHUNK))
+    pass_dx = np.zeros((n_samples, SHADE_CHUNK))
+    pass_dy = np.zeros((n_samples, SHADE_CHUNK))
+    bg_w = np.zeros(SHADE_CHUNK)
+    pass_zbuf = np.zeros(SHADE_CHUNK, like.dtype)  # what the gather clears: unused
+    found = np.zeros((4, n_samples), np.int64)
+    hiz_far = np.zeros(n_samples)
+    hiz_spanned = np.zeros(n_samples, np.int64)
+    return (zbuf, sid, F, xs, mats, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w,
+            pass_zbuf, found, hiz_far, hiz_spanned)
+
+
 @functools.lru_cache(maxsize=None)
 def _make_combine(additive: bool, occlusion: bool):
     """combine compiled with or without the additive term (the environment's reflection,
@@ -79,7 +107,7 @@ def make_render_tiles(features):
     partial_background = make_partial_background(
         features.environment_format if features.environment != ENV_NONE else -1)
 
-    @kernel(nogil=True, parallel="passes")
+    @kernel(nogil=True)
     def render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,
                      environment, lights, target):
         """Rasterise, shade and write the tiles of the frame that worker `worker` takes.
@@ -124,24 +152,8 @@ def make_render_tiles(features):
         stride = SPAN_TILES * tile_size
         n_samples = sample_offsets.shape[0]
         plane = stride * tile_size  # one sample's span buffer
-        # Cleared once here; afterwards the gather pass clears each pixel as it reads it.
-        zbuf = np.zeros(n_samples * plane, geometry.rel_pos.dtype)  # float64 for the reference
-        sid = np.full(n_samples * plane, -1, np.int32)
-        F = np.empty((N_FIELDS, SHADE_CHUNK))
-        xs = np.empty(SHADE_CHUNK, np.int64)
-        mats = np.empty(SHADE_CHUNK, np.int64)
-        scratch_i = np.empty(SHADE_CHUNK, np.int64)
-        # MSAA: per chunk of a row, the triangles of each pixel as passes (pass p holds each
-        # pixel's p-th most covering triangle), their weights and centroid offsets.
-        pass_sid = np.full((n_samples, SHADE_CHUNK), -1, np.int32)
-        pass_w = np.zeros((n_samples, SHADE_CHUNK))
-        pass_dx = np.zeros((n_samples, SHADE_CHUNK))
-        pass_dy = np.zeros((n_samples, SHADE_CHUNK))
-        bg_w = np.zeros(SHADE_CHUNK)
-        pass_zbuf = np.zeros(SHADE_CHUNK, geometry.rel_pos.dtype)  # what the gather clears: unused
-        found = np.zeros((4, n_samples), np.int64)
-        hiz_far = np.zeros(n_samples)
-        hiz_spanned = np.zeros(n_samples, np.int64)
+        (zbuf, sid, F, xs, mats, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w, pass_zbuf,
+         found, hiz_far, hiz_spanned) = worker_scratch(n_samples, plane, geometry.rel_pos)
         while True:
             unit = next_unit(work_counter)
             if unit >= n_units:
@@ -178,8 +190,7 @@ def make_render_tiles(features):
                             alpha[y, x] = 1.0 if sid[row_base + x] >= 0 else 0.0
                     for p in range(n_pass):
                         first = p == 0  # writes the AOVs and the empty pixels
-                        # One call site: each inlined copy of gather_row costs seconds of
-                        # compile time, and inlining precedes the pruning of the unused branch.
+                        # One call site, whose arguments differ by pass under MSAA.
                         row_zbuf = zbuf; row_sid = sid; base = row_base; q = 0
                         if MSAA:
                             row_zbuf = pass_zbuf; row_sid = pass_sid[p]; base = -xc; q = p

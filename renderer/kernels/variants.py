@@ -78,6 +78,8 @@ class Features(NamedTuple):
         """A short name of the variant, e.g. 'phong+trilinear'."""
         parts = [SHADING_NAMES[self.shading]]
         parts += [name for code, name in enumerate(FILTER_NAMES) if self.filters & (1 << code)]
+        if self.filters and not self.diffuse_texture:
+            parts.append("maps-only")  # textures, but no base colour texture
         if self.normal_map and self.shading == SHADE_PHONG:
             parts.append("normal-map")
         if self.bump_map and self.shading == SHADE_PHONG:
@@ -104,6 +106,8 @@ class Features(NamedTuple):
             parts.append("aov:" + ",".join(aovs))
         if not self.depth_test:
             parts.append("painter")
+        elif not self.hierarchical_z:
+            parts.append("no-hiz")
         if self.precision != "float32":
             parts.append(self.precision)
         return "+".join(parts)
