@@ -166,3 +166,20 @@ def test_a_cache_that_cannot_be_written_warns_and_the_kernel_still_runs(tmp_path
     assert after.stdout.split()[:2] == ["1.0", "compiled"]
     again = _run(PROBE, src, env)
     assert again.stdout.split()[:2] == ["1.0", "hit"]
+
+
+def test_two_processes_needing_one_kernel_at_once_compile_it_once(tmp_path):
+    """Started together on an empty cache folder (as test or cluster workers are), one process
+    compiles the kernel and the other waits for it and loads it (renderer/kernels/jit.py)."""
+    src = _copy_package(tmp_path / "src")
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith("NUMBA_CACHE") and k != "XDG_CACHE_HOME"}
+    env.update(NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(src))
+    procs = [subprocess.Popen([sys.executable, "-c", PROBE], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, env=env, cwd=src)
+             for _ in range(2)]
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [err for _, err in outs]
+    results = sorted(out.split()[1] for out, _ in outs)
+    assert results == ["compiled", "hit"], outs
+    assert outs[0][0].split()[0] == outs[1][0].split()[0]  # the same clip-space x
