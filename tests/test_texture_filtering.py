@@ -182,7 +182,7 @@ def test_lod_bias_and_clamp():
 
 @pytest.fixture(scope="module")
 def grazing():
-    size = 512
+    size = 256  # 512 measured the same ordering; its 16 x 16 truth took 20 s
     scene, camera = grazing_plane_scene()
     tex = scene.meshes[0][0].material.diffuse_texture
     half = GRAZING_PLANE_HALF
@@ -205,12 +205,12 @@ def test_grazing_checkerboard_error_ordering(grazing, record_property):
             drawn = frame.triangle_id >= 0
         errors[name] = rmse(frame.color, truth, mask & drawn)
         record_property(f"rmse_{name}", errors[name])
-    print("grazing 512x512 RMSE against the 16x16 box truth:", errors)
+    print("grazing 256x256 RMSE against the 16x16 box truth:", errors)
     assert mask.mean() > 0.5
     assert errors["anisotropic"] < errors["trilinear"] < errors["bilinear"]
-    # Measured: bilinear 0.185, trilinear 0.059, anisotropic 0.015, ewa 0.030 (kept as bounds
+    # Measured: bilinear 0.217, trilinear 0.065, anisotropic 0.017, ewa 0.033 (kept as bounds
     # with a margin, so that a regression in any filter shows).
-    assert errors["bilinear"] > 0.15
-    assert errors["trilinear"] < 0.07
-    assert errors["anisotropic"] < 0.02
+    assert errors["bilinear"] > 0.18
+    assert errors["trilinear"] < 0.075
+    assert errors["anisotropic"] < 0.022
     assert errors["ewa"] < errors["trilinear"]
