@@ -17,12 +17,12 @@ import numpy as np
 
 from .environment_sample import ENV_FILTER_TRILINEAR, make_sample_environment
 from .jit import kernel
-from .layout import (AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, ENV_REFLECTED, M_EMISSION, M_KD,
+from .layout import (ENV_NONE, ENV_REFLECTED, M_EMISSION, M_KD,
                      M_DOUBLE_SIDED, M_SHININESS, M_UNLIT, MAP_BUMP, MAP_EMISSION, MAP_NORMAL,
                      MAP_OCCLUSION, MAP_REFLECTIVITY,
                      SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
-from .shade import (F_AO, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ, F_PX, F_PY,
-                    F_PZ, F_SHIN, F_SPEC)
+from .shade import (F_AO, F_DEPTH, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ,
+                    F_PX, F_PY, F_PZ, F_SHIN, F_SPEC)
 from .surface_detail import make_perturb_normal
 from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, make_sample_texture
 
@@ -137,8 +137,16 @@ def make_environment_lookups(environment_format: int):
     return environment_row, reflection
 
 
+def gather_features(features):
+    """What of `features` (a variants.Features) gather_row depends on: all but the AOVs (the
+    tile kernel writes them from what the gather leaves in its scratch) and the visibility."""
+    return features._replace(aovs=0, depth_test=True, hierarchical_z=True)
+
+
+@functools.lru_cache(maxsize=None)
 def make_gather_row(features):
-    """gather_row compiled for `features` (a variants.Features)."""
+    """gather_row compiled for `features` (a variants.Features, as gather_features gives it:
+    tile kernels that differ in AOVs or visibility only share one gather_row)."""
     FLAT = features.shading == SHADE_FLAT
     GOURAUD = features.shading == SHADE_GOURAUD
     PHONG = features.shading == SHADE_PHONG
@@ -156,9 +164,6 @@ def make_gather_row(features):
     ADDITIVE = features.additive  # the F_ER..F_EB rows: reflection, emission, unlit colour
     MSAA = features.msaa
     TOKSVIG = features.toksvig  # normal maps in Phong shading: their filtered length widens highlights
-    AOV_D = bool(features.aovs & AOV_DEPTH)
-    AOV_N = bool(features.aovs & AOV_NORMAL)
-    AOV_I = bool(features.aovs & AOV_ID)
     sample = make_sample_texture(features.filters)
     environment_row, reflection = (make_environment_lookups(features.environment_format)
                                    if ENVIRONMENT else (None, None))
@@ -166,16 +171,18 @@ def make_gather_row(features):
 
     @kernel
     def gather_row(y, x_begin, x_end, zbuf, sid, sid_base, first, shade_dx, shade_dy, bins,
-                   grid, geometry, materials, textures, environment, lights, target, F, xs, mats):
-        """Write the background and the AOVs of row y in [x_begin, x_end), and gather the
-        visible pixels' shading inputs into F / xs / mats, clearing zbuf / sid behind it for the
-        next unit. Returns how many were gathered.
+                   grid, geometry, materials, textures, environment, lights, target, F, xs, mats,
+                   tris):
+        """Write the background of row y in [x_begin, x_end), and gather the visible pixels'
+        shading inputs into F / xs / mats, clearing zbuf / sid behind it for the next unit.
+        Returns how many were gathered. Also left per gathered pixel, for the tile kernel's
+        AOVs: its eye depth (F row F_DEPTH), shading normal (F_NX..F_NZ) and triangle (tris).
 
         zbuf, sid: the span buffers (pixel x at sid_base + x); first: the first (or only) pass
-        over the row, which writes the AOVs and the empty pixels; shade_dx, shade_dy: with MSAA,
+        over the row, which writes the empty pixels; shade_dx, shade_dy: with MSAA,
         where each pixel's triangle is shaded, from the pixel centre (indexed like sid); the
         bundles as renderer/kernels/layout.py describes them; F (N_FIELDS, chunk) float64, xs,
-        mats (chunk,) int64 scratch.
+        mats, tris (chunk,) int64 scratch.
         """
         # Every field read once, here: reading a bundle's field counts a reference (an atomic
         # operation on memory the other workers share), far too slow inside the pixel loop.
@@ -211,12 +218,6 @@ def make_gather_row(features):
             env_texels = environment.texels; env_levels = environment.levels
             env_info = environment.info; env_params = environment.params
             eye = lights.eye
-        if AOV_D:
-            depth = target.depth
-        if AOV_N:
-            normal_out = target.normal
-        if AOV_I:
-            triangle_id = target.triangle_id
         py = y + 0.5
         n = 0
         x = x_begin
@@ -237,17 +238,6 @@ def make_gather_row(features):
                         color[y, r, 0] = background[0]
                         color[y, r, 1] = background[1]
                         color[y, r, 2] = background[2]
-                if AOV_N:
-                    for r in range(x, run_end):
-                        normal_out[y, r, 0] = 0.0
-                        normal_out[y, r, 1] = 0.0
-                        normal_out[y, r, 2] = 0.0
-                if AOV_D:
-                    for r in range(x, run_end):
-                        depth[y, r] = 0.0
-                if AOV_I:
-                    for r in range(x, run_end):
-                        triangle_id[y, r] = -1
                 x = run_end
                 continue
             # A run of pixels of one sub-triangle: its data is loaded once for the run.
@@ -258,8 +248,8 @@ def make_gather_row(features):
             pa0 = planes[s, 0, 0]; pb0 = planes[s, 0, 1]; pc0 = planes[s, 0, 2] + planes[s, 0, 1] * py
             pa1 = planes[s, 1, 0]; pb1 = planes[s, 1, 1]; pc1 = planes[s, 1, 2] + pb1 * py
             pa2 = planes[s, 2, 0]; pb2 = planes[s, 2, 1]; pc2 = planes[s, 2, 2] + pb2 * py
-            if AOV_D:  # d/w: the depth is d = w (d/w), w itself in perspective
-                pa3 = planes[s, 3, 0]; pb3 = planes[s, 3, 1]; pc3 = planes[s, 3, 2] + pb3 * py
+            # d/w: the depth is d = w (d/w), w itself in perspective
+            pa3 = planes[s, 3, 0]; pb3 = planes[s, 3, 1]; pc3 = planes[s, 3, 2] + pb3 * py
             i0 = faces[t, 0]; i1 = faces[t, 1]; i2 = faces[t, 2]
             mat = face_material[t]
             kr0 = np.float64(table[mat, M_KD]); kg0 = np.float64(table[mat, M_KD + 1])
@@ -400,7 +390,6 @@ def make_gather_row(features):
                         F[F_PX, n] = b0 * p0x + b1 * p1x + b2 * p2x
                         F[F_PY, n] = b0 * p0y + b1 * p1y + b2 * p2y
                         F[F_PZ, n] = b0 * p0z + b1 * p1z + b2 * p2z
-                        F[F_NX, n] = nx; F[F_NY, n] = ny; F[F_NZ, n] = nz
                         F[F_SHIN, n] = shin
                         if TOKSVIG:
                             # Toksvig (2005): normals averaged by the mip filter to length L < 1
@@ -435,19 +424,16 @@ def make_gather_row(features):
                     F[F_EG, n] = eg
                     F[F_EB, n] = eb
                 F[F_KR, n] = kr; F[F_KG, n] = kg; F[F_KB, n] = kb
+                # The shading normal (the lights' input in Phong shading) and the depth: a few
+                # stores, so that every AOV set shares this gather.
+                F[F_NX, n] = nx; F[F_NY, n] = ny; F[F_NZ, n] = nz
+                q3 = pc3
+                if MSAA:
+                    q3 += pb3 * shade_dy[sid_base + xr]
+                F[F_DEPTH, n] = w * (pa3 * px + q3)
                 xs[n] = xr
                 mats[n] = mat
-                if AOV_D and first:
-                    q3 = pc3
-                    if MSAA:
-                        q3 += pb3 * shade_dy[sid_base + xr]
-                    depth[y, xr] = w * (pa3 * px + q3)
-                if AOV_N and first:
-                    normal_out[y, xr, 0] = nx
-                    normal_out[y, xr, 1] = ny
-                    normal_out[y, xr, 2] = nz
-                if AOV_I and first:
-                    triangle_id[y, xr] = t
+                tris[n] = t
                 n += 1
             x = run_end
         return n

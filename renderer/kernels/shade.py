@@ -136,7 +136,8 @@ F_VX, F_VY, F_VZ, F_COS, F_ATT, F_POW, F_TMP = 16, 17, 18, 19, 20, 21, 22
 F_ER, F_EG, F_EB = 23, 24, 25  # the environment's reflection, already weighted
 F_SPEC = 26  # Toksvig's scale of the specular sum, where a filtered normal map lowered the exponent
 F_AO = 27  # the ambient term's occlusion factor
-N_FIELDS = 28
+F_DEPTH = 28  # the pixel's eye depth (for the depth AOV)
+N_FIELDS = 29
 
 
 @kernel

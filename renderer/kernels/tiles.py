@@ -19,14 +19,14 @@ import functools
 
 import numpy as np
 
-from .gather import make_gather_row
+from .gather import gather_features, make_gather_row
 from .jit import borrowed, kernel
-from .layout import AOV_ALPHA, ENV_NONE, M_KA, M_KS, SHADE_PHONG
+from .layout import AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
 from .msaa import make_partial_background, sort_passes
 from .raster import make_raster_tile
-from .shade import (F_AO, F_DB, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_SB, F_SG,
-                    F_SPEC, F_SR, N_FIELDS, light_sums_span)
+from .shade import (F_AO, F_DB, F_DEPTH, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX,
+                    F_NY, F_NZ, F_SB, F_SG, F_SPEC, F_SR, N_FIELDS, light_sums_span)
 from .work_queue import next_unit
 
 SPAN_TILES = 8  # tiles per work unit, along x
@@ -45,6 +45,7 @@ def worker_scratch(n_samples, plane, like):
     F = np.empty((N_FIELDS, SHADE_CHUNK))
     xs = np.empty(SHADE_CHUNK, np.int64)
     mats = np.empty(SHADE_CHUNK, np.int64)
+    tris = np.empty(SHADE_CHUNK, np.int64)
     scratch_i = np.empty(SHADE_CHUNK, np.int64)
     # MSAA: per chunk of a row, the triangles of each pixel as passes (pass p holds each
     # pixel's p-th most covering triangle), their weights and centroid offsets.
@@ -57,7 +58,7 @@ def worker_scratch(n_samples, plane, like):
     found = np.zeros((4, n_samples), np.int64)
     hiz_far = np.zeros(n_samples)
     hiz_spanned = np.zeros(n_samples, np.int64)
-    return (zbuf, sid, F, xs, mats, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w,
+    return (zbuf, sid, F, xs, mats, tris, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w,
             pass_zbuf, found, hiz_far, hiz_spanned)
 
 
@@ -98,9 +99,12 @@ def make_render_tiles(features):
     MSAA = features.msaa
     PHONG = features.shading == SHADE_PHONG
     raster_tile = make_raster_tile(features.depth_test, features.hierarchical_z)
-    gather_row = make_gather_row(features)
+    gather_row = make_gather_row(gather_features(features))
     ADDITIVE = features.additive
     ALPHA = bool(features.aovs & AOV_ALPHA)
+    AOV_D = bool(features.aovs & AOV_DEPTH)
+    AOV_N = bool(features.aovs & AOV_NORMAL)
+    AOV_I = bool(features.aovs & AOV_ID)
     TOKSVIG = features.toksvig
     OCCLUSION = features.occlusion
     combine = _make_combine(ADDITIVE, OCCLUSION)
@@ -145,6 +149,12 @@ def make_render_tiles(features):
         color = target.color; hidden = target.hidden
         if ALPHA:
             alpha = target.alpha
+        if AOV_D:
+            depth = target.depth
+        if AOV_N:
+            normal_out = target.normal
+        if AOV_I:
+            triangle_id = target.triangle_id
         table = materials.table
         tiles_y = (height + tile_size - 1) // tile_size
         spans_x = (tiles_x + SPAN_TILES - 1) // SPAN_TILES
@@ -152,8 +162,8 @@ def make_render_tiles(features):
         stride = SPAN_TILES * tile_size
         n_samples = sample_offsets.shape[0]
         plane = stride * tile_size  # one sample's span buffer
-        (zbuf, sid, F, xs, mats, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w, pass_zbuf,
-         found, hiz_far, hiz_spanned) = worker_scratch(n_samples, plane, geometry.rel_pos)
+        (zbuf, sid, F, xs, mats, tris, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w,
+         pass_zbuf, found, hiz_far, hiz_spanned) = worker_scratch(n_samples, plane, geometry.rel_pos)
         while True:
             unit = next_unit(work_counter)
             if unit >= n_units:
@@ -188,15 +198,39 @@ def make_render_tiles(features):
                     elif ALPHA:  # before the gather, which clears the span as it reads it
                         for x in range(xc, xe):
                             alpha[y, x] = 1.0 if sid[row_base + x] >= 0 else 0.0
+                    # The AOVs of the chunk: the background's first, then (below) those of the
+                    # triangle each covered pixel shows, which the first pass gathers.
+                    if AOV_D:
+                        for x in range(xc, xe):
+                            depth[y, x] = 0.0
+                    if AOV_N:
+                        for x in range(xc, xe):
+                            normal_out[y, x, 0] = 0.0
+                            normal_out[y, x, 1] = 0.0
+                            normal_out[y, x, 2] = 0.0
+                    if AOV_I:
+                        for x in range(xc, xe):
+                            triangle_id[y, x] = -1
                     for p in range(n_pass):
-                        first = p == 0  # writes the AOVs and the empty pixels
+                        first = p == 0  # writes the empty pixels and the AOVs
                         # One call site, whose arguments differ by pass under MSAA.
                         row_zbuf = zbuf; row_sid = sid; base = row_base; q = 0
                         if MSAA:
                             row_zbuf = pass_zbuf; row_sid = pass_sid[p]; base = -xc; q = p
                         n = gather_row(y, xc, xe, row_zbuf, row_sid, base, first, pass_dx[q],
                                        pass_dy[q], bins, grid, geometry, materials, textures,
-                                       environment, lights, target, F, xs, mats)
+                                       environment, lights, target, F, xs, mats, tris)
+                        if first:
+                            for i in range(n):
+                                x = xs[i]
+                                if AOV_D:
+                                    depth[y, x] = F[F_DEPTH, i]
+                                if AOV_N:
+                                    normal_out[y, x, 0] = F[F_NX, i]
+                                    normal_out[y, x, 1] = F[F_NY, i]
+                                    normal_out[y, x, 2] = F[F_NZ, i]
+                                if AOV_I:
+                                    triangle_id[y, x] = tris[i]
                         if PHONG:
                             light_sums_span(n, F, lights.vec, lights.rgb, lights.kind,
                                             lights.eye, scratch_i, specular)
