@@ -95,19 +95,23 @@ class CompileLog:
         start = time.perf_counter()
         if not cached:
             self._notice(label)
+        hits = sum(kernel.stats.cache_hits.values())
         kernel.compile(sig)
         seconds = time.perf_counter() - start
         _seen.add(seen)
         if cached:
             self.load_s += seconds
         else:
+            # Compiled here, or (a cache hit after all) by another process sharing the cache
+            # folder while this one waited (renderer/kernels/jit.py): compile time either way.
             self.compile_s += seconds
             self._finished(label, seconds)
             log = os.environ.get("RENDERER_COMPILE_LOG")
             if log:  # for measuring which variants a workload (the test suite) compiles
+                how = "waited" if sum(kernel.stats.cache_hits.values()) > hits else "compiled"
                 with open(log, "a") as out:
                     test = os.environ.get("PYTEST_CURRENT_TEST", "")
-                    out.write(f"{seconds:.2f}\t{label}\t{self.variant}\t{test}\n")
+                    out.write(f"{seconds:.2f}\t{label}\t{self.variant}\t{how}\t{test}\n")
 
     def _notice(self, label: str) -> None:
         if QUIET:

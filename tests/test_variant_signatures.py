@@ -69,3 +69,31 @@ def test_same_features_compile_once_whatever_the_input_forms():
     assert result["counts"], "no kernel was seen"
     twice = {name: n for name, n in result["counts"].items() if n > 1}
     assert not twice, twice
+
+
+NAMES = r"""
+from renderer.kernels.gather import gather_features, make_gather_row
+from renderer.kernels.texture_sample import make_sample_texture
+from renderer.kernels.variants import Features, tile_kernel
+for filters in (1 << 1, 1 << 4):
+    features = Features(filters=filters, diffuse_texture=True)
+    kernels = (tile_kernel(features), make_gather_row(gather_features(features)),
+               make_sample_texture(filters))
+    print(" ".join(k.py_func.__qualname__ for k in kernels))
+"""
+
+
+def test_each_variant_of_a_factory_has_its_own_name_in_every_process():
+    """Numba names a compiled function by its qualified name, argument types and a counter of
+    its process: two variants of one factory (bilinear and anisotropic gathers) with one name
+    could carry one symbol when one comes from another process's cache, and a call to one
+    would reach the other. Each variant is named by what it closes over, alike in every
+    process, so that its cached code is found again."""
+    runs = [subprocess.run([sys.executable, "-c", NAMES], capture_output=True, text=True,
+                           timeout=300, env={**os.environ, "RENDERER_QUIET": "1"})
+            for _ in range(2)]
+    assert all(r.returncode == 0 for r in runs), [r.stderr for r in runs]
+    assert runs[0].stdout == runs[1].stdout
+    bilinear, anisotropic = (line.split() for line in runs[0].stdout.splitlines())
+    for a, b in zip(bilinear, anisotropic):
+        assert a != b and a.rsplit("_", 1)[0] == b.rsplit("_", 1)[0]

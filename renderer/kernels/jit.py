@@ -248,6 +248,21 @@ def _compile_calls_unliteral(dispatcher: Dispatcher) -> None:
     dispatcher.get_call_template = get_call_template_unliteral
 
 
+def _name_by_closure(func) -> None:
+    """Give a kernel built by a factory (a closure) a name of its own: its qualified name plus
+    a digest of what it closes over, the same in every process for the same variant.
+
+    Numba names a compiled function by its qualified name, its argument types and a counter
+    of this process. Two variants from one factory (two gather_row of two feature signatures)
+    have the same name and argument types, so one compiled in this process and one compiled
+    in another process that shares the cache folder could carry the same symbol; loaded into
+    one process, a call to one of them reached the other (a frame drawn with another
+    variant's texture filters). Each variant also gets its own cache index file."""
+    if func.__closure__:
+        digest = hashlib.sha256(repr(_closure(func)).encode()).hexdigest()[:16]
+        func.__qualname__ = f"{func.__qualname__}_{digest}"
+
+
 def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool = False):
     """Compile `function` with Numba (nopython, numpy error model, cached as above).
 
@@ -257,6 +272,7 @@ def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool =
     IR (small helpers of hot loops); nogil: releases the GIL, for kernels that Python threads
     run side by side. Usable as @kernel or @kernel(parallel=True)."""
     def wrap(func):
+        _name_by_closure(func)
         # Numba's parallel pipeline without turning any loop or array expression into a
         # parallel region. Its other passes leave the worker kernels' loops in a shape LLVM
         # optimises far better: setup ran 4x, raster and shade 1.5x faster than compiled by
