@@ -4,13 +4,15 @@ On a cold cache most of a first frame's wait is compiling: the per-triangle kern
 clip, setup, bin) and the tile kernel of its variant (raster and shade, the larger half). The
 two are independent, and compiling runs on one core, so a child process compiles the tile
 kernel into the on-disk cache on another core while the frame compiles and runs its
-per-triangle stages; the frame then loads the tile kernel from the cache.
+per-triangle stages, and then the light-sum and combine kernels that the tile kernel calls
+last (renderer/kernels/tiles.py, shading_callees): the child, reaching them, waits for them
+and loads them (one process compiles a kernel at a time: renderer/kernels/jit.py). The frame
+then loads the tile kernel from the cache.
 
 Only when it can pay and cannot go wrong: the JIT is on, the kernel cache has a writable
 folder, the process has two cores or more, the kernel is not compiled or cached yet, the frame
 has per-triangle kernels of its own to compile meanwhile (a process's first frame on a cold
-cache), and no other child is running (two children writing entries of one kernel's cache index at once could
-pair an entry with the other's code). Whatever happens to the child (it fails, is killed,
+cache), and no other child is running (there are no more cores to give it). Whatever happens to the child (it fails, is killed,
 compiles another signature, outlives WAIT_LIMIT), the frame compiles what it still lacks
 itself, as without it. RENDERER_COMPILE_AHEAD=0 turns it off.
 

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from .kernels.jit import is_ready
+from .kernels.jit import is_cached, is_ready
 from .tile_threads import run_workers
 
 QUIET = os.environ.get("RENDERER_QUIET", "") not in ("", "0")
@@ -112,6 +112,20 @@ class CompileLog:
                 with open(log, "a") as out:
                     test = os.environ.get("PYTEST_CURRENT_TEST", "")
                     out.write(f"{seconds:.2f}\t{label}\t{self.variant}\t{how}\t{test}\n")
+
+    def compile_for(self, kernel, label: str, sig) -> None:
+        """Compile `kernel` for `sig` (a tuple of Numba types) unless this process holds it or
+        the cache has it: the callees of a tile kernel that a child compiles meanwhile."""
+        if not hasattr(kernel, "overloads") or tuple(sig) in kernel.overloads:
+            return
+        if is_cached(kernel, tuple(sig)):
+            return  # loaded when the tile kernel is
+        start = time.perf_counter()
+        self._notice(label)
+        kernel.compile(tuple(sig))
+        seconds = time.perf_counter() - start
+        self.compile_s += seconds
+        self._finished(label, seconds)
 
     def _notice(self, label: str) -> None:
         if QUIET:

@@ -526,6 +526,13 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     hidden = np.zeros(n_workers, np.int64)
     worker_args = tile_args(Bins(corners, bbox, planes, sub_src, bins, tile_start), vertex_light,
                             face_light, color, depth, normal, triangle_id, alpha, hidden)
+    if ahead is not None:
+        # While the child compiles the raster and the gather, this process compiles the
+        # lighting and combining kernels that the tile kernel calls last.
+        from .kernels.tiles import shading_callees
+
+        for callee, label, sig in shading_callees(features, worker_args):
+            kernels.compile_for(callee, label, sig)
     kernels.wait(compile_ahead.finish, ahead, "raster and shade")
     workers(tiles, "raster and shade", n_workers, *worker_args)
     lap("raster_shade")

@@ -85,3 +85,26 @@ def test_child_that_ends_before_reading_its_task_is_reaped(monkeypatch, tmp_path
     compile_ahead.finish(compile_ahead._child)
     child = compile_ahead.start(variants.tile_kernel(variants.Features()), variants.Features(), big)
     assert child is None  # the frame compiles in-process
+
+
+@pytest.mark.parametrize("scene_kw, render_kw", CASES[:4])
+def test_the_callees_the_frame_compiles_meanwhile_have_the_tile_kernels_types(monkeypatch,
+                                                                              scene_kw, render_kw):
+    """While a child compiles the tile kernel, the frame compiles the light sums and combine
+    kernels for the types render_tiles will call them with (renderer/kernels/tiles.py,
+    shading_callees): any other types would be a second, wasted compile."""
+    from renderer.kernel_calls import CompileLog
+
+    helped = []
+    monkeypatch.setattr(compile_ahead, "has_own_work", lambda kernel, args: True)
+    monkeypatch.setattr(compile_ahead, "start", lambda kernel, features, sig: object())
+    monkeypatch.setattr(compile_ahead, "finish", lambda child: None)
+    monkeypatch.setattr(CompileLog, "compile_for",
+                        lambda self, kernel, label, sig: helped.append((kernel, label, sig)))
+    scene, camera = _scene(**scene_kw)
+    rd.render(scene, camera, 24, 16, **render_kw)  # the tile kernel itself compiles its callees
+    labels = [label for _, label, _ in helped]
+    shading = render_kw.get("shading", "phong")
+    assert labels == (["light sums", "combine"] if shading == "phong" else ["combine"])
+    for kernel, label, sig in helped:
+        assert tuple(sig) in kernel.overloads, (label, sig, list(kernel.overloads))

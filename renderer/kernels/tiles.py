@@ -94,6 +94,31 @@ def _make_combine(additive: bool, occlusion: bool):
     return combine
 
 
+def shading_callees(features, tile_args):
+    """[(kernel, label, argument types)] of the tile kernel's calls that light and combine the gathered
+    pixels, for `features` and the tile kernel's arguments after (worker, counter): kernels
+    the driver compiles itself while a compile-ahead child compiles the tile kernel
+    (renderer/compile_ahead.py), so that the child finds them in the cache when it reaches
+    them. The types are those render_tiles passes (tests/test_compile_ahead.py checks them)."""
+    from numba import typeof
+    from numba.core import types
+
+    _, _, _, _, materials, _, _, lights, target = tile_args
+    count = types.int64  # gather_row's count and the row index
+    F = typeof(np.empty((N_FIELDS, SHADE_CHUNK)))
+    chunk = typeof(np.empty(SHADE_CHUNK, np.int64))
+    calls = []
+    if features.shading == SHADE_PHONG:
+        calls.append((light_sums_span, "light sums", (count, F, typeof(lights.vec), typeof(lights.rgb),
+                                        typeof(lights.kind), typeof(lights.eye), chunk,
+                                        types.boolean)))
+    if not features.msaa:
+        calls.append((_make_combine(features.additive, features.occlusion), "combine",
+                      (count, count, F, chunk, chunk, typeof(materials.table),
+                       typeof(lights.ambient), typeof(target.color))))
+    return calls
+
+
 def make_render_tiles(features):
     """render_tiles compiled for `features` (a variants.Features)."""
     MSAA = features.msaa
