@@ -12,6 +12,10 @@ closures over constants and other kernels. Numba would key them on a pickle of t
 which holds each captured dispatcher's random uuid and so never matches in the next process;
 the key below describes a captured kernel by its name, code and own closure instead.
 
+Processes sharing a cache folder compile a kernel for a signature one at a time, under a file
+lock; the others wait and load the result. Each factory-built kernel is named by a digest of
+its closure, so that two variants never share a compiled symbol.
+
 Where the cache lives: Numba's rules. NUMBA_CACHE_DIR when set; else __pycache__ beside the
 sources when that is writable (an editable install); else a per-user folder
 (~/.cache/numba, or $XDG_CACHE_HOME/numba) for a read-only site-packages. When none of these
