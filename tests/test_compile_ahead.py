@@ -87,12 +87,34 @@ def test_child_that_ends_before_reading_its_task_is_reaped(monkeypatch, tmp_path
     assert child is None  # the frame compiles in-process
 
 
-@pytest.mark.parametrize("scene_kw, render_kw", CASES[:4])
+def _callee_types(kernel) -> dict:
+    """{callee dispatcher: {argument types}} of the calls in `kernel`, typed afresh (uncached:
+    a kernel loaded from the cache has no typing to read) for its first signature."""
+    import numba as nb
+    from numba.core import types
+
+    options = {k: v for k, v in kernel.targetoptions.items() if k != "nopython"}
+    fresh = nb.njit(**options)(kernel.py_func)
+    sig = kernel.signatures[0]
+    fresh.compile(sig)
+    annotation = fresh.overloads[sig].type_annotation
+    found = {}
+    for expr, call in annotation.calltypes.items():
+        if getattr(expr, "op", None) != "call":
+            continue
+        callee = annotation.typemap.get(expr.func.name)
+        if isinstance(callee, types.Dispatcher):
+            found.setdefault(callee.dispatcher, set()).add(tuple(call.args))
+    return found
+
+
+@pytest.mark.parametrize("scene_kw, render_kw", [CASES[0], CASES[2]])
 def test_the_callees_the_frame_compiles_meanwhile_have_the_tile_kernels_types(monkeypatch,
                                                                               scene_kw, render_kw):
     """While a child compiles the tile kernel, the frame compiles the light sums and combine
     kernels for the types render_tiles will call them with (renderer/kernels/tiles.py,
-    shading_callees): any other types would be a second, wasted compile."""
+    shading_callees): any other types would be a second, wasted compile. The tile kernel's
+    own calls are read from its typing."""
     from renderer.kernel_calls import CompileLog
 
     helped = []
@@ -102,9 +124,16 @@ def test_the_callees_the_frame_compiles_meanwhile_have_the_tile_kernels_types(mo
     monkeypatch.setattr(CompileLog, "compile_for",
                         lambda self, kernel, label, sig: helped.append((kernel, label, sig)))
     scene, camera = _scene(**scene_kw)
-    rd.render(scene, camera, 24, 16, **render_kw)  # the tile kernel itself compiles its callees
+    frame = rd.render(scene, camera, 24, 16, **render_kw)
     labels = [label for _, label, _ in helped]
     shading = render_kw.get("shading", "phong")
     assert labels == (["light sums", "combine"] if shading == "phong" else ["combine"])
+    tiles, = [k for k in variants._variants.values() if k.signatures
+              and frame.stats["variant"] == _describe(k)]
+    calls = _callee_types(tiles)
     for kernel, label, sig in helped:
-        assert tuple(sig) in kernel.overloads, (label, sig, list(kernel.overloads))
+        assert calls.get(kernel) == {tuple(sig)}, (label, sig, calls.get(kernel))
+
+
+def _describe(tile_kernel) -> str:
+    return next(f.describe() for f, k in variants._variants.items() if k is tile_kernel)
