@@ -84,3 +84,20 @@ def test_entries_go_with_their_objects():
     del owner
     gc.collect()
     assert alive() is None and len(cache) == 0 and cache.nbytes == 0
+
+
+def test_compiled_variants_are_bounded_and_cleared():
+    """The tile kernels and the gathers they share are held in bounded tables, which
+    clear_variants empties (the on-disk cache stays)."""
+    from renderer.kernels import variants
+    from renderer.kernels.gather import MAX_GATHERS, gather_features, make_gather_row
+
+    assert make_gather_row.cache_info().maxsize == MAX_GATHERS
+    features = variants.Features(aovs=1)
+    tile = variants.tile_kernel(features)
+    assert variants.tile_kernel(features) is tile
+    assert make_gather_row(gather_features(features)) is make_gather_row(gather_features(
+        variants.Features(aovs=4, depth_test=False)))  # AOVs and visibility share one gather
+    variants.clear_variants()
+    assert make_gather_row.cache_info().currsize == 0 and not variants._variants
+    assert variants.tile_kernel(features) is not tile

@@ -143,7 +143,10 @@ def gather_features(features):
     return features._replace(aovs=0, depth_test=True, hierarchical_z=True)
 
 
-@functools.lru_cache(maxsize=None)
+MAX_GATHERS = 64  # gather kernels held in one process (as many as tile kernels)
+
+
+@functools.lru_cache(maxsize=MAX_GATHERS)
 def make_gather_row(features):
     """gather_row compiled for `features` (a variants.Features, as gather_features gives it:
     tile kernels that differ in AOVs or visibility only share one gather_row)."""

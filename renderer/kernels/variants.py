@@ -133,5 +133,8 @@ def tile_kernel(features: Features):
 
 
 def clear_variants() -> None:
-    """Forget the tile kernels built in this process (the on-disk cache stays)."""
+    """Forget the tile kernels and gathers built in this process (the on-disk cache stays)."""
+    from .gather import make_gather_row
+
     _variants.clear()
+    make_gather_row.cache_clear()
