@@ -91,41 +91,40 @@ class CompileLog:
         if sig in kernel.overloads:
             _seen.add(seen)
             return
-        cached = is_ready(kernel, args)
-        start = time.perf_counter()
-        if not cached:
-            self._notice(label)
-        hits = sum(kernel.stats.cache_hits.values())
-        kernel.compile(sig)
-        seconds = time.perf_counter() - start
-        _seen.add(seen)
-        if cached:
-            self.load_s += seconds
+        if is_ready(kernel, args):
+            start = time.perf_counter()
+            kernel.compile(sig)
+            self.load_s += time.perf_counter() - start
         else:
-            # Compiled here, or (a cache hit after all) by another process sharing the cache
-            # folder while this one waited (renderer/kernels/jit.py): compile time either way.
-            self.compile_s += seconds
-            self._finished(label, seconds)
-            log = os.environ.get("RENDERER_COMPILE_LOG")
-            if log:  # for measuring which variants a workload (the test suite) compiles
-                how = "waited" if sum(kernel.stats.cache_hits.values()) > hits else "compiled"
-                with open(log, "a") as out:
-                    test = os.environ.get("PYTEST_CURRENT_TEST", "")
-                    out.write(f"{seconds:.2f}\t{label}\t{self.variant}\t{how}\t{test}\n")
+            self._compile(kernel, label, sig)
+        _seen.add(seen)
 
     def compile_for(self, kernel, label: str, sig) -> None:
         """Compile `kernel` for `sig` (a tuple of Numba types) unless this process holds it or
         the cache has it: the callees of a tile kernel that a child compiles meanwhile."""
-        if not hasattr(kernel, "overloads") or tuple(sig) in kernel.overloads:
+        sig = tuple(sig)
+        if not hasattr(kernel, "overloads") or sig in kernel.overloads:
             return
-        if is_cached(kernel, tuple(sig)):
-            return  # loaded when the tile kernel is
+        if not is_cached(kernel, sig):  # else loaded when the tile kernel is
+            self._compile(kernel, label, sig)
+
+    def _compile(self, kernel, label: str, sig) -> None:
+        """Compile `kernel` for `sig`, timed as compiling and shown while it runs: compiled here,
+        or (a cache hit after all) by another process sharing the cache folder while this one
+        waited for it (renderer/kernels/jit.py)."""
         start = time.perf_counter()
         self._notice(label)
-        kernel.compile(tuple(sig))
+        hits = sum(kernel.stats.cache_hits.values())
+        kernel.compile(sig)
         seconds = time.perf_counter() - start
         self.compile_s += seconds
         self._finished(label, seconds)
+        log = os.environ.get("RENDERER_COMPILE_LOG")
+        if log:  # for measuring which variants a workload (the test suite) compiles
+            how = "waited" if sum(kernel.stats.cache_hits.values()) > hits else "compiled"
+            with open(log, "a") as out:
+                test = os.environ.get("PYTEST_CURRENT_TEST", "")
+                out.write(f"{seconds:.2f}\t{label}\t{self.variant}\t{how}\t{test}\n")
 
     def _notice(self, label: str) -> None:
         if QUIET:
