@@ -15,10 +15,10 @@ from .caches import BoundedCache
 from .displacement import displace
 from .normals import face_normals, normal_matrix, vertex_normals
 from .scene import DirectionalLight, PointLight, Scene, SpotLight
-from .texture import FILTERS, WRAP_MODES
+from .texture import FILTERS, WRAP_MODES, alpha_map
 from .texture_pyramid import packed_texels
 
-from .kernels.layout import MAP_TEXTURES, MATERIAL_FIELDS
+from .kernels.layout import ALPHA_BLEND, ALPHA_MASK, ALPHA_OPAQUE, MAP_TEXTURES, MATERIAL_FIELDS
 from .kernels.layout import (LIGHT_DIRECTIONAL, LIGHT_FIELDS, LIGHT_POINT, LIGHT_SPOT, LV_CONE_OFFSET,
                              LV_CONE_SCALE, LV_DIRECTION)
 from .kernels.layout import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
@@ -76,8 +76,8 @@ class FlatScene:
     levels: np.ndarray           # (L, 3) int64 offset, width, height of each packed level
     tex_info: np.ndarray         # (t, TEX_INFO_FIELDS) int64, see kernels.texture_sample
     tex_lod: np.ndarray          # (t, 3) float64 lod bias, min lod, max lod
-    map_tex: np.ndarray          # (q, MAP_TEXTURES) int32 normal, bump, emission and occlusion texture, -1 = none
-    map_scale: np.ndarray        # (q, MAP_TEXTURES) float32 normal scale, bump scale, reflectivity, occlusion strength
+    map_tex: np.ndarray          # (q, MAP_TEXTURES) int32 normal, bump, emission, occlusion and alpha texture, -1 = none
+    map_scale: np.ndarray        # (q, MAP_TEXTURES) float32 normal scale, bump scale, reflectivity, occlusion strength, 0
     tangents: np.ndarray         # (n, 4) float32 world tangent xyz, handedness; zeros where unused
     colors: np.ndarray           # (n, 4) float32 linear vertex RGBA; (1, 4) ones when no mesh has any
     vertex_colors: bool          # whether some mesh has vertex colours
@@ -300,6 +300,35 @@ def _environment(scene: Scene, map_scales: list) -> dict:
                 env_params=packed.params, env_mode=2 if reflective else 1)
 
 
+def _alpha_texture(material):
+    """The texture a material's alpha is sampled from (its first channel), or None: the alpha
+    channel of its alpha_texture, else that texture itself (a grey map such as OBJ's map_d),
+    else the diffuse texture's alpha channel."""
+    if material.alpha_texture is not None:
+        return alpha_map(material.alpha_texture) or material.alpha_texture
+    if material.diffuse_texture is not None:
+        return alpha_map(material.diffuse_texture)
+    return None
+
+
+def _has_vertex_alpha(mesh) -> bool:
+    """Whether some vertex of `mesh` has a colour alpha below 1."""
+    return mesh.colors is not None and bool((mesh.colors[:, 3] < 1.0).any())
+
+
+def _alpha_mode(material, varies: bool) -> int:
+    """The ALPHA_* code a material is drawn with: its own mode, except that a mask or blend
+    whose alpha is 1 everywhere (no alpha map, no vertex alpha below 1: `varies` False) is
+    drawn as opaque, which gives the same colour at the cost of an opaque surface, and
+    compiles no alpha code. A mask whose constant alpha is under the cutoff stays a mask (it
+    draws nothing)."""
+    if material.alpha_mode == "mask" and (varies or material.alpha < material.alpha_cutoff):
+        return ALPHA_MASK
+    if material.alpha_mode == "blend" and (varies or material.alpha < 1.0):
+        return ALPHA_BLEND
+    return ALPHA_OPAQUE
+
+
 def _expand(geo: FlatGeometry, which: str, mesh_material: np.ndarray) -> np.ndarray:
     """Per-face or per-vertex material ids (int32) from per-mesh ones, cached on the geometry
     while the assignment is unchanged."""
@@ -339,15 +368,19 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
     for i, (mesh, _) in enumerate(scene.meshes):
         mat = mesh.material
         has_uvs = mesh.uvs is not None
-        key = (id(mat), has_uvs)
+        vertex_alpha = mat.alpha_mode != "opaque" and _has_vertex_alpha(mesh)
+        key = (id(mat), has_uvs, vertex_alpha)
         if key not in seen:
             seen[key] = len(rows)
+            alpha_tex = _alpha_texture(mat) if has_uvs and mat.alpha_mode != "opaque" else None
+            mode = _alpha_mode(mat, alpha_tex is not None or vertex_alpha)
             # unlit: kd as it is, so no ambient or specular term (the kernels add kd as emission)
             dark = np.zeros(3)
             rows.append(np.concatenate([dark if mat.unlit else mat.ambient, mat.diffuse,
                                         dark if mat.unlit else mat.specular, [mat.shininess],
                                         mat.emission, [1.0 if mat.unlit else 0.0],
-                                        [1.0 if mat.double_sided else 0.0]]))
+                                        [1.0 if mat.double_sided else 0.0],
+                                        [mat.alpha, mode, mat.alpha_cutoff]]))
             tex_ids.append(texture_index(mat.diffuse_texture) if has_uvs else -1)
             # Maps need UVs (and tangents, made from the UVs when the mesh has none).
             if mat.normal_texture is not None:
@@ -355,9 +388,10 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
             map_rows.append((texture_index(mat.normal_texture) if has_uvs else -1,
                              texture_index(mat.bump_texture) if has_uvs else -1,
                              texture_index(mat.emission_texture) if has_uvs else -1,
-                             texture_index(mat.occlusion_texture) if has_uvs else -1))
+                             texture_index(mat.occlusion_texture) if has_uvs else -1,
+                             texture_index(alpha_tex) if mode != ALPHA_OPAQUE else -1))
             map_scales.append((mat.normal_scale, mat.bump_scale, mat.reflectivity,
-                               mat.occlusion_strength))
+                               mat.occlusion_strength, 0.0))
         mesh_material[i] = seen[key]
         needs_tangents[i] = max(map_rows[seen[key]][:2]) >= 0
     materials = np.array(rows, np.float32).reshape(-1, MATERIAL_FIELDS)
@@ -365,7 +399,7 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         materials = np.zeros((1, MATERIAL_FIELDS), np.float32)
         tex_ids = [-1]
         map_rows = [(-1,) * MAP_TEXTURES]
-        map_scales = [(1.0, 1.0, 0.0, 1.0)]
+        map_scales = [(1.0, 1.0, 0.0, 1.0, 0.0)]
     if texture_filter is None:
         filters = [TEXTURE_FILTER_CODES[t.filter or DEFAULT_FILTER] for t in textures]
     else:

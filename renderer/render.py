@@ -15,6 +15,7 @@ from .camera import Camera
 from .flatten import flatten_geometry, flatten_scene
 from .frame import Frame
 from .kernels.layout import M_DOUBLE_SIDED, M_EMISSION, M_UNLIT, MAP_EMISSION, MAP_OCCLUSION
+from .kernels.layout import ALPHA_BLEND, ALPHA_MASK, M_ALPHA_MODE
 from .kernels.layout import (AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, EI_FORMAT, M_KS, SHADE_FLAT, SHADE_GOURAUD,
                              SHADE_PHONG, TI_FILTER, Bins, Environment, Geometry, Grid, Lights,
                              Materials, Target, Textures)
@@ -298,12 +299,30 @@ def _features(flat, mode, aov_bits, msaa, visibility, hierarchical_z, precision)
         unlit=bool((flat.materials[:, M_UNLIT] > 0).any()),
         occlusion=bool((flat.map_tex[:, MAP_OCCLUSION] >= 0).any()),
         double_sided=bool((flat.materials[:, M_DOUBLE_SIDED] > 0).any()),
+        alpha_mask=bool((flat.materials[:, M_ALPHA_MODE] == ALPHA_MASK).any()),
+        alpha_blend=bool((flat.materials[:, M_ALPHA_MODE] == ALPHA_BLEND).any()),
         normal_map=bool((flat.map_tex[:, 0] >= 0).any()),
         bump_map=bool((flat.map_tex[:, 1] >= 0).any()),
         environment=int(flat.env_mode), environment_format=int(flat.env_info[EI_FORMAT]),
         msaa=msaa > 1, aovs=int(aov_bits),
         depth_test=visibility == "zbuffer", hierarchical_z=bool(hierarchical_z),
         precision=np.dtype(precision).name)
+
+
+def _blended_last(bins, tile_start, sub_src, flat, clip_pos) -> np.ndarray:
+    """Reorder each tile's list in bins ((b,) int32, in place) so that the sub-triangles of
+    ALPHA_BLEND materials come after the others, back to front by the eye depth of their source
+    triangle's centroid (ties in their order), as the tile kernel draws them; returns
+    blend_start, (n_tiles,) int64: where each tile's blended sub-triangles start."""
+    n_tiles = len(tile_start) - 1
+    tile = np.repeat(np.arange(n_tiles), np.diff(tile_start))
+    src = sub_src[bins]
+    blended = (flat.materials[:, M_ALPHA_MODE] == ALPHA_BLEND)[flat.face_material[src]]
+    depth = np.zeros(len(bins))
+    depth[blended] = clip_pos[flat.faces[src[blended]], 2].mean(axis=1)  # clip z: eye depth
+    order = np.lexsort((-depth, blended, tile))  # stable: ties keep their order
+    bins[:] = bins[order]
+    return tile_start[:-1] + np.bincount(tile[~blended], minlength=n_tiles)
 
 
 def clip_transform(camera: Camera, width: int, height: int, offset=(0.0, 0.0)) -> np.ndarray:
@@ -418,7 +437,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         clip_pos))
     ahead = None if not overlap else compile_ahead.start(tiles, features, worker_signature(tiles, tile_args(
         Bins(np.zeros((0, 3, 2), np.int32), np.zeros((0, 4), np.int32), np.zeros((0, 4, 3)),
-             np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64)),
+             np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64), np.zeros(1, np.int64)),
         np.zeros((1, 6), precision), np.zeros((1, 6), precision), np.zeros((1, 1, 3), precision),
         np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
         np.zeros((1, 1), np.float32), np.zeros(1, np.int64))))
@@ -493,6 +512,10 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     bins = scratch("bins", (int(tile_start[-1]),), np.int32)
     workers(binning.fill_tiles, "bin (fill)", pass_workers, bbox, tile_size, tiles_x, bin_chunks,
             offsets, bins)
+    if features.alpha_blend:
+        blend_start = _blended_last(bins, tile_start, sub_src, flat, clip_pos)
+    else:
+        blend_start = tile_start[1:]
     lap("bin")
 
     # Lighting that flat and Gouraud shading evaluate before rasterisation.
@@ -524,7 +547,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     triangle_id = aov(take, "triangle_id", (H, W), np.int32, AOV_ID)
     alpha = aov(take, "alpha", (H, W), np.float32, AOV_ALPHA)
     hidden = np.zeros(n_workers, np.int64)
-    worker_args = tile_args(Bins(corners, bbox, planes, sub_src, bins, tile_start), vertex_light,
+    worker_args = tile_args(Bins(corners, bbox, planes, sub_src, bins, tile_start, blend_start), vertex_light,
                             face_light, color, depth, normal, triangle_id, alpha, hidden)
     if ahead is not None:
         # While the child compiles the raster and the gather, this process compiles the

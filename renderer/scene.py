@@ -38,6 +38,9 @@ def _pose(pose, name: str = "pose") -> np.ndarray:
     return arr
 
 
+ALPHA_MODES = ("opaque", "mask", "blend")  # by code: kernels.layout ALPHA_OPAQUE, _MASK, _BLEND
+
+
 class Material:
     """Blinn-Phong coefficients (docs/conventions.md#blinn-phong-shading): ka, kd, ks as linear
     RGB, shininess p.
@@ -60,6 +63,14 @@ class Material:
     culled when back-facing under cull="back", and its back is lit with the front's normals.
     `occlusion_texture` (glTF's occlusionTexture: its first channel, read as linear data, where
     the mesh has UVs) scales the ambient term ka Ia by 1 + `occlusion_strength` (ao - 1).
+
+    Alpha (glTF's alphaMode): a surface's alpha is `alpha` times its alpha map (where the mesh
+    has UVs) times the vertex alpha (where the mesh has colours). The alpha map is
+    `alpha_texture` (its alpha channel, or its first channel when it has none: OBJ's map_d),
+    else the diffuse texture's alpha channel, where it has one. `alpha_mode` "opaque" (the default) ignores it; "mask" draws only the samples
+    whose alpha is at least `alpha_cutoff` (cut-outs, antialiased per sample under MSAA and
+    SSAA); "blend" draws the surface after the opaque ones, back to front, composited over
+    what lies behind it and not writing depth (docs/conventions.md#alpha).
     """
 
     def __init__(self, ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8), specular=(0.3, 0.3, 0.3),
@@ -70,7 +81,8 @@ class Material:
                  reflectivity: float = 0.0, emission=(0.0, 0.0, 0.0),
                  emission_texture: Texture | None = None, unlit: bool = False,
                  double_sided: bool = False, occlusion_texture: Texture | None = None,
-                 occlusion_strength: float = 1.0):
+                 occlusion_strength: float = 1.0, alpha: float = 1.0, alpha_mode: str = "opaque",
+                 alpha_cutoff: float = 0.5, alpha_texture: Texture | None = None):
         self.ambient = _rgb(ambient, "ambient")
         self.diffuse = _rgb(diffuse, "diffuse")
         self.specular = _rgb(specular, "specular")
@@ -82,7 +94,8 @@ class Material:
                            ("normal_texture", normal_texture),
                            ("displacement_texture", displacement_texture),
                            ("emission_texture", emission_texture),
-                           ("occlusion_texture", occlusion_texture)):
+                           ("occlusion_texture", occlusion_texture),
+                           ("alpha_texture", alpha_texture)):
             if tex is not None and not isinstance(tex, Texture):
                 raise TypeError(f"{field} must be a renderer.Texture")
         self.diffuse_texture = diffuse_texture
@@ -92,6 +105,7 @@ class Material:
         self.emission = _rgb(emission, "emission")
         self.emission_texture = emission_texture
         self.occlusion_texture = occlusion_texture
+        self.alpha_texture = alpha_texture
         self.occlusion_strength = _finite(occlusion_strength, "occlusion_strength")
         if not 0.0 <= self.occlusion_strength <= 1.0:
             raise ValueError(f"occlusion_strength must lie in [0, 1], got {occlusion_strength!r}")
@@ -101,6 +115,15 @@ class Material:
         if not isinstance(double_sided, (bool, np.bool_)):
             raise TypeError(f"double_sided must be True or False, got {double_sided!r}")
         self.double_sided = bool(double_sided)
+        self.alpha = _finite(alpha, "alpha")
+        if not 0.0 <= self.alpha <= 1.0:
+            raise ValueError(f"alpha must lie in [0, 1], got {alpha!r}")
+        if alpha_mode not in ALPHA_MODES:
+            raise ValueError(f"alpha_mode must be one of {', '.join(ALPHA_MODES)}, got {alpha_mode!r}")
+        self.alpha_mode = alpha_mode
+        self.alpha_cutoff = _finite(alpha_cutoff, "alpha_cutoff")
+        if not self.alpha_cutoff >= 0.0:  # above 1, a mask draws nothing
+            raise ValueError(f"alpha_cutoff must be a number >= 0, got {alpha_cutoff!r}")
         self.bump_scale = _finite(bump_scale, "bump_scale")
         self.normal_scale = _finite(normal_scale, "normal_scale")
         self.displacement_scale = (None if displacement_scale is None
@@ -113,7 +136,7 @@ class Material:
     def __repr__(self):
         extras = ""
         for field in ("diffuse_texture", "bump_texture", "normal_texture", "displacement_texture",
-                      "emission_texture", "occlusion_texture"):
+                      "emission_texture", "occlusion_texture", "alpha_texture"):
             tex = getattr(self, field)
             if tex is not None:
                 extras += f", {field}={tex!r}"
@@ -125,6 +148,10 @@ class Material:
             extras += ", unlit"
         if self.double_sided:
             extras += ", double-sided"
+        if self.alpha_mode != "opaque":
+            extras += f", alpha={self.alpha:g} {self.alpha_mode}"
+            if self.alpha_mode == "mask":
+                extras += f" cutoff={self.alpha_cutoff:g}"
         return (f"Material({self.name!r}, ka={self.ambient.tolist()}, kd={self.diffuse.tolist()}, "
                 f"ks={self.specular.tolist()}, p={self.shininess:g}{extras})")
 

@@ -22,6 +22,8 @@ MIP_FILTERS = ("trilinear", "anisotropic", "ewa")
 
 # Decoded image files by (path, modification time and size, colour space).
 _DECODED = BoundedCache("decoded images", max_items=64, max_bytes=2 << 30)
+# The alpha maps of textures by id of their image and sampler settings (alpha_map).
+_ALPHA_MAPS = BoundedCache("alpha maps", max_items=64, max_bytes=1 << 30)
 
 
 class _Image:
@@ -141,3 +143,28 @@ def _flip(texels: np.ndarray, alpha):
     base[...] = texels[::-1]
     return (base,
             None if alpha is None else np.ascontiguousarray(alpha[::-1]))
+
+
+def alpha_map(texture: Texture) -> Texture | None:
+    """The alpha channel of `texture` as a texture of its own, grey (alpha in all three
+    channels, (H, W, 3) float32), with the same wrap modes, filter and lod settings: what the
+    kernels sample for a material's alpha, with the same filters as its colour. None when the
+    texture has no alpha channel. Kept in the renderer's bounded cache while the image lives."""
+    alpha = texture.alpha
+    if alpha is None:
+        return None
+    key = (id(texture._image), texture.wrap_s, texture.wrap_t, texture.filter, texture.lod_bias,
+           texture.min_lod, texture.max_lod)
+    hit = _ALPHA_MAPS.get(key)
+    if hit is not None:
+        return hit
+    grey = pyramid_storage(alpha.shape[0], alpha.shape[1])
+    grey[...] = alpha[..., None]  # rows already bottom-up
+    out = Texture.__new__(Texture)
+    out.wrap_s, out.wrap_t, out.wrap = texture.wrap_s, texture.wrap_t, texture.wrap
+    out.filter = texture.filter
+    out.lod_bias, out.min_lod, out.max_lod = texture.lod_bias, texture.min_lod, texture.max_lod
+    out.colorspace = "linear"
+    out.path = texture.path
+    out._image = _Image(grey, None)
+    return _ALPHA_MAPS.put(key, out, owners=(texture._image,))

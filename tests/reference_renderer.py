@@ -10,8 +10,10 @@ the public attributes of the scene objects (duck typing: anything with the same 
     scene.ambient     Ia (3,)        scene.background (3,)
     material          .ambient, .diffuse, .specular, .shininess, .diffuse_texture, and optionally
                       .emission (3,), .emission_texture, .unlit, .double_sided,
-                      .occlusion_texture, .occlusion_strength (ka Ia times 1 + s (ao - 1))
-    texture           .texels (H, W, 3) linear, row 0 at v = 0; .wrap "repeat" | "clamp" | "mirror"
+                      .occlusion_texture, .occlusion_strength (ka Ia times 1 + s (ao - 1)),
+                      .alpha, .alpha_mode "opaque" | "mask" | "blend", .alpha_cutoff
+    texture           .texels (H, W, 3) linear, row 0 at v = 0; .wrap "repeat" | "clamp" | "mirror";
+                      .alpha (H, W) or None
     camera            .pose (camera-to-world), .yfov, .znear, .zfar (None = infinite); an
                       orthographic camera has .projection == "orthographic" and .xmag, .ymag
 
@@ -19,7 +21,13 @@ Conventions (docs/conventions.md): the ray of pixel (i, j) goes through its cent
 x = 2(i + 0.5)/W - 1, y = 1 - 2(j + 0.5)/H, row 0 at the top; the camera looks down its local -Z.
 A hit counts when its eye depth (-z_eye) lies in [znear, zfar]; the nearest hit wins, and on an
 exact tie the lower triangle index. Ray-triangle barycentrics are the true 3-D (perspective-correct)
-ones. An orthographic camera casts parallel rays along its -Z, from the points (x xmag, y ymag, 0)
+ones.
+
+Alpha (docs/conventions.md#alpha): a hit's alpha is the material's alpha times its diffuse
+texture's alpha (bilinear) times the interpolated vertex alpha. A "mask" hit whose alpha is below
+the cutoff is no hit at all; "blend" hits in front of the nearest other hit are composited over
+it, c = a s + (1 - a) c, from the farthest to the nearest along each ray (the exact per-pixel
+order, where the renderer sorts per tile). An orthographic camera casts parallel rays along its -Z, from the points (x xmag, y ymag, 0)
 of its local frame, and its view vector is its +Z axis everywhere. Shading is the Blinn-Phong model of §2 without extra clamps, at flat / Gouraud / Phong frequency.
 """
 from __future__ import annotations
@@ -47,7 +55,7 @@ def _gather_scene(scene):
     """World-space triangle soup: positions (T,3,3), corner normals (T,3,3), face normals (T,3)
     (unit cross(v1 - v0, v2 - v0), negated under a mirroring pose; zero when degenerate),
     uvs (T,3,2) or None per triangle (has_uv mask), per-triangle material index, the materials,
-    and corner colours (T,3,3) (ones for meshes without vertex colours)."""
+    and corner colours (T,3,4) RGBA (ones for meshes without vertex colours, alpha 1 for RGB)."""
     pos, cnorm, fnorm, uvs, has_uv, mat_id, colors = [], [], [], [], [], [], []
     materials = []
     for mesh, pose in scene.meshes:
@@ -102,14 +110,17 @@ def _gather_scene(scene):
             uvs.append(np.zeros((len(faces), 3, 2)))
             has_uv.append(np.zeros(len(faces), bool))
         vc = getattr(mesh, "colors", None)
-        colors.append(np.asarray(vc, dtype=np.float64)[:, :3][faces] if vc is not None
-                      else np.ones((len(faces), 3, 3)))
+        if vc is not None:
+            vc = np.asarray(vc, dtype=np.float64)
+            if vc.shape[1] == 3:
+                vc = np.concatenate([vc, np.ones((len(vc), 1))], axis=1)
+        colors.append(vc[faces] if vc is not None else np.ones((len(faces), 3, 4)))
         materials.append(mesh.material)
         mat_id.append(np.full(len(faces), len(materials) - 1, np.int64))
     if not pos:
         z3 = np.zeros((0, 3, 3))
         return (z3, z3, np.zeros((0, 3)), np.zeros((0, 3, 2)), np.zeros(0, bool), np.zeros(0, np.int64),
-                [], z3)
+                [], np.zeros((0, 3, 4)))
     return (np.concatenate(pos), np.concatenate(cnorm), np.concatenate(fnorm), np.concatenate(uvs),
             np.concatenate(has_uv), np.concatenate(mat_id), materials, np.concatenate(colors))
 
@@ -351,6 +362,91 @@ def sample_bilinear(texture, uv: np.ndarray) -> np.ndarray:
     return top * (1 - fy) + bot * fy
 
 
+class _AlphaTexture:
+    """A texture's alpha channel seen as a grey texture, for sample_bilinear."""
+
+    def __init__(self, texture):
+        self.texels = np.repeat(np.asarray(texture.alpha, dtype=np.float64)[..., None], 3, axis=2)
+        self.wrap = getattr(texture, "wrap", "repeat")
+        self.wrap_s = getattr(texture, "wrap_s", self.wrap)
+        self.wrap_t = getattr(texture, "wrap_t", self.wrap)
+
+
+def hit_alpha(ids: np.ndarray, b: np.ndarray, mat_id, materials, uvs, has_uv, corner_colors) -> np.ndarray:
+    """(N,) alpha of N hits (triangle ids, barycentrics (N, 3)): the material's alpha times its
+    alpha map (bilinear, where the mesh has uvs: .alpha_texture's alpha channel, or its first
+    channel without one, else the diffuse texture's alpha channel) times the vertex alpha."""
+    mid = mat_id[ids]
+    alpha = np.array([float(getattr(m, "alpha", 1.0)) for m in materials])[mid]
+    alpha = alpha * np.einsum("nk,nk->n", b, corner_colors[ids][..., 3])
+    for m_index, mat in enumerate(materials):
+        sel = (mid == m_index) & has_uv[ids]
+        if not sel.any():
+            continue
+        own = getattr(mat, "alpha_texture", None)  # its alpha channel, or its first channel
+        tex = getattr(mat, "diffuse_texture", None)
+        if own is not None:
+            source = _AlphaTexture(own) if getattr(own, "alpha", None) is not None else own
+        elif tex is not None and getattr(tex, "alpha", None) is not None:
+            source = _AlphaTexture(tex)
+        else:
+            continue
+        uv = np.einsum("nk,nkc->nc", b[sel], uvs[ids[sel]])
+        alpha[sel] *= sample_bilinear(source, uv)[:, 0]
+    return alpha
+
+
+def _alpha_visibility(pos_eye, camera, W, H, mat_id, materials, modes, uvs, has_uv, corner_colors):
+    """Visibility with alpha: every triangle cast on its own (the same coverage as `cast`), mask
+    hits below their cutoff dropped, the nearest remaining opaque or mask hit kept (the lower
+    index on a tie), and the blend hits in front of it returned as layers, farthest first:
+    (tid, depth, bary, inv_grad, [(layer id (H, W), layer bary (H, W, 3), layer alpha (H, W))])."""
+    caster = cast_orthographic if _orthographic(camera) else cast
+    T = len(pos_eye)
+    t_all = np.full((T, H, W), np.inf)
+    b_all = np.zeros((T, H, W, 3))
+    g_all = np.zeros((T, H, W, 2))
+    a_all = np.ones((T, H, W))
+    for k in range(T):
+        tid_k, t_k, b_k, g_k = caster(pos_eye[k:k + 1], camera, W, H)
+        on = tid_k >= 0
+        if not on.any():
+            continue
+        t_all[k][on] = t_k[on]
+        b_all[k][on] = b_k[on]
+        g_all[k][on] = g_k[on]
+        a_all[k][on] = hit_alpha(np.full(int(on.sum()), k), b_k[on], mat_id, materials, uvs, has_uv,
+                                 corner_colors)
+    mode = np.array([modes[m] for m in mat_id])
+    cutoff = np.array([float(getattr(materials[m], "alpha_cutoff", 0.5)) for m in mat_id])
+    solid_t = t_all.copy()
+    solid_t[mode == "blend"] = np.inf
+    masked = (mode == "mask")[:, None, None] & (a_all < cutoff[:, None, None])
+    solid_t[masked] = np.inf
+    tid = np.argmin(solid_t, axis=0)  # the first (lowest) index among equal depths
+    best = np.take_along_axis(solid_t, tid[None], axis=0)[0]
+    found = np.isfinite(best)
+    tid = np.where(found, tid, -1)
+    rows, cols = np.indices((H, W))
+    k = np.maximum(tid, 0)
+    bary = np.where(found[..., None], b_all[k, rows, cols], 0.0)
+    inv_grad = np.where(found[..., None], g_all[k, rows, cols], 0.0)
+    depth = np.where(found, best, 0.0)
+    layers = []
+    blend_ids = [k for k in range(T) if mode[k] == "blend"]
+    if blend_ids:
+        bt = t_all[blend_ids]  # (B, H, W)
+        in_front = np.isfinite(bt) & (bt < np.where(found, best, np.inf)[None])
+        order = np.argsort(-np.where(in_front, bt, -np.inf), axis=0, kind="stable")  # farthest first
+        for rank in range(len(blend_ids)):
+            j = order[rank]
+            on = np.take_along_axis(in_front, j[None], axis=0)[0]
+            ids = np.where(on, np.array(blend_ids)[j], -1)
+            kk = np.maximum(ids, 0)
+            layers.append((ids, b_all[kk, rows, cols], a_all[kk, rows, cols]))
+    return tid, depth, bary, inv_grad, layers
+
+
 def reference_render(scene, camera, width: int, height: int, shading: str = "phong",
                      snap_bits: int | None = None) -> dict:
     """Render `scene` through `camera` at width x height.
@@ -398,90 +494,115 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
     background = np.asarray(scene.background, dtype=np.float64)
     color = np.broadcast_to(background, (H, W, 3)).copy()
     normal = np.zeros((H, W, 3))
+    modes = [getattr(m, "alpha_mode", "opaque") for m in materials]
+    coverage = (tid >= 0).astype(np.float64)
+    if any(mode != "opaque" for mode in modes):
+        tid, depth, bary, inv_grad, layers = _alpha_visibility(
+            pos_eye, camera, W, H, mat_id, materials, modes, uvs, has_uv, corner_colors)
+        coverage = (tid >= 0).astype(np.float64)
+    else:
+        layers = []
     hit = tid >= 0
-    if not hit.any():
-        return {"color": color, "depth": depth, "normal": normal, "triangle_id": tid, "barycentric": bary,
-                "inv_depth_grad": inv_grad}
+    shade = _shader(scene, camera, shading, pos, cnorm, fnorm, uvs, has_uv, mat_id, materials,
+                    corner_colors, eye, view_vec)
+    if hit.any():
+        color[hit], normal[hit] = shade(tid[hit], bary[hit])
+    # Blended layers, farthest first: each composited over what lies behind it.
+    for layer_id, layer_b, layer_alpha in layers:
+        on = layer_id >= 0
+        if not on.any():
+            continue
+        col, _ = shade(layer_id[on], layer_b[on])
+        a = layer_alpha[on][:, None]
+        color[on] = a * col + (1.0 - a) * color[on]
+        coverage[on] = a[:, 0] + (1.0 - a[:, 0]) * coverage[on]
+    return {"color": color, "depth": depth, "normal": normal, "triangle_id": tid, "barycentric": bary,
+            "inv_depth_grad": inv_grad, "alpha": coverage}
 
-    ids = tid[hit]
-    b = bary[hit]                                               # (N, 3)
+
+def _shader(scene, camera, shading, pos, cnorm, fnorm, uvs, has_uv, mat_id, materials,
+            corner_colors, eye, view_vec):
+    """shade(ids (N,), b (N, 3)) -> (colour (N, 3), shading normal (N, 3)) of N hits."""
+    if not materials:
+        return None
     ka = np.array([m.ambient for m in materials], dtype=np.float64)
     kd = np.array([m.diffuse for m in materials], dtype=np.float64)
     ks = np.array([m.specular for m in materials], dtype=np.float64)
     pexp = np.array([m.shininess for m in materials], dtype=np.float64)
-    mid = mat_id[ids]
     Ia = np.asarray(scene.ambient, dtype=np.float64)
     lights = list(scene.lights)
 
-    # Diffuse texture factor at the interpolated uv.
-    tex_factor = np.ones((len(ids), 3))
-    for m_index, mat in enumerate(materials):
-        tex = getattr(mat, "diffuse_texture", None)
-        if tex is None:
-            continue
-        sel = (mid == m_index) & has_uv[ids]
-        if sel.any():
-            uv = np.einsum("nk,nkc->nc", b[sel], uvs[ids[sel]])
-            tex_factor[sel] = sample_bilinear(tex, uv)
-    # Vertex colours: interpolated with the hit's (perspective-correct) barycentrics.
-    tex_factor *= np.einsum("nk,nkc->nc", b, corner_colors[ids])
+    def shade(ids, b):
+        mid = mat_id[ids]
+        # Diffuse texture factor at the interpolated uv.
+        tex_factor = np.ones((len(ids), 3))
+        for m_index, mat in enumerate(materials):
+            tex = getattr(mat, "diffuse_texture", None)
+            if tex is None:
+                continue
+            sel = (mid == m_index) & has_uv[ids]
+            if sel.any():
+                uv = np.einsum("nk,nkc->nc", b[sel], uvs[ids[sel]])
+                tex_factor[sel] = sample_bilinear(tex, uv)
+        # Vertex colours: interpolated with the hit's (perspective-correct) barycentrics.
+        tex_factor *= np.einsum("nk,nkc->nc", b, corner_colors[ids][..., :3])
 
-    fn = fnorm[ids]
-    if shading == "flat":
-        # Evaluate once per triangle (at the centroid, with the face normal).
-        centroid = pos.mean(axis=1)
-        uniq, inverse = np.unique(ids, return_inverse=True)
-        dsum_t, ssum_t = light_sums(centroid[uniq], fnorm[uniq], eye, lights, pexp[mat_id[uniq]], view_vec)
-        dsum, ssum = dsum_t[inverse], ssum_t[inverse]
-        n_out = fn
-    elif shading == "gouraud":
-        uniq, inverse = np.unique(ids, return_inverse=True)
-        P = pos[uniq].reshape(-1, 3)
-        Nv = cnorm[uniq].reshape(-1, 3)
-        dv, sv = light_sums(P, Nv, eye, lights, np.repeat(pexp[mat_id[uniq]], 3), view_vec)
-        dv = dv.reshape(-1, 3, 3)[inverse]                      # (N, corner, rgb)
-        sv = sv.reshape(-1, 3, 3)[inverse]
-        dsum = np.einsum("nk,nkc->nc", b, dv)
-        ssum = np.einsum("nk,nkc->nc", b, sv)
-        n_out = None
-    else:
-        P = np.einsum("nk,nkc->nc", b, pos[ids])
-        n_out = None
-    if shading in ("gouraud", "phong"):
-        n_interp = np.einsum("nk,nkc->nc", b, cnorm[ids])
-        n_unit, ok = _normalize(n_interp)
-        n_out = np.where(ok[:, None], n_unit, fn)
-        if shading == "phong":
-            dsum, ssum = light_sums(P, n_out, eye, lights, pexp[mid], view_vec)
+        fn = fnorm[ids]
+        if shading == "flat":
+            # Evaluate once per triangle (at the centroid, with the face normal).
+            centroid = pos.mean(axis=1)
+            uniq, inverse = np.unique(ids, return_inverse=True)
+            dsum_t, ssum_t = light_sums(centroid[uniq], fnorm[uniq], eye, lights, pexp[mat_id[uniq]], view_vec)
+            dsum, ssum = dsum_t[inverse], ssum_t[inverse]
+            n_out = fn
+        elif shading == "gouraud":
+            uniq, inverse = np.unique(ids, return_inverse=True)
+            P = pos[uniq].reshape(-1, 3)
+            Nv = cnorm[uniq].reshape(-1, 3)
+            dv, sv = light_sums(P, Nv, eye, lights, np.repeat(pexp[mat_id[uniq]], 3), view_vec)
+            dv = dv.reshape(-1, 3, 3)[inverse]                      # (N, corner, rgb)
+            sv = sv.reshape(-1, 3, 3)[inverse]
+            dsum = np.einsum("nk,nkc->nc", b, dv)
+            ssum = np.einsum("nk,nkc->nc", b, sv)
+            n_out = None
+        else:
+            P = np.einsum("nk,nkc->nc", b, pos[ids])
+            n_out = None
+        if shading in ("gouraud", "phong"):
+            n_interp = np.einsum("nk,nkc->nc", b, cnorm[ids])
+            n_unit, ok = _normalize(n_interp)
+            n_out = np.where(ok[:, None], n_unit, fn)
+            if shading == "phong":
+                dsum, ssum = light_sums(P, n_out, eye, lights, pexp[mid], view_vec)
 
-    # Ambient occlusion: the ambient term times 1 + strength (ao - 1), ao the map's first channel.
-    occlusion = np.ones(len(ids))
-    for m_index, mat in enumerate(materials):
-        otex = getattr(mat, "occlusion_texture", None)
-        sel = (mid == m_index) & has_uv[ids]
-        if otex is not None and sel.any():
-            uv = np.einsum("nk,nkc->nc", b[sel], uvs[ids[sel]])
-            ao = sample_bilinear(otex, uv)[:, 0]
-            occlusion[sel] = 1.0 + float(getattr(mat, "occlusion_strength", 1.0)) * (ao - 1.0)
-    col = (ka[mid] * Ia[None, :] * occlusion[:, None] + kd[mid] * tex_factor * dsum
-           + ks[mid] * ssum)
-    # Emission (times its texture) on top; an unlit material is kd x texture x colour alone.
-    for m_index, mat in enumerate(materials):
-        sel = mid == m_index
-        if not sel.any():
-            continue
-        if getattr(mat, "unlit", False):
-            col[sel] = kd[m_index] * tex_factor[sel]
-        emission = np.asarray(getattr(mat, "emission", np.zeros(3)), dtype=np.float64)
-        if emission.any():
-            glow = np.broadcast_to(emission, (int(sel.sum()), 3)).copy()
-            etex = getattr(mat, "emission_texture", None)
-            with_uv = has_uv[ids[sel]]
-            if etex is not None and with_uv.any():
-                uv = np.einsum("nk,nkc->nc", b[sel][with_uv], uvs[ids[sel][with_uv]])
-                glow[with_uv] *= sample_bilinear(etex, uv)
-            col[sel] += glow
-    color[hit] = col
-    normal[hit] = n_out
-    return {"color": color, "depth": depth, "normal": normal, "triangle_id": tid, "barycentric": bary,
-            "inv_depth_grad": inv_grad}
+        # Ambient occlusion: the ambient term times 1 + strength (ao - 1), ao the map's first channel.
+        occlusion = np.ones(len(ids))
+        for m_index, mat in enumerate(materials):
+            otex = getattr(mat, "occlusion_texture", None)
+            sel = (mid == m_index) & has_uv[ids]
+            if otex is not None and sel.any():
+                uv = np.einsum("nk,nkc->nc", b[sel], uvs[ids[sel]])
+                ao = sample_bilinear(otex, uv)[:, 0]
+                occlusion[sel] = 1.0 + float(getattr(mat, "occlusion_strength", 1.0)) * (ao - 1.0)
+        col = (ka[mid] * Ia[None, :] * occlusion[:, None] + kd[mid] * tex_factor * dsum
+               + ks[mid] * ssum)
+        # Emission (times its texture) on top; an unlit material is kd x texture x colour alone.
+        for m_index, mat in enumerate(materials):
+            sel = mid == m_index
+            if not sel.any():
+                continue
+            if getattr(mat, "unlit", False):
+                col[sel] = kd[m_index] * tex_factor[sel]
+            emission = np.asarray(getattr(mat, "emission", np.zeros(3)), dtype=np.float64)
+            if emission.any():
+                glow = np.broadcast_to(emission, (int(sel.sum()), 3)).copy()
+                etex = getattr(mat, "emission_texture", None)
+                with_uv = has_uv[ids[sel]]
+                if etex is not None and with_uv.any():
+                    uv = np.einsum("nk,nkc->nc", b[sel][with_uv], uvs[ids[sel][with_uv]])
+                    glow[with_uv] *= sample_bilinear(etex, uv)
+                col[sel] += glow
+        return col, n_out
+
+    return shade
+

@@ -17,11 +17,11 @@ import numpy as np
 
 from .environment_sample import ENV_FILTER_TRILINEAR, make_sample_environment
 from .jit import kernel
-from .layout import (ENV_NONE, ENV_REFLECTED, M_EMISSION, M_KD,
+from .layout import (ENV_NONE, ENV_REFLECTED, M_ALPHA, M_EMISSION, M_KD, MAP_ALPHA,
                      M_DOUBLE_SIDED, M_SHININESS, M_UNLIT, MAP_BUMP, MAP_EMISSION, MAP_NORMAL,
                      MAP_OCCLUSION, MAP_REFLECTIVITY,
                      SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
-from .shade import (F_AO, F_DEPTH, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ,
+from .shade import (F_ALPHA, F_AO, F_DEPTH, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ,
                     F_PX, F_PY, F_PZ, F_SHIN, F_SPEC)
 from .surface_detail import make_perturb_normal
 from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, make_sample_texture
@@ -160,7 +160,9 @@ def make_gather_row(features):
     OCCLUSION = features.occlusion  # an ambient occlusion map scales some material's ka Ia
     UNLIT = features.unlit
     TWO_SIDED = features.double_sided
-    UVS = TEXTURED or DETAIL or EMISSIVE or OCCLUSION
+    BLEND = features.alpha_blend  # blended pixels carry their alpha (F_ALPHA)
+    ALPHA_MAPS = BLEND and features.filters != 0  # some blended material may have an alpha map
+    UVS = TEXTURED or DETAIL or EMISSIVE or OCCLUSION or ALPHA_MAPS
     DERIVATIVES = features.derivatives
     ENVIRONMENT = features.environment != ENV_NONE
     REFLECTED = features.environment == ENV_REFLECTED
@@ -207,7 +209,7 @@ def make_gather_row(features):
             colors = geometry.colors
         if DETAIL:
             tangents = geometry.tangents
-        if DETAIL or EMISSIVE or OCCLUSION:
+        if DETAIL or EMISSIVE or OCCLUSION or BLEND:
             map_tex = materials.map_tex
         if DETAIL or REFLECTED or OCCLUSION:
             map_scale = materials.map_scale
@@ -283,7 +285,14 @@ def make_gather_row(features):
                 if occlusion_tex >= 0 and tex_info[occlusion_tex, TI_FILTER] >= FIRST_MIP_FILTER:
                     mipmapped = True
                 strength = np.float64(map_scale[mat, MAP_OCCLUSION])
-            uses_uv = tex >= 0 or detail or emission_tex >= 0 or occlusion_tex >= 0
+            alpha_tex = -1
+            if BLEND:
+                alpha0 = np.float64(table[mat, M_ALPHA])
+                if ALPHA_MAPS:
+                    alpha_tex = map_tex[mat, MAP_ALPHA]
+                    if alpha_tex >= 0 and tex_info[alpha_tex, TI_FILTER] >= FIRST_MIP_FILTER:
+                        mipmapped = True
+            uses_uv = tex >= 0 or detail or emission_tex >= 0 or occlusion_tex >= 0 or alpha_tex >= 0
             u0 = 0.0; u1 = 0.0; u2 = 0.0; v0 = 0.0; v1 = 0.0; v2 = 0.0
             if UVS and uses_uv:
                 u0 = np.float64(uvs[i0, 0]); u1 = np.float64(uvs[i1, 0]); u2 = np.float64(uvs[i2, 0])
@@ -292,6 +301,8 @@ def make_gather_row(features):
                 c0r = np.float64(colors[i0, 0]); c0g = np.float64(colors[i0, 1]); c0b = np.float64(colors[i0, 2])
                 c1r = np.float64(colors[i1, 0]); c1g = np.float64(colors[i1, 1]); c1b = np.float64(colors[i1, 2])
                 c2r = np.float64(colors[i2, 0]); c2g = np.float64(colors[i2, 1]); c2b = np.float64(colors[i2, 2])
+                if BLEND:
+                    c0a = np.float64(colors[i0, 3]); c1a = np.float64(colors[i1, 3]); c2a = np.float64(colors[i2, 3])
             fnx = np.float64(face_normals[t, 0]); fny = np.float64(face_normals[t, 1]); fnz = np.float64(face_normals[t, 2])
             # Vertex attributes in locals: the stores below could alias them as far as LLVM knows.
             n0x = np.float64(normals[i0, 0]); n0y = np.float64(normals[i0, 1]); n0z = np.float64(normals[i0, 2])
@@ -353,6 +364,15 @@ def make_gather_row(features):
                     tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, tex, u, v, dudx,
                                            dvdx, dudy, dvdy, max_aniso)
                     kr *= tr; kg *= tg; kb *= tb
+                if BLEND:  # the alpha map and the vertex alpha, as renderer/kernels/alpha.py
+                    a = alpha0
+                    if COLORS:
+                        a *= b0 * c0a + b1 * c1a + b2 * c2a
+                    if ALPHA_MAPS and alpha_tex >= 0:
+                        ta, _, _, _ = sample(texels, levels, tex_info, tex_lod, alpha_tex, u, v, dudx,
+                                             dvdx, dudy, dvdy, max_aniso)
+                        a *= ta
+                    F[F_ALPHA, n] = a
                 if OCCLUSION:  # glTF: ka Ia times 1 + strength (ao - 1), ao the map's first channel
                     ao = 1.0
                     if occlusion_tex >= 0:

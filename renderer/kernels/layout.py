@@ -17,7 +17,15 @@ M_SHININESS = 9  # the Blinn-Phong exponent
 M_EMISSION = 10  # emitted linear RGB, 3 columns, added to the shaded colour
 M_UNLIT = 13  # 1: kd drawn as it is, without light (ka and ks are then 0)
 M_DOUBLE_SIDED = 14  # 1: never culled, and lit on both sides (the normal turned to the viewer)
-MATERIAL_FIELDS = 15
+M_ALPHA = 15  # the alpha factor, times the alpha map and the vertex alpha (not read when opaque)
+M_ALPHA_MODE = 16  # ALPHA_OPAQUE, ALPHA_MASK or ALPHA_BLEND
+M_ALPHA_CUTOFF = 17  # mask: a sample is kept where its alpha is >= this
+MATERIAL_FIELDS = 18
+
+# Alpha modes (glTF's alphaMode).
+ALPHA_OPAQUE = 0  # alpha ignored
+ALPHA_MASK = 1  # cut-outs: samples whose alpha is below the cutoff are not drawn
+ALPHA_BLEND = 2  # drawn after the opaque surfaces, back to front, composited over them
 
 # Columns of the per-material map tables: `map_tex` (q, MAP_TEXTURES) int32 and `map_scale`
 # (q, MAP_TEXTURES) float32.
@@ -26,7 +34,8 @@ MAP_BUMP = 1  # bump map texture index / its scale
 MAP_REFLECTIVITY = 2  # map_scale only: how much of the environment a surface mirrors
 MAP_EMISSION = 2  # map_tex only: the emission texture index (-1: none)
 MAP_OCCLUSION = 3  # ambient occlusion texture index / its strength
-MAP_TEXTURES = 4
+MAP_ALPHA = 4  # map_tex only: the alpha map (the base colour texture's alpha channel, as grey)
+MAP_TEXTURES = 5
 
 # light_kind codes.
 LIGHT_POINT = 0
@@ -112,8 +121,10 @@ ENV_PARAM_FIELDS = 3
 # pixel bounds (x0, x1, y0, y1), planes (k, 4, 3) float64 (1/w, b1/w, b2/w, d/w as a x + b y + c,
 # d the eye-space depth),
 # sub_src (k,) int32 the source triangle of each sub-triangle, bins (b,) int32 sub-triangles
-# listed tile by tile, tile_start (n_tiles + 1,) int64 where each tile's list starts.
-Bins = namedtuple("Bins", "corners bbox planes sub_src bins tile_start")
+# listed tile by tile, tile_start (n_tiles + 1,) int64 where each tile's list starts,
+# blend_start (n_tiles,) int64 where its blended sub-triangles start: those of ALPHA_BLEND
+# materials come last in a tile's list, back to front (blend_start = tile_start[1:] when none).
+Bins = namedtuple("Bins", "corners bbox planes sub_src bins tile_start blend_start")
 
 # The frame's grid: width, height (samples), tile_size, tiles_x, n_workers (ints); footprint
 # (float) scales the screen-space derivatives that choose mip levels; sample_offsets (S, 2)

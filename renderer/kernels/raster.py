@@ -13,7 +13,9 @@ import math
 
 import numpy as np
 
+from .alpha import make_sample_alpha
 from .jit import kernel
+from .layout import ALPHA_MASK, M_ALPHA_CUTOFF, M_ALPHA_MODE
 from .setup import HALF, SUBPIXEL, edge
 
 HIZ_REFRESH = 2  # tiles' worth of drawn pixels between refreshes of a tile's hi-z bound
@@ -62,22 +64,30 @@ def _crossing(A, B, C):
 
 
 @functools.lru_cache(maxsize=None)
-def make_raster_tile(depth_test: bool, hierarchical_z: bool):
+def make_raster_tile(depth_test: bool, hierarchical_z: bool, mask: bool = False,
+                     mask_filters: int = 0, mask_colors: bool = False):
     """raster_tile compiled for the z-buffer (depth_test) or the painter's order, with or
-    without hierarchical z (which needs the depth test). A kernel of its own, called once per
-    tile, so that every variant with the same visibility shares one compiled raster."""
+    without hierarchical z (which needs the depth test), and with or without the alpha mask
+    test (`mask`; its alpha maps read with the filters of the bit set `mask_filters`, with
+    vertex alpha when `mask_colors`). A kernel of its own, called once per tile, so that every
+    variant with the same visibility shares one compiled raster."""
     DEPTH_TEST = depth_test
     HIZ = hierarchical_z and depth_test
+    MASK = mask
+    sample_alpha = make_sample_alpha(mask_filters, mask_colors) if MASK else None
 
     @kernel
     def raster_tile(tx0, ty0, tx1, ty1, ox, stride, bins, b0, b1, zbuf, sid, plane,
-                    sample_offsets, far, spanned):
+                    sample_offsets, far, spanned, footprint, geometry, materials, textures):
         """Rasterise the sub-triangles bins.bins[b0:b1] (a layout.Bins bundle) into the pixels
         [tx0, tx1) x [ty0, ty1), once per sample: sample k of a pixel lies sample_offsets[k] (int64 sub-pixel units) from its
         centre and has its own span buffers, at offset k * plane in zbuf and sid. A triangle's
         data is loaded once for all its samples.
 
         Without DEPTH_TEST (the painter's order) each triangle overwrites what it covers.
+        With MASK, a sample of a triangle whose material is ALPHA_MASK is drawn only where its
+        alpha (renderer/kernels/alpha.py; footprint and the geometry, materials and textures
+        bundles are its inputs) is at least the material's cutoff.
         Hierarchical z (HIZ, with the depth test), per sample: once every pixel of the tile holds a
         surface, the farthest of them (the smallest 1/d, refreshed whenever the triangles drawn
         since the last refresh have spanned HIZ_REFRESH tiles' worth of pixels, so that the scans
@@ -93,6 +103,9 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
         three edge functions, so only covered pixels are visited.
         """
         corners = bins.corners; bbox = bins.bbox; planes = bins.planes; binned = bins.bins
+        if MASK:
+            sub_src = bins.sub_src; face_material = geometry.face_material
+            table = materials.table
         n_samples = sample_offsets.shape[0]
         for k in range(n_samples):
             far[k] = 0.0  # the tile's farthest 1/d once it is covered; 0: not known to be covered
@@ -119,6 +132,12 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
                 pa /= d0; pb /= d0; p0 /= d0
             # Along a row, E(x) = A * (SUBPIXEL * x + HALF) + B * sy + C = a * x + c.
             a0 = A0 * SUBPIXEL; a1 = A1 * SUBPIXEL; a2 = A2 * SUBPIXEL
+            masked = False
+            if MASK:
+                t = sub_src[s]
+                mat = face_material[t]
+                masked = table[mat, M_ALPHA_MODE] == ALPHA_MASK
+                cutoff = table[mat, M_ALPHA_CUTOFF]
             for k in range(n_samples):
                 dx = sample_offsets[k, 0]
                 dy = sample_offsets[k, 1]
@@ -155,7 +174,19 @@ def make_raster_tile(depth_test: bool, hierarchical_z: bool):
                     drawn += hi - lo + 1
                     row = pb * (y + 0.5) + pc
                     base = (y - ty0) * stride + po
-                    if not affine:  # 1/d = plane_0 / plane_3 at every sample
+                    if MASK and masked:  # a sample is drawn where its alpha passes the cutoff
+                        drow = db * (y + 0.5) + dc
+                        ys = y + 0.5 + dy * (1.0 / SUBPIXEL)  # the sample's own point
+                        for x in range(lo, hi + 1):
+                            iw = zbuf.dtype.type((pa * (x + 0.5) + row) / (da * (x + 0.5) + drow)
+                                                 if not affine else pa * (x + 0.5) + row)
+                            idx = base + x
+                            if (iw > zbuf[idx] or not DEPTH_TEST) and sample_alpha(
+                                    s, t, mat, x + 0.5 + dx * (1.0 / SUBPIXEL), ys, footprint,
+                                    planes, geometry, materials, textures) >= cutoff:
+                                zbuf[idx] = iw
+                                sid[idx] = s
+                    elif not affine:  # 1/d = plane_0 / plane_3 at every sample
                         drow = db * (y + 0.5) + dc
                         for x in range(lo, hi + 1):
                             iw = zbuf.dtype.type((pa * (x + 0.5) + row) / (da * (x + 0.5) + drow))

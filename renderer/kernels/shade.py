@@ -137,7 +137,8 @@ F_ER, F_EG, F_EB = 23, 24, 25  # the environment's reflection, already weighted
 F_SPEC = 26  # Toksvig's scale of the specular sum, where a filtered normal map lowered the exponent
 F_AO = 27  # the ambient term's occlusion factor
 F_DEPTH = 28  # the pixel's eye depth (for the depth AOV)
-N_FIELDS = 29
+F_ALPHA = 29  # a blended pixel's alpha (renderer/kernels/blend.py composites with it)
+N_FIELDS = 30
 
 
 @kernel

@@ -23,6 +23,7 @@ from .gather import gather_features, make_gather_row
 from .jit import borrowed, kernel
 from .layout import AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
+from .blend import blend_over, blend_over_samples, start_samples, triangle_samples
 from .msaa import make_partial_background, sort_passes
 from .raster import make_raster_tile
 from .shade import (F_AO, F_DB, F_DEPTH, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX,
@@ -34,10 +35,12 @@ SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the 
 
 
 @kernel
-def worker_scratch(n_samples, plane, like):
+def worker_scratch(n_samples, plane, like, blend):
     """One worker's buffers for the tile kernel: its span's z-buffer (n_samples * plane, the
     dtype of `like`: float64 for the reference) and visibility buffer, cleared once here (the
-    gather pass clears each pixel behind it), and the shading and MSAA scratch of one chunk.
+    gather pass clears each pixel behind it), the shading and MSAA scratch of one chunk, and
+    with `blend` a copy of the span's opaque depth and, under MSAA, the colour and coverage of
+    every sample (1 element otherwise).
     A kernel of its own, shared by every variant: the allocations' code is compiled once, not
     again in each variant's tile kernel."""
     zbuf = np.zeros(n_samples * plane, like.dtype)
@@ -58,8 +61,14 @@ def worker_scratch(n_samples, plane, like):
     found = np.zeros((4, n_samples), np.int64)
     hiz_far = np.zeros(n_samples)
     hiz_spanned = np.zeros(n_samples, np.int64)
+    opaque_z = np.zeros(n_samples * plane if blend else 1, like.dtype)
+    # Blending under MSAA composites per sample (renderer/kernels/blend.py).
+    per_sample = blend and n_samples > 1
+    sample_color = np.zeros((n_samples * plane if per_sample else 1, 3))
+    sample_alpha = np.zeros(n_samples * plane if per_sample else 1)
+    bits = np.zeros(SHADE_CHUNK, np.int64)
     return (zbuf, sid, F, xs, mats, tris, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w,
-            pass_zbuf, found, hiz_far, hiz_spanned)
+            pass_zbuf, found, hiz_far, hiz_spanned, opaque_z, sample_color, sample_alpha, bits)
 
 
 @functools.lru_cache(maxsize=None)
@@ -123,7 +132,16 @@ def make_render_tiles(features):
     """render_tiles compiled for `features` (a variants.Features)."""
     MSAA = features.msaa
     PHONG = features.shading == SHADE_PHONG
-    raster_tile = make_raster_tile(features.depth_test, features.hierarchical_z)
+    MASK = features.alpha_mask
+    BLEND = features.alpha_blend
+    raster_tile = make_raster_tile(features.depth_test, features.hierarchical_z, MASK,
+                                   features.filters if MASK else 0,
+                                   features.vertex_colors if MASK else False)
+    # Blended triangles are depth-tested against the opaque surfaces, under the painter's
+    # order too (against the depth it left: the last surface drawn at each sample).
+    blend_raster = (raster_tile if features.depth_test or not BLEND else
+                    make_raster_tile(True, False, MASK, features.filters if MASK else 0,
+                                     features.vertex_colors if MASK else False))
     gather_row = make_gather_row(gather_features(features))
     ADDITIVE = features.additive
     ALPHA = bool(features.aovs & AOV_ALPHA)
@@ -187,8 +205,13 @@ def make_render_tiles(features):
         stride = SPAN_TILES * tile_size
         n_samples = sample_offsets.shape[0]
         plane = stride * tile_size  # one sample's span buffer
+        footprint = grid.footprint
         (zbuf, sid, F, xs, mats, tris, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w,
-         pass_zbuf, found, hiz_far, hiz_spanned) = worker_scratch(n_samples, plane, geometry.rel_pos)
+         pass_zbuf, found, hiz_far, hiz_spanned, opaque_z, sample_color, sample_alpha,
+         bits) = worker_scratch(
+            n_samples, plane, geometry.rel_pos, BLEND)
+        if BLEND:
+            blend_start = bins.blend_start; bbox = bins.bbox; binned = bins.bins
         while True:
             unit = next_unit(work_counter)
             if unit >= n_units:
@@ -200,13 +223,21 @@ def make_render_tiles(features):
             y0 = ty * tile_size
             y1 = min(y0 + tile_size, height)
             ox1 = min(tx_last * tile_size, width)
+            blended = False  # whether some tile of the span has blended triangles
             for tx in range(tx_first, tx_last):
                 tile = ty * tiles_x + tx
                 x0 = tx * tile_size
+                end = tile_start[tile + 1]
+                if BLEND:
+                    end = blend_start[tile]
+                    blended = blended or end < tile_start[tile + 1]
                 hidden[worker] += raster_tile(
                     x0, y0, min(x0 + tile_size, width), y1, ox, stride, bins,
-                    tile_start[tile], tile_start[tile + 1], zbuf, sid, plane,
-                    sample_offsets, hiz_far, hiz_spanned)
+                    tile_start[tile], end, zbuf, sid, plane,
+                    sample_offsets, hiz_far, hiz_spanned, footprint, geometry, materials,
+                    textures)
+            if BLEND and blended:  # the opaque depth, which the shading below clears
+                opaque_z[:] = zbuf
             for y in range(y0, y1):
                 for xc in range(ox, ox1, SHADE_CHUNK):
                     xe = min(xc + SHADE_CHUNK, ox1)
@@ -268,5 +299,63 @@ def make_render_tiles(features):
                                          ADDITIVE, OCCLUSION, pass_w[p], bg_w, color)
                         else:
                             combine(n, y, F, xs, mats, table, lights.ambient, color)
+            if not (BLEND and blended):
+                continue
+            # Blended triangles, tile by tile, back to front (binning sorted them): each is
+            # rasterised alone against the opaque depth, shaded and composited over the frame.
+            if MSAA:
+                start_samples(y0, y1, ox, ox1, stride, plane, n_samples, color, target.alpha,
+                              ALPHA, sample_color, sample_alpha)
+            for tx in range(tx_first, tx_last):
+                tile = ty * tiles_x + tx
+                tx0 = tx * tile_size
+                tx1 = min(tx0 + tile_size, width)
+                for q in range(blend_start[tile], tile_start[tile + 1]):
+                    sb = binned[q]
+                    bx0 = max(bbox[sb, 0], tx0); bx1 = min(bbox[sb, 1] + 1, tx1)
+                    by0 = max(bbox[sb, 2], y0); by1 = min(bbox[sb, 3] + 1, y1)
+                    if bx0 >= bx1 or by0 >= by1:
+                        continue
+                    for k in range(n_samples):  # the opaque depth over its rectangle
+                        for y in range(by0, by1):
+                            at = k * plane + (y - y0) * stride - ox
+                            for x in range(bx0, bx1):
+                                zbuf[at + x] = opaque_z[at + x]
+                    blend_raster(tx0, y0, tx1, y1, ox, stride, bins, q, q + 1, zbuf, sid, plane,
+                                 sample_offsets, hiz_far, hiz_spanned, footprint, geometry,
+                                 materials, textures)
+                    for y in range(by0, by1):
+                        row_base = (y - y0) * stride - ox
+                        for xc in range(bx0, bx1, SHADE_CHUNK):
+                            xe = min(xc + SHADE_CHUNK, bx1)
+                            row_zbuf = zbuf; row_sid = sid; base = row_base
+                            if MSAA:  # the samples it covers, shaded once at their centroid
+                                triangle_samples(xc, xe, zbuf, sid, row_base, plane,
+                                                 sample_offsets, pass_sid[0], pass_dx[0],
+                                                 pass_dy[0], bits)
+                                row_zbuf = pass_zbuf; row_sid = pass_sid[0]; base = -xc
+                            n = gather_row(y, xc, xe, row_zbuf, row_sid, base, False, pass_dx[0],
+                                           pass_dy[0], bins, grid, geometry, materials, textures,
+                                           environment, lights, target, F, xs, mats, tris)
+                            if PHONG:
+                                light_sums_span(n, F, lights.vec, lights.rgb, lights.kind,
+                                                lights.eye, scratch_i, specular)
+                                if TOKSVIG:
+                                    for i in range(n):
+                                        f = F[F_SPEC, i]
+                                        F[F_SR, i] *= f; F[F_SG, i] *= f; F[F_SB, i] *= f
+                            if MSAA:
+                                blend_over_samples(n, y, xc, row_base, plane, n_samples, F, xs,
+                                                   mats, table, lights.ambient, ADDITIVE,
+                                                   OCCLUSION, bits, sample_color, sample_alpha,
+                                                   color, target.alpha, ALPHA)
+                            else:
+                                blend_over(n, y, F, xs, mats, table, lights.ambient, ADDITIVE,
+                                           OCCLUSION, color, target.alpha, ALPHA)
+                    for k in range(n_samples):  # left cleared for the next unit
+                        for y in range(by0, by1):
+                            at = k * plane + (y - y0) * stride - ox
+                            for x in range(bx0, bx1):
+                                zbuf[at + x] = 0.0
 
     return render_tiles

@@ -28,7 +28,8 @@ class Features(NamedTuple):
     whether some material has one (maps apply in Phong shading only); vertex_colors: whether some
     mesh has per-vertex colours (multiplying kd); emission: whether some material emits (a
     colour or a texture); occlusion: whether some material has an ambient occlusion map; unlit: whether some material is unlit; double_sided: whether some
-    material is lit on both sides; environment: ENV_NONE |
+    material is lit on both sides; alpha_mask, alpha_blend: whether some material is drawn with
+    ALPHA_MASK / ALPHA_BLEND; environment: ENV_NONE |
     ENV_BACKGROUND | ENV_REFLECTED, environment_format: its ENV_LATLONG | ENV_SPHEREMAP |
     ENV_CUBE layout (ENV_LATLONG without one); msaa: more than one coverage sample per pixel; aovs: bit
     set of AOV_*; depth_test: z-buffer (False: the painter's order); hierarchical_z: skip
@@ -44,6 +45,8 @@ class Features(NamedTuple):
     occlusion: bool = False
     unlit: bool = False
     double_sided: bool = False
+    alpha_mask: bool = False
+    alpha_blend: bool = False
     environment: int = ENV_NONE
     environment_format: int = ENV_LATLONG
     msaa: bool = False
@@ -94,6 +97,10 @@ class Features(NamedTuple):
             parts.append("unlit")
         if self.double_sided:
             parts.append("two-sided")
+        if self.alpha_mask:
+            parts.append("mask")
+        if self.alpha_blend:
+            parts.append("blend")
         if self.environment != ENV_NONE:
             parts.append("reflections" if self.environment == ENV_REFLECTED else "skybox")
             parts[-1] += ({ENV_LATLONG: "(latlong)", ENV_CUBE: "(cube)"}
