@@ -35,8 +35,10 @@ Other slots and extensions
     emission_texture (sRGB). KHR_materials_unlit -> unlit; doubleSided -> double_sided.
     occlusionTexture -> occlusion_texture (linear data; its first channel) and its strength ->
     occlusion_strength. Every slot's texCoord set and KHR_texture_transform: gltf_uv_sets.
-    Ignored: alpha (baseColorFactor[3], alphaMode and alphaCutoff, which must still be valid),
-    metallicRoughnessTexture, KHR_materials_pbrSpecularGlossiness.
+    alphaMode (OPAQUE, MASK, BLEND; any case) -> alpha_mode, alphaCutoff (default 0.5) ->
+    alpha_cutoff, baseColorFactor[3] -> alpha; the base colour texture's alpha channel is the
+    alpha map (renderer.scene.Material).
+    Ignored: metallicRoughnessTexture, KHR_materials_pbrSpecularGlossiness.
 """
 from __future__ import annotations
 
@@ -290,7 +292,7 @@ class GltfMaterials:
                                           pbr.get("roughnessFactor", 1.0), tex, name)
         except (ValueError, TypeError) as exc:
             raise SceneLoadError(f"{path}: material {name!r}: {one_line(exc)}") from None
-        self._check_alpha(mat_json, name)
+        self._alpha(material, mat_json, base, name)
         if isinstance(mat_json.get("normalTexture"), dict):
             self.normal_map(material, mat_json["normalTexture"])
         self.emission(material, mat_json)
@@ -302,19 +304,28 @@ class GltfMaterials:
         material.double_sided = mat_json.get("doubleSided", False) is True
         return material
 
-    def _check_alpha(self, mat_json: dict, name: str) -> None:
-        """alphaMode and alphaCutoff are not drawn, but a file whose values glTF does not define
-        is refused, as it was when trimesh read them (its spelling: any case, spaces around)."""
-        mode, cutoff = mat_json.get("alphaMode"), mat_json.get("alphaCutoff")
+    def _alpha(self, material, mat_json: dict, base: np.ndarray, name: str) -> None:
+        """alphaMode, alphaCutoff and baseColorFactor's alpha onto `material`. Values glTF does
+        not define are refused (the mode's spelling: any case, spaces around, as trimesh read
+        it)."""
+        mode, cutoff = mat_json.get("alphaMode"), mat_json.get("alphaCutoff", 0.5)
         if mode is not None and not (isinstance(mode, str) and mode.upper().strip() in _ALPHA_MODES):
             raise SceneLoadError(f"{self.path}: material {name!r}: alphaMode must be "
                                  f"{', '.join(_ALPHA_MODES)}, got {mode!r}")
-        if cutoff is not None:
-            try:
-                float(cutoff)
-            except (TypeError, ValueError):
-                raise SceneLoadError(f"{self.path}: material {name!r}: alphaCutoff must be a "
-                                     f"number, got {cutoff!r}") from None
+        try:
+            cutoff = float(cutoff)
+            if isinstance(mat_json.get("alphaCutoff"), bool) or not (cutoff >= 0.0) or cutoff == np.inf:
+                raise ValueError
+        except (TypeError, ValueError):
+            raise SceneLoadError(f"{self.path}: material {name!r}: alphaCutoff must be a "
+                                 f"number >= 0, got {mat_json.get('alphaCutoff')!r}") from None
+        alpha = float(base[3]) if base.size >= 4 else 1.0
+        if not 0.0 <= alpha <= 1.0:
+            raise SceneLoadError(f"{self.path}: material {name!r}: baseColorFactor's alpha must "
+                                 f"lie in [0, 1], got {alpha!r}")
+        material.alpha = alpha
+        material.alpha_mode = (mode or "OPAQUE").upper().strip().lower()
+        material.alpha_cutoff = cutoff
 
     def emission(self, material, mat_json):
         """glTF emissiveFactor (default 0) x KHR_materials_emissive_strength, and

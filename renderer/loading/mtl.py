@@ -13,6 +13,9 @@ OBJ / MTL materials (Blinn-Phong, mapped one to one)
     the OBJ file. ``map_Bump`` / ``bump`` -> bump_texture (its ``-bm`` -> bump_scale), ``norm`` /
     ``map_Kn`` -> normal_texture, ``disp`` -> displacement_texture, all read as linear data;
     ``map_Ke`` -> emission_texture (sRGB); other texture options (``-s``, ``-o`` ...) are ignored.
+    Dissolve: ``d`` (or, without it, ``Tr`` = 1 - d) below 1 -> alpha with alpha_mode "blend";
+    ``map_d`` -> alpha_texture (linear; its alpha channel, or its first channel), also "blend"
+    (as three.js and Blender's importer draw them).
 """
 from __future__ import annotations
 
@@ -35,13 +38,15 @@ class MtlDef:
         self.lineno = lineno
         self.values: dict = {}  # Material keyword -> value, only the keys the file gives
         self.map_kd: str | None = None
-        self.maps: dict = {}  # "bump" | "normal" | "displacement" | "emission" -> the reference as written
+        self.maps: dict = {}  # "bump" | "normal" | "displacement" | "emission" | "alpha" -> the reference as written
+        self.dissolve: float | None = None  # d (or 1 - Tr): the alpha, when given
+        self.dissolve_from_tr = False
 
 
 _MTL_COLOURS = {"ka": "ambient", "kd": "diffuse", "ks": "specular", "ke": "emission"}
 # Maps beside map_Kd: data maps (linear) and the emission map (colour, sRGB).
 _MTL_MAPS = {"map_bump": "bump", "bump": "bump", "norm": "normal", "map_kn": "normal",
-             "disp": "displacement", "map_ke": "emission"}
+             "disp": "displacement", "map_ke": "emission", "map_d": "alpha"}
 #: The maps of `MtlDef.maps` that hold colours (sRGB); the others are linear data.
 COLOUR_MAPS = ("emission",)
 
@@ -95,6 +100,20 @@ def scan_mtl(mtl_path: str, text: str) -> dict:
                 raise SceneLoadError(f"{mtl_path}: line {lineno}: material {current.name!r}: "
                                      f"{parts[0]} needs one or three numbers")
             current.values[_MTL_COLOURS[key]] = rgb * 3 if len(rgb) == 1 else rgb
+        elif key in ("d", "tr"):
+            try:
+                value = float(parts[1])
+            except ValueError:
+                raise SceneLoadError(f"{mtl_path}: line {lineno}: material {current.name!r}: "
+                                     f"{parts[0]} must be a number, got {parts[1]!r}") from None
+            if not 0.0 <= value <= 1.0:
+                raise SceneLoadError(f"{mtl_path}: line {lineno}: material {current.name!r}: "
+                                     f"{parts[0]} must lie in [0, 1], got {parts[1]!r}")
+            if key == "d":
+                current.dissolve = value
+            elif current.dissolve is None or current.dissolve_from_tr:
+                current.dissolve = 1.0 - value  # Tr is 1 - d; d wins when both are given
+                current.dissolve_from_tr = True
         elif key == "ns":
             try:
                 current.values["shininess"] = float(parts[1])

@@ -86,6 +86,11 @@ def load_obj(path: str, source: list, default: Material | None,
             space = "srgb" if kind in COLOUR_MAPS else "linear"
             values[f"{kind}_texture"] = mtl_texture(textures, d, ref, folder, kind, space,
                                                     allow_outside=allow_outside)
+        if d.dissolve is not None and d.dissolve < 1.0:
+            values["alpha"] = d.dissolve
+            values["alpha_mode"] = "blend"
+        if values.get("alpha_texture") is not None:
+            values["alpha_mode"] = "blend"
         try:
             mat = Material(**{**DEFAULT_MATERIAL, **values}, diffuse_texture=tex, name=name)
         except ValueError as exc:
