@@ -311,6 +311,15 @@ def _alpha_texture(material):
     return None
 
 
+def blended(mesh) -> bool:
+    """Whether `mesh` is drawn blended (ALPHA_BLEND) rather than as opaque (see _alpha_mode)."""
+    mat = mesh.material
+    if mat.alpha_mode != "blend":
+        return False
+    varies = (mesh.uvs is not None and _alpha_texture(mat) is not None) or _has_vertex_alpha(mesh)
+    return _alpha_mode(mat, varies) == ALPHA_BLEND
+
+
 def _has_vertex_alpha(mesh) -> bool:
     """Whether some vertex of `mesh` has a colour alpha below 1."""
     return mesh.colors is not None and bool((mesh.colors[:, 3] < 1.0).any())

@@ -149,7 +149,9 @@ def alpha_map(texture: Texture) -> Texture | None:
     """The alpha channel of `texture` as a texture of its own, grey (alpha in all three
     channels, (H, W, 3) float32), with the same wrap modes, filter and lod settings: what the
     kernels sample for a material's alpha, with the same filters as its colour. None when the
-    texture has no alpha channel. Kept in the renderer's bounded cache while the image lives."""
+    texture has no alpha channel, or one that is 1 everywhere (RGBA images of opaque pictures are
+    common: they then draw, and compile, as opaque). Kept in the renderer's bounded cache while
+    the image lives."""
     alpha = texture.alpha
     if alpha is None:
         return None
@@ -157,7 +159,10 @@ def alpha_map(texture: Texture) -> Texture | None:
            texture.min_lod, texture.max_lod)
     hit = _ALPHA_MAPS.get(key)
     if hit is not None:
-        return hit
+        return hit or None  # False: opaque everywhere
+    if bool((alpha >= 1.0).all()):
+        _ALPHA_MAPS.put(key, False, owners=(texture._image,))
+        return None
     grey = pyramid_storage(alpha.shape[0], alpha.shape[1])
     grey[...] = alpha[..., None]  # rows already bottom-up
     out = Texture.__new__(Texture)

@@ -71,15 +71,22 @@ def renderer_texture(texture):
 def renderer_material(material, mode: str):
     """The Blinn-Phong material of a pyrender material: glTF's mapping
     (`renderer.loading.pbr_to_blinn_phong`) of its base colour, metallic and roughness factors
-    with its base-colour texture; in "flat" mode kd = base colour alone (ka = ks = 0), which the
-    frame lights with exactly 1 (see `flat_normals`)."""
+    with its base-colour texture, and its alphaMode, alphaCutoff and base colour alpha; in "flat"
+    mode kd = base colour alone (ka = ks = 0), which the frame lights with exactly 1 (see
+    `flat_normals`)."""
     base, texture = material.base_color()
     texture = renderer_texture(texture)
     if mode == "flat":
-        return rd_scene.Material(ambient=(0, 0, 0), diffuse=np.asarray(base[:3], np.float64),
-                                 specular=(0, 0, 0), shininess=1.0, diffuse_texture=texture)
-    metallic, roughness = material.metallic_roughness()
-    return pbr_to_blinn_phong(base, metallic, roughness, texture=texture)
+        out = rd_scene.Material(ambient=(0, 0, 0), diffuse=np.asarray(base[:3], np.float64),
+                                specular=(0, 0, 0), shininess=1.0, diffuse_texture=texture)
+    else:
+        metallic, roughness = material.metallic_roughness()
+        out = pbr_to_blinn_phong(base, metallic, roughness, texture=texture)
+    # glTF's alpha, as pyrender draws it: the base colour's alpha times the texture's
+    out.alpha = float(np.clip(base[3], 0.0, 1.0)) if len(base) > 3 else 1.0
+    out.alpha_mode = str(material.alphaMode).lower()
+    out.alpha_cutoff = float(material.alphaCutoff)
+    return out
 
 
 def _faces(primitive) -> np.ndarray | None:

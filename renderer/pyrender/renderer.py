@@ -69,6 +69,7 @@ class Renderer:
     def render(self, scene, flags=RenderFlags.NONE, seg_node_map=None):
         """(color, depth), or depth alone with DEPTH_ONLY; see the module docstring."""
         import renderer as rd
+        from renderer.flatten import blended
 
         flags = int(flags)
         _warn_undrawn(flags)
@@ -105,6 +106,10 @@ class Renderer:
         depth = np.asarray(out.depth, np.float32)
         if mode == "depth":
             return depth
+        if shaded and any(blended(mesh) for mesh, _ in frame.scene.meshes):
+            # pyrender's blended surfaces write depth (the renderer's do not): the depth
+            # comes from a second, depth-only frame, as RenderFlags.DEPTH_ONLY draws it.
+            depth = self.render(scene, RenderFlags.DEPTH_ONLY)
         if mode == "seg":
             table = np.zeros((len(frame.nodes) + 1, 3), np.uint8)  # row 0: background
             for i, seg_node in enumerate(frame.nodes):
