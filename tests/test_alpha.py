@@ -178,3 +178,14 @@ def test_a_constant_alpha_of_one_compiles_no_alpha_code():
 def test_bad_alpha_arguments_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         rd.Material(**kwargs)
+
+
+def test_blending_under_the_painters_order():
+    # These surfaces do not pierce one another, so the painter's order draws the opaque ones as
+    # the z-buffer does, and the blended ones go over them, tested against that depth.
+    scene = _layers()
+    frame = rd.render(scene, CAMERA, W, H, texture_filter="bilinear", aovs=AOVS, visibility="painter")
+    ref = reference_render(scene, CAMERA, W, H, shading="phong", snap_bits=8)
+    assert "painter" in frame.stats["variant"]
+    assert (frame.triangle_id == ref["triangle_id"]).all()
+    assert np.abs(frame.color.astype(np.float64) - ref["color"]).max() < 2e-5
