@@ -19,6 +19,7 @@ from .texture import FILTERS, WRAP_MODES, alpha_map
 from .texture_pyramid import packed_texels
 
 from .kernels.layout import ALPHA_BLEND, ALPHA_MASK, ALPHA_OPAQUE, MAP_TEXTURES, MATERIAL_FIELDS
+from .kernels.layout import UV2_EMISSION, UV2_OCCLUSION
 from .kernels.layout import (LIGHT_DIRECTIONAL, LIGHT_FIELDS, LIGHT_POINT, LIGHT_SPOT, LV_CONE_OFFSET,
                              LV_CONE_SCALE, LV_DIRECTION)
 from .kernels.layout import (FIRST_MIP_FILTER, TEX_INFO_FIELDS, TI_FILTER, TI_FIRST,
@@ -38,7 +39,8 @@ _PACKED = BoundedCache("packed textures", max_items=1)  # one scene's textures a
 def _mesh_arrays(mesh) -> tuple:
     """The arrays a mesh's derived data comes from: a mesh whose attribute is replaced by a new
     array (mesh.colors = ...) gets new derived data."""
-    return (mesh.vertices, mesh.faces, mesh.normals, mesh.uvs, mesh.tangents, mesh.colors)
+    return (mesh.vertices, mesh.faces, mesh.normals, mesh.uvs, mesh.tangents, mesh.colors,
+            mesh.uvs2)
 
 
 def _mesh_key(mesh, pose: np.ndarray) -> tuple:
@@ -56,6 +58,7 @@ class FlatGeometry:
     face_mesh: np.ndarray     # (m,) int32 index of the mesh in scene.meshes
     vertex_mesh: np.ndarray   # (n,) int32
     colors: np.ndarray | None  # (n, 4) float32 linear RGBA, ones where a mesh has none; None: no mesh has colours
+    uvs2: np.ndarray | None   # (n, 2) float32 second UV set, zero where a mesh has none; None: no mesh has one
     meshes: list              # the (mesh, pose) drawn: displaced meshes in place of their sources
 
 
@@ -81,6 +84,7 @@ class FlatScene:
     tangents: np.ndarray         # (n, 4) float32 world tangent xyz, handedness; zeros where unused
     colors: np.ndarray           # (n, 4) float32 linear vertex RGBA; (1, 4) ones when no mesh has any
     vertex_colors: bool          # whether some mesh has vertex colours
+    uvs2: np.ndarray             # (n, 2) float32 second UV set; (1, 2) zeros when no map reads one
     env_texels: np.ndarray       # the environment, packed as renderer/kernels/environment_sample.py says
     env_levels: np.ndarray
     env_info: np.ndarray
@@ -159,6 +163,10 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
         if any(mesh.colors is not None for mesh, *_ in parts):
             colors = joined([mesh.colors if mesh.colors is not None else np.ones((len(mesh.vertices), 4))
                              for mesh, *_ in parts], np.float32)
+        uvs2 = None
+        if any(mesh.uvs2 is not None for mesh, *_ in parts):
+            uvs2 = joined([mesh.uvs2 if mesh.uvs2 is not None else np.zeros((len(mesh.vertices), 2))
+                           for mesh, *_ in parts], np.float32)
     else:
         positions = joined([np.zeros((0, 3))], np.float64)
         normals = joined([np.zeros((0, 3))], np.float32)
@@ -168,7 +176,8 @@ def flatten_geometry(scene: Scene) -> FlatGeometry:
         face_mesh = np.zeros(0, np.int32)
         vertex_mesh = np.zeros(0, np.int32)
         colors = None
-    geometry = FlatGeometry(positions, normals, uvs, faces, fnormals, face_mesh, vertex_mesh, colors,
+        uvs2 = None
+    geometry = FlatGeometry(positions, normals, uvs, faces, fnormals, face_mesh, vertex_mesh, colors, uvs2,
                             meshes)
     owners = (scene,) + tuple(x for mesh, _ in meshes for x in (mesh,) + _mesh_arrays(mesh))
     return _SCENE_GEOMETRY.put(key, geometry, owners=owners)
@@ -284,6 +293,8 @@ def _scene_tangents(geo: FlatGeometry, needs: np.ndarray) -> np.ndarray:
 _NO_TANGENTS = np.zeros((1, 4), np.float32)
 _NO_COLORS = np.ones((1, 4), np.float32)
 _NO_COLORS.flags.writeable = False  # read-only like real colours: one kernel type for both
+_NO_UVS2 = np.zeros((1, 2), np.float32)
+_NO_UVS2.flags.writeable = False
 _NO_ENVIRONMENT = dict(env_texels=np.zeros((1, 3), np.float32), env_levels=np.array([[0, 1, 1]], np.int64),
                        env_info=np.array([0, 1], np.int64), env_params=np.array([1.0, 0.0, 0.0]),
                        env_mode=0)
@@ -378,26 +389,33 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         mat = mesh.material
         has_uvs = mesh.uvs is not None
         vertex_alpha = mat.alpha_mode != "opaque" and _has_vertex_alpha(mesh)
-        key = (id(mat), has_uvs, vertex_alpha)
+        has_uvs2 = mesh.uvs2 is not None
+        key = (id(mat), has_uvs, vertex_alpha, has_uvs2)
         if key not in seen:
             seen[key] = len(rows)
             alpha_tex = _alpha_texture(mat) if has_uvs and mat.alpha_mode != "opaque" else None
             mode = _alpha_mode(mat, alpha_tex is not None or vertex_alpha)
+            # The occlusion and emission maps read the UV set they name, where the mesh has it.
+            occlusion_uvs = has_uvs2 if mat.occlusion_uv_set else has_uvs
+            emission_uvs = has_uvs2 if mat.emission_uv_set else has_uvs
+            uv_sets = ((UV2_OCCLUSION if mat.occlusion_uv_set and mat.occlusion_texture is not None else 0)
+                       + (UV2_EMISSION if mat.emission_uv_set and mat.emission_texture is not None else 0))
             # unlit: kd as it is, so no ambient or specular term (the kernels add kd as emission)
             dark = np.zeros(3)
             rows.append(np.concatenate([dark if mat.unlit else mat.ambient, mat.diffuse,
                                         dark if mat.unlit else mat.specular, [mat.shininess],
                                         mat.emission, [1.0 if mat.unlit else 0.0],
                                         [1.0 if mat.double_sided else 0.0],
-                                        [mat.alpha, mode, mat.alpha_cutoff]]))
+                                        [mat.alpha, mode, mat.alpha_cutoff],
+                                        [uv_sets if has_uvs2 else 0]]))
             tex_ids.append(texture_index(mat.diffuse_texture) if has_uvs else -1)
             # Maps need UVs (and tangents, made from the UVs when the mesh has none).
             if mat.normal_texture is not None:
                 _check_normal_map(mat.normal_texture)
             map_rows.append((texture_index(mat.normal_texture) if has_uvs else -1,
                              texture_index(mat.bump_texture) if has_uvs else -1,
-                             texture_index(mat.emission_texture) if has_uvs else -1,
-                             texture_index(mat.occlusion_texture) if has_uvs else -1,
+                             texture_index(mat.emission_texture) if emission_uvs else -1,
+                             texture_index(mat.occlusion_texture) if occlusion_uvs else -1,
                              texture_index(alpha_tex) if mode != ALPHA_OPAQUE else -1))
             map_scales.append((mat.normal_scale, mat.bump_scale, mat.reflectivity,
                                mat.occlusion_strength, 0.0))
@@ -443,6 +461,7 @@ def flatten_scene(scene: Scene, eye: np.ndarray, texture_filter: int | None = No
         **_environment(scene, map_scales),
         tangents=_scene_tangents(geo, needs_tangents),
         colors=geo.colors if geo.colors is not None else _NO_COLORS,
+        uvs2=geo.uvs2 if geo.uvs2 is not None else _NO_UVS2,
         vertex_colors=geo.colors is not None,
         light_vec=light_vec.astype(np.float32), light_rgb=light_rgb.astype(np.float32),
         light_kind=light_kind, ambient=scene.ambient.astype(np.float32),

@@ -15,7 +15,7 @@ from .camera import Camera
 from .flatten import flatten_geometry, flatten_scene
 from .frame import Frame
 from .kernels.layout import M_DOUBLE_SIDED, M_EMISSION, M_UNLIT, MAP_EMISSION, MAP_OCCLUSION
-from .kernels.layout import ALPHA_BLEND, ALPHA_MASK, M_ALPHA_MODE
+from .kernels.layout import ALPHA_BLEND, ALPHA_MASK, M_ALPHA_MODE, M_UV_SETS
 from .kernels.layout import (AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, EI_FORMAT, M_KS, SHADE_FLAT, SHADE_GOURAUD,
                              SHADE_PHONG, TI_FILTER, Bins, Environment, Geometry, Grid, Lights,
                              Materials, Target, Textures)
@@ -262,7 +262,7 @@ def _in_precision(flat, dtype):
     return dataclasses.replace(
         flat, normals=flat.normals.astype(dtype), uvs=flat.uvs.astype(dtype),
         face_normals=flat.face_normals.astype(dtype), tangents=flat.tangents.astype(dtype),
-        light_vec=flat.light_vec.astype(dtype))
+        light_vec=flat.light_vec.astype(dtype), uvs2=flat.uvs2.astype(dtype))
 
 
 def _aov_names(aovs) -> set:
@@ -301,6 +301,7 @@ def _features(flat, mode, aov_bits, msaa, visibility, hierarchical_z, precision)
         double_sided=bool((flat.materials[:, M_DOUBLE_SIDED] > 0).any()),
         alpha_mask=bool((flat.materials[:, M_ALPHA_MODE] == ALPHA_MASK).any()),
         alpha_blend=bool((flat.materials[:, M_ALPHA_MODE] == ALPHA_BLEND).any()),
+        second_uv=bool((flat.materials[:, M_UV_SETS] != 0).any()),
         normal_map=bool((flat.map_tex[:, 0] >= 0).any()),
         bump_map=bool((flat.map_tex[:, 1] >= 0).any()),
         environment=int(flat.env_mode), environment_format=int(flat.env_info[EI_FORMAT]),
@@ -419,7 +420,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         return (specular, bins,
                 Grid(W, H, tile_size, tiles_x, n_workers, float(footprint), sample_offsets),
                 Geometry(flat.faces, rel_pos, flat.normals, flat.uvs, flat.face_normals,
-                         flat.face_material, flat.tangents, vertex_light, face_light, flat.colors),
+                         flat.face_material, flat.tangents, vertex_light, face_light, flat.colors,
+                         flat.uvs2),
                 Materials(flat.materials, flat.material_texture, flat.map_tex, flat.map_scale),
                 Textures(flat.texels, flat.levels, flat.tex_info, flat.tex_lod, float(anisotropy)),
                 Environment(flat.env_texels, flat.env_levels, flat.env_info, flat.env_params,

@@ -63,6 +63,8 @@ class Material:
     culled when back-facing under cull="back", and its back is lit with the front's normals.
     `occlusion_texture` (glTF's occlusionTexture: its first channel, read as linear data, where
     the mesh has UVs) scales the ambient term ka Ia by 1 + `occlusion_strength` (ao - 1).
+    `occlusion_uv_set` and `emission_uv_set` (0 or 1) choose the mesh's UV set those two maps
+    read: `uvs`, or `uvs2` (every other map reads `uvs`).
 
     Alpha (glTF's alphaMode): a surface's alpha is `alpha` times its alpha map (where the mesh
     has UVs) times the vertex alpha (where the mesh has colours). The alpha map is
@@ -82,7 +84,8 @@ class Material:
                  emission_texture: Texture | None = None, unlit: bool = False,
                  double_sided: bool = False, occlusion_texture: Texture | None = None,
                  occlusion_strength: float = 1.0, alpha: float = 1.0, alpha_mode: str = "opaque",
-                 alpha_cutoff: float = 0.5, alpha_texture: Texture | None = None):
+                 alpha_cutoff: float = 0.5, alpha_texture: Texture | None = None,
+                 occlusion_uv_set: int = 0, emission_uv_set: int = 0):
         self.ambient = _rgb(ambient, "ambient")
         self.diffuse = _rgb(diffuse, "diffuse")
         self.specular = _rgb(specular, "specular")
@@ -115,6 +118,11 @@ class Material:
         if not isinstance(double_sided, (bool, np.bool_)):
             raise TypeError(f"double_sided must be True or False, got {double_sided!r}")
         self.double_sided = bool(double_sided)
+        for field, value in (("occlusion_uv_set", occlusion_uv_set), ("emission_uv_set", emission_uv_set)):
+            if value not in (0, 1) or isinstance(value, bool):
+                raise ValueError(f"{field} must be 0 or 1, got {value!r}")
+        self.occlusion_uv_set = int(occlusion_uv_set)
+        self.emission_uv_set = int(emission_uv_set)
         self.alpha = _finite(alpha, "alpha")
         if not 0.0 <= self.alpha <= 1.0:
             raise ValueError(f"alpha must lie in [0, 1], got {alpha!r}")
@@ -197,10 +205,13 @@ class Mesh:
     COLOR_0 does, interpolated perspective-correct across each triangle at every shading frequency.
     Missing normals are computed at render time from the world-space faces with `normal_weighting`
     ("uniform" as the lecture notes, "area" or "angle").
+    Optional uvs2 (n, 2): a second UV set, which a material's occlusion or emission texture reads
+    when its `occlusion_uv_set` / `emission_uv_set` is 1 (glTF's TEXCOORD_1 for baked occlusion).
     """
 
     def __init__(self, vertices, faces, normals=None, uvs=None, material: Material | None = None,
-                 name: str = "", normal_weighting: str = "uniform", tangents=None, colors=None):
+                 name: str = "", normal_weighting: str = "uniform", tangents=None, colors=None,
+                 uvs2=None):
         v = np.array(vertices, dtype=np.float64)
         if v.ndim != 2 or v.shape[1] != 3:
             raise ValueError(f"vertices must have shape (n, 3), got {v.shape}")
@@ -233,6 +244,7 @@ class Mesh:
             n = np.where(np.isfinite(n), n, 0.0)
             self.normals = n
         self.uvs = None if uvs is None else _per_vertex(uvs, len(v), 2, "uvs")
+        self.uvs2 = None if uvs2 is None else _per_vertex(uvs2, len(v), 2, "uvs2")
         if material is not None and not isinstance(material, Material):
             raise TypeError("material must be a renderer.Material")
         self.material = material if material is not None else Material()
@@ -243,7 +255,8 @@ class Mesh:
         self.tangents = None if tangents is None else _per_vertex(tangents, len(v), 4, "tangents")
         self.colors = None if colors is None else vertex_colors(colors, len(v))
         # The renderer caches world-space geometry per mesh, so the arrays are frozen.
-        for arr in (self.vertices, self.faces, self.normals, self.uvs, self.tangents, self.colors):
+        for arr in (self.vertices, self.faces, self.normals, self.uvs, self.tangents, self.colors,
+                    self.uvs2):
             if arr is not None:
                 arr.setflags(write=False)
 

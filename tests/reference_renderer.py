@@ -11,7 +11,8 @@ the public attributes of the scene objects (duck typing: anything with the same 
     material          .ambient, .diffuse, .specular, .shininess, .diffuse_texture, and optionally
                       .emission (3,), .emission_texture, .unlit, .double_sided,
                       .occlusion_texture, .occlusion_strength (ka Ia times 1 + s (ao - 1)),
-                      .alpha, .alpha_mode "opaque" | "mask" | "blend", .alpha_cutoff
+                      .alpha, .alpha_mode "opaque" | "mask" | "blend", .alpha_cutoff,
+                      .occlusion_uv_set, .emission_uv_set (1: the mesh's .uvs2)
     texture           .texels (H, W, 3) linear, row 0 at v = 0; .wrap "repeat" | "clamp" | "mirror";
                       .alpha (H, W) or None
     camera            .pose (camera-to-world), .yfov, .znear, .zfar (None = infinite); an
@@ -123,6 +124,22 @@ def _gather_scene(scene):
                 [], np.zeros((0, 3, 4)))
     return (np.concatenate(pos), np.concatenate(cnorm), np.concatenate(fnorm), np.concatenate(uvs),
             np.concatenate(has_uv), np.concatenate(mat_id), materials, np.concatenate(colors))
+
+
+def _second_uvs(scene):
+    """(uvs2 (T, 3, 2), has (T,)) per triangle, in _gather_scene's order: each mesh's .uvs2
+    (a second UV set, read by occlusion and emission maps whose *_uv_set is 1)."""
+    uvs, has = [], []
+    for mesh, _ in scene.meshes:
+        faces = np.asarray(mesh.faces, dtype=np.int64).reshape(-1, 3)
+        if len(faces) == 0:
+            continue
+        second = getattr(mesh, "uvs2", None)
+        uvs.append(np.asarray(second, np.float64)[faces] if second is not None else np.zeros((len(faces), 3, 2)))
+        has.append(np.full(len(faces), second is not None))
+    if not uvs:
+        return np.zeros((0, 3, 2)), np.zeros(0, bool)
+    return np.concatenate(uvs), np.concatenate(has)
 
 
 def pixel_rays(camera, width: int, height: int) -> np.ndarray:
@@ -504,7 +521,7 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
         layers = []
     hit = tid >= 0
     shade = _shader(scene, camera, shading, pos, cnorm, fnorm, uvs, has_uv, mat_id, materials,
-                    corner_colors, eye, view_vec)
+                    corner_colors, eye, view_vec, _second_uvs(scene))
     if hit.any():
         color[hit], normal[hit] = shade(tid[hit], bary[hit])
     # Blended layers, farthest first: each composited over what lies behind it.
@@ -521,7 +538,7 @@ def reference_render(scene, camera, width: int, height: int, shading: str = "pho
 
 
 def _shader(scene, camera, shading, pos, cnorm, fnorm, uvs, has_uv, mat_id, materials,
-            corner_colors, eye, view_vec):
+            corner_colors, eye, view_vec, second_uvs):
     """shade(ids (N,), b (N, 3)) -> (colour (N, 3), shading normal (N, 3)) of N hits."""
     if not materials:
         return None
@@ -531,6 +548,10 @@ def _shader(scene, camera, shading, pos, cnorm, fnorm, uvs, has_uv, mat_id, mate
     pexp = np.array([m.shininess for m in materials], dtype=np.float64)
     Ia = np.asarray(scene.ambient, dtype=np.float64)
     lights = list(scene.lights)
+
+    def uv_set(k):
+        """(uvs (T, 3, 2), has (T,)) of the mesh's UV set k: uvs, or uvs2."""
+        return (uvs, has_uv) if k == 0 else second_uvs
 
     def shade(ids, b):
         mid = mat_id[ids]
@@ -579,9 +600,10 @@ def _shader(scene, camera, shading, pos, cnorm, fnorm, uvs, has_uv, mat_id, mate
         occlusion = np.ones(len(ids))
         for m_index, mat in enumerate(materials):
             otex = getattr(mat, "occlusion_texture", None)
-            sel = (mid == m_index) & has_uv[ids]
+            set_uvs, set_has = uv_set(getattr(mat, "occlusion_uv_set", 0))
+            sel = (mid == m_index) & set_has[ids]
             if otex is not None and sel.any():
-                uv = np.einsum("nk,nkc->nc", b[sel], uvs[ids[sel]])
+                uv = np.einsum("nk,nkc->nc", b[sel], set_uvs[ids[sel]])
                 ao = sample_bilinear(otex, uv)[:, 0]
                 occlusion[sel] = 1.0 + float(getattr(mat, "occlusion_strength", 1.0)) * (ao - 1.0)
         col = (ka[mid] * Ia[None, :] * occlusion[:, None] + kd[mid] * tex_factor * dsum
@@ -597,9 +619,10 @@ def _shader(scene, camera, shading, pos, cnorm, fnorm, uvs, has_uv, mat_id, mate
             if emission.any():
                 glow = np.broadcast_to(emission, (int(sel.sum()), 3)).copy()
                 etex = getattr(mat, "emission_texture", None)
-                with_uv = has_uv[ids[sel]]
+                set_uvs, set_has = uv_set(getattr(mat, "emission_uv_set", 0))
+                with_uv = set_has[ids[sel]]
                 if etex is not None and with_uv.any():
-                    uv = np.einsum("nk,nkc->nc", b[sel][with_uv], uvs[ids[sel][with_uv]])
+                    uv = np.einsum("nk,nkc->nc", b[sel][with_uv], set_uvs[ids[sel][with_uv]])
                     glow[with_uv] *= sample_bilinear(etex, uv)
                 col[sel] += glow
         return col, n_out

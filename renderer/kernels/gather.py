@@ -17,7 +17,8 @@ import numpy as np
 
 from .environment_sample import ENV_FILTER_TRILINEAR, make_sample_environment
 from .jit import kernel
-from .layout import (ENV_NONE, ENV_REFLECTED, M_ALPHA, M_EMISSION, M_KD, MAP_ALPHA,
+from .layout import (ENV_NONE, ENV_REFLECTED, M_ALPHA, M_EMISSION, M_KD, MAP_ALPHA, M_UV_SETS,
+                     UV2_EMISSION, UV2_OCCLUSION,
                      M_DOUBLE_SIDED, M_SHININESS, M_UNLIT, MAP_BUMP, MAP_EMISSION, MAP_NORMAL,
                      MAP_OCCLUSION, MAP_REFLECTIVITY,
                      SHADE_FLAT, SHADE_GOURAUD, SHADE_PHONG)
@@ -163,6 +164,7 @@ def make_gather_row(features):
     BLEND = features.alpha_blend  # blended pixels carry their alpha (F_ALPHA)
     ALPHA_MAPS = BLEND and features.filters != 0  # some blended material may have an alpha map
     UVS = TEXTURED or DETAIL or EMISSIVE or OCCLUSION or ALPHA_MAPS
+    SECOND_UV = features.second_uv  # occlusion or emission maps that read Geometry.uvs2
     DERIVATIVES = features.derivatives
     ENVIRONMENT = features.environment != ENV_NONE
     REFLECTED = features.environment == ENV_REFLECTED
@@ -205,6 +207,8 @@ def make_gather_row(features):
             tex_lod = textures.lod; max_aniso = textures.max_aniso
         if TEXTURED:
             material_texture = materials.texture
+        if SECOND_UV:
+            uvs2 = geometry.uvs2
         if COLORS:
             colors = geometry.colors
         if DETAIL:
@@ -297,6 +301,13 @@ def make_gather_row(features):
             if UVS and uses_uv:
                 u0 = np.float64(uvs[i0, 0]); u1 = np.float64(uvs[i1, 0]); u2 = np.float64(uvs[i2, 0])
                 v0 = np.float64(uvs[i0, 1]); v1 = np.float64(uvs[i1, 1]); v2 = np.float64(uvs[i2, 1])
+            uv2 = 0  # the maps that read the second set (layout.UV2_* bits)
+            s0 = 0.0; s1 = 0.0; s2 = 0.0; t0 = 0.0; t1 = 0.0; t2 = 0.0
+            if SECOND_UV:
+                uv2 = int(table[mat, M_UV_SETS])
+                if uv2 != 0:
+                    s0 = np.float64(uvs2[i0, 0]); s1 = np.float64(uvs2[i1, 0]); s2 = np.float64(uvs2[i2, 0])
+                    t0 = np.float64(uvs2[i0, 1]); t1 = np.float64(uvs2[i1, 1]); t2 = np.float64(uvs2[i2, 1])
             if COLORS:
                 c0r = np.float64(colors[i0, 0]); c0g = np.float64(colors[i0, 1]); c0b = np.float64(colors[i0, 2])
                 c1r = np.float64(colors[i1, 0]); c1g = np.float64(colors[i1, 1]); c1b = np.float64(colors[i1, 2])
@@ -360,6 +371,16 @@ def make_gather_row(features):
                         dvdx = (v1 - v0) * d1x + (v2 - v0) * d2x
                         dudy = (u1 - u0) * d1y + (u2 - u0) * d2y
                         dvdy = (v1 - v0) * d1y + (v2 - v0) * d2y
+                # The second set, for the maps that read it (its own derivatives, mip levels).
+                us = u; vs = v; dusdx = dudx; dvsdx = dvdx; dusdy = dudy; dvsdy = dvdy
+                if SECOND_UV and uv2 != 0:
+                    us = b0 * s0 + b1 * s1 + b2 * s2
+                    vs = b0 * t0 + b1 * t1 + b2 * t2
+                    if DERIVATIVES and mipmapped:
+                        dusdx = (s1 - s0) * d1x + (s2 - s0) * d2x
+                        dvsdx = (t1 - t0) * d1x + (t2 - t0) * d2x
+                        dusdy = (s1 - s0) * d1y + (s2 - s0) * d2y
+                        dvsdy = (t1 - t0) * d1y + (t2 - t0) * d2y
                 if TEXTURED and tex >= 0:
                     tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, tex, u, v, dudx,
                                            dvdx, dudy, dvdy, max_aniso)
@@ -376,8 +397,12 @@ def make_gather_row(features):
                 if OCCLUSION:  # glTF: ka Ia times 1 + strength (ao - 1), ao the map's first channel
                     ao = 1.0
                     if occlusion_tex >= 0:
-                        ao, _, _, _ = sample(texels, levels, tex_info, tex_lod, occlusion_tex, u, v,
-                                             dudx, dvdx, dudy, dvdy, max_aniso)
+                        if SECOND_UV and uv2 & UV2_OCCLUSION:
+                            ao, _, _, _ = sample(texels, levels, tex_info, tex_lod, occlusion_tex,
+                                                 us, vs, dusdx, dvsdx, dusdy, dvsdy, max_aniso)
+                        else:
+                            ao, _, _, _ = sample(texels, levels, tex_info, tex_lod, occlusion_tex,
+                                                 u, v, dudx, dvdx, dudy, dvdy, max_aniso)
                         ao = 1.0 + strength * (ao - 1.0)
                     F[F_AO, n] = ao
                 if FLAT:
@@ -436,8 +461,11 @@ def make_gather_row(features):
                     if EMISSIVE:
                         qr = emr; qg = emg; qb = emb
                         if emission_tex >= 0:
+                            eu = u; ev = v; eux = dudx; evx = dvdx; euy = dudy; evy = dvdy
+                            if SECOND_UV and uv2 & UV2_EMISSION:
+                                eu = us; ev = vs; eux = dusdx; evx = dvsdx; euy = dusdy; evy = dvsdy
                             tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, emission_tex,
-                                                   u, v, dudx, dvdx, dudy, dvdy, max_aniso)
+                                                   eu, ev, eux, evx, euy, evy, max_aniso)
                             qr *= tr; qg *= tg; qb *= tb
                         er += qr; eg += qg; eb += qb
                     if UNLIT and unlit:  # kd as it is: added here, with no kd D term

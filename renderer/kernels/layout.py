@@ -20,7 +20,12 @@ M_DOUBLE_SIDED = 14  # 1: never culled, and lit on both sides (the normal turned
 M_ALPHA = 15  # the alpha factor, times the alpha map and the vertex alpha (not read when opaque)
 M_ALPHA_MODE = 16  # ALPHA_OPAQUE, ALPHA_MASK or ALPHA_BLEND
 M_ALPHA_CUTOFF = 17  # mask: a sample is kept where its alpha is >= this
-MATERIAL_FIELDS = 18
+M_UV_SETS = 18  # the maps that read the second UV set (Geometry.uvs2): a sum of UV2_* bits
+MATERIAL_FIELDS = 19
+
+# Bits of M_UV_SETS.
+UV2_OCCLUSION = 1
+UV2_EMISSION = 2
 
 # Alpha modes (glTF's alphaMode).
 ALPHA_OPAQUE = 0  # alpha ignored
@@ -135,9 +140,10 @@ Grid = namedtuple("Grid", "width height tile_size tiles_x n_workers footprint sa
 # int32, rel_pos (n, 3) camera-relative positions, normals (n, 3), uvs (n, 2), face_normals
 # (m, 3), face_material (m,) int32, tangents (n, 4) (xyz, handedness; (1, 4) when no map needs
 # them), vertex_light (n, 6) / face_light (m, 6) light sums for Gouraud / flat ((1, 6) otherwise),
-# colors (n, 4) float32 linear vertex RGBA ((1, 4) when no mesh has vertex colours).
+# colors (n, 4) float32 linear vertex RGBA ((1, 4) when no mesh has vertex colours), uvs2 (n, 2)
+# float32 the second UV set ((1, 2) when no map reads one).
 Geometry = namedtuple("Geometry", "faces rel_pos normals uvs face_normals face_material tangents "
-                                  "vertex_light face_light colors")
+                                  "vertex_light face_light colors uvs2")
 
 # Materials: table (q, MATERIAL_FIELDS) float32, texture (q,) int32 diffuse texture (-1: none),
 # map_tex (q, MAP_TEXTURES) int32 and map_scale (q, MAP_TEXTURES) float32 (the MAP_* columns).

@@ -29,7 +29,8 @@ class Features(NamedTuple):
     mesh has per-vertex colours (multiplying kd); emission: whether some material emits (a
     colour or a texture); occlusion: whether some material has an ambient occlusion map; unlit: whether some material is unlit; double_sided: whether some
     material is lit on both sides; alpha_mask, alpha_blend: whether some material is drawn with
-    ALPHA_MASK / ALPHA_BLEND; environment: ENV_NONE |
+    ALPHA_MASK / ALPHA_BLEND; second_uv: whether some material's occlusion or emission map
+    reads the second UV set; environment: ENV_NONE |
     ENV_BACKGROUND | ENV_REFLECTED, environment_format: its ENV_LATLONG | ENV_SPHEREMAP |
     ENV_CUBE layout (ENV_LATLONG without one); msaa: more than one coverage sample per pixel; aovs: bit
     set of AOV_*; depth_test: z-buffer (False: the painter's order); hierarchical_z: skip
@@ -47,6 +48,7 @@ class Features(NamedTuple):
     double_sided: bool = False
     alpha_mask: bool = False
     alpha_blend: bool = False
+    second_uv: bool = False
     environment: int = ENV_NONE
     environment_format: int = ENV_LATLONG
     msaa: bool = False
@@ -101,6 +103,8 @@ class Features(NamedTuple):
             parts.append("mask")
         if self.alpha_blend:
             parts.append("blend")
+        if self.second_uv:
+            parts.append("uv2")
         if self.environment != ENV_NONE:
             parts.append("reflections" if self.environment == ENV_REFLECTED else "skybox")
             parts[-1] += ({ENV_LATLONG: "(latlong)", ENV_CUBE: "(cube)"}
