@@ -68,6 +68,10 @@ def describe(scene, path=None) -> str:
         if mat.diffuse_texture is not None:
             tex = mat.diffuse_texture
             line += f", diffuse texture {tex.width}x{tex.height}"
+        if mat.alpha_mode == "mask":
+            line += f", alpha mask (cutoff {_num(mat.alpha_cutoff)})"
+        elif mat.alpha_mode == "blend":
+            line += f", alpha blend ({_num(mat.alpha)})"
         out.append(line)
 
     out.append(f"textures: {len(textures)}")

@@ -189,3 +189,15 @@ def test_blending_under_the_painters_order():
     assert "painter" in frame.stats["variant"]
     assert (frame.triangle_id == ref["triangle_id"]).all()
     assert np.abs(frame.color.astype(np.float64) - ref["color"]).max() < 2e-5
+
+
+def test_info_names_the_alpha_modes(capsys):
+    import os
+
+    from renderer.cli import main
+
+    folder = os.path.join(os.path.dirname(__file__), "data", "blender_alpha")
+    assert main(["info", os.path.join(folder, "cutout.glb")]) == 0
+    assert "alpha mask (cutoff 0.4)" in capsys.readouterr().out
+    assert main(["info", os.path.join(folder, "glass.obj")]) == 0
+    assert "alpha blend (0.5)" in capsys.readouterr().out
