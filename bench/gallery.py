@@ -1,5 +1,5 @@
 """The README's pictures: Spot in each shading frequency, the z-buffer against the painter's
-algorithm, the AOV buffers, antialiasing, files as exporters write them, and the texture filters (magnification on a zoomed texture,
+algorithm, the AOV buffers, antialiasing, material alpha, files as exporters write them, and the texture filters (magnification on a zoomed texture,
 minification on the grazing checkerboard beside its supersampled truth). Spot on a turntable (a GIF).
 Writes them to bench/results/gallery/.
 
@@ -178,6 +178,30 @@ def real_files():
                 raise SystemExit(f"rendering {name} failed")
 
 
+def alpha():
+    """Material alpha: Spot behind a pane of tinted glass (blend, alpha 0.35) and in front of a
+    cut-out fence (mask: a texture whose alpha is a lattice), 4x MSAA."""
+    scene, _ = spot_scene(textured=True)
+    camera = rd.Camera.look_at((0, 0.05, 2.9), (0, 0.05, 0), (0, 1, 0), yfov=math.radians(45),
+                               znear=0.1, zfar=50)
+    uvs = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    lattice = np.ones((64, 64, 4), np.float32)
+    lattice[..., :3] = (0.55, 0.35, 0.2)
+    y, x = np.indices((64, 64))
+    lattice[..., 3] = ((x % 16 < 3) | (y % 16 < 3)).astype(np.float32)  # bars, holes between
+    fence = rd.Material(ambient=(0.02,) * 3, diffuse=(1, 1, 1), specular=(0.1,) * 3, shininess=20,
+                        diffuse_texture=rd.Texture(lattice, colorspace="linear"), alpha_mode="mask",
+                        double_sided=True)
+    scene.add(rd.Mesh([[-1.6, -1.2, -0.9], [1.6, -1.2, -0.9], [1.6, 1.3, -0.9], [-1.6, 1.3, -0.9]],
+                      [[0, 1, 2], [0, 2, 3]], uvs=[[0, 0], [4, 0], [4, 3], [0, 3]], material=fence))
+    glass = rd.Material(ambient=(0.01,) * 3, diffuse=(0.15, 0.35, 0.6), specular=(1.0,) * 3,
+                        shininess=200, alpha=0.35, alpha_mode="blend", double_sided=True)
+    scene.add(rd.Mesh([[-0.05, -0.7, 0.9], [0.75, -0.7, 0.7], [0.75, 0.6, 0.7], [-0.05, 0.6, 0.9]],
+                      [[0, 1, 2], [0, 2, 3]], uvs=uvs, material=glass))
+    scene.background = np.array([0.55, 0.7, 0.85])
+    rd.render(scene, camera, SIZE, SIZE, msaa=4).save(OUT / "alpha.png")
+
+
 def turntable():
     """Spot on a turntable, drawn by the command line as the README's command does: 36 frames of
     200 x 200 at 20 degrees elevation, her face first (she faces -Z: azimuth 145), a GIF that
@@ -190,7 +214,7 @@ def turntable():
         raise SystemExit("rendering the turntable failed")
 
 
-PICTURES = {f.__name__: f for f in (real_files, antialiasing, surface_detail, environment, spot_frames,
+PICTURES = {f.__name__: f for f in (real_files, alpha, antialiasing, surface_detail, environment, spot_frames,
                                       painter_vs_zbuffer, magnification, minification, turntable)}
 
 
