@@ -11,9 +11,11 @@ The modules, one job each:
 - `obj`, with `obj_reader` (the OBJ grammar) and `mtl` (MTL libraries and the texture files they
   name): OBJ scenes.
 - `gltf`: glTF and GLB documents, checked and flattened by `gltf_prepare`, their geometry
-  decoded by trimesh; `gltf_buffers` (buffers and accessors), `gltf_materials` (materials,
-  textures, samplers, material extensions), `gltf_attributes` (TANGENT, COLOR_0) and
-  `gltf_nodes` (cameras and lights) read the rest from the JSON.
+  decoded by trimesh; `gltf_buffers` (buffers, bufferViews and accessors, sparse ones included),
+  `gltf_meshopt` (meshopt-compressed bufferViews), `gltf_materials` (materials, textures,
+  samplers, material extensions), `gltf_attributes` (TANGENT, COLOR_0), `gltf_uv_sets` (texture
+  coordinate sets and transforms) and `gltf_nodes` (cameras and lights) read the rest from the
+  JSON.
 - `geometry_files`: PLY, STL and OFF; `trimesh_scene`: trimesh geometry -> `Mesh`, and
   `scene_from_trimesh`.
 - `materials` (the default material, the glTF PBR -> Blinn-Phong mapping, trimesh's material
@@ -39,8 +41,9 @@ Referenced files (renderer/loading/file_access.py)
     most 1 GiB; ``allow_outside=True`` lifts the folder rule. A refused texture or library is a
     warning and is dropped; a refused buffer is an error. glTF documents are checked and
     flattened before trimesh reads them (renderer/loading/gltf_prepare.py): required extensions,
-    the node tree (any depth, each node once), references and byte ranges, triangle fans. World
-    coordinates beyond ±1e18 are refused (renderer/scene_range.py).
+    the node tree (any depth, each node once), references and byte ranges, triangle fans, and the
+    sparse, quantized (KHR_mesh_quantization) and meshopt-compressed geometry trimesh would
+    misread, decoded. World coordinates beyond ±1e18 are refused (renderer/scene_range.py).
 
 The loaded Scene has ambient 0 and a black background: files carry no ambient intensity; the
 command line supplies a small one (DEFAULT_AMBIENT in renderer/cli.py), so that an MTL's

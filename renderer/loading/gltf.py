@@ -14,6 +14,14 @@ the material the primitive's ``material`` index names. Nothing is merged, welded
 UVs are trimesh's TEXCOORD_0, V flipped. Vertex normals are passed on only when the file has them;
 otherwise ``normals=None`` and the renderer computes them.
 
+Sparse accessors (glTF 2.0, 3.6.2.3), the integer attributes of KHR_mesh_quantization and buffer
+views compressed with EXT_meshopt_compression or KHR_meshopt_compression are decoded by the
+loader (`gltf_buffers`, `gltf_meshopt`), and trimesh is given the decoded POSITION, NORMAL,
+TEXCOORD_0 and indices (it ignores ``sparse`` and would take quantized values without
+normalizing them): normalized integers are mapped as glTF says, the others taken as stored, for
+the node transform (positions) or KHR_texture_transform (UVs) to dequantize; quantized normals
+are made unit length.
+
 Referenced files (`renderer.loading.file_access`) are checked before trimesh is given the
 document: a buffer that may not be read is an error, an image a warning (the texture is dropped).
 """
@@ -126,9 +134,10 @@ def load_gltf(path: str, data: bytes, default: Material | None, want_lights: boo
     transforms = world_transforms(path, header)
     buffers = GltfBuffers(header, data, is_glb, folder)  # each buffer read once, for all that follows
     try:
-        gltf_prepare.check_extensions(header)
+        gltf_prepare.check_extensions(header, buffers.has_data)
         gltf_prepare.check_structure(header, lambda i: buffer_size(header, i, data, is_glb, folder))
-        tri_header = gltf_prepare.for_trimesh(header, lambda i: buffers.accessor(i, 1, normalize=False))
+        tri_header = gltf_prepare.for_trimesh(header, lambda i: buffers.accessor(i, 1, normalize=False),
+                                              buffers)
     except RefusedFileError as exc:
         raise SceneLoadError(f"{path}: {exc}") from None
     except (ValueError, TypeError, OSError) as exc:

@@ -13,9 +13,10 @@ glTF tangents
     them, `renderer.tangents`). The tangents are attached only when the mesh's vertices are
     exactly the primitive's POSITION values in file order (trimesh, with process=False and
     maintain_order=True, keeps them); otherwise, and for a primitive without NORMAL (glTF says
-    its tangents must then be ignored), a TANGENT accessor that cannot be read (sparse, no
-    bufferView, out of its buffer, wrong type or count, NaN or Inf), they are dropped with a
-    `SceneLoadWarning`.
+    its tangents must then be ignored), a TANGENT accessor that cannot be read (no bufferView,
+    out of its buffer, malformed sparse data, wrong type or count, NaN or Inf), they are dropped
+    with a `SceneLoadWarning`. Sparse accessors and meshopt-compressed views are read as glTF and
+    the extensions say (`renderer.loading.gltf_buffers`), here and for COLOR_0.
 
 glTF vertex colours
     COLOR_0 (float, or normalized unsigned byte / short decoded as glTF says: c / 255, c / 65535;
@@ -29,6 +30,16 @@ from ..scene import Mesh, Scene
 from .errors import one_line, warn
 from .gltf_buffers import GltfBuffers, is_index
 
+
+def same_vertices(buffers: GltfBuffers, attributes: dict, mesh: Mesh) -> bool:
+    """Whether `mesh.vertices` are the primitive's POSITION values in file order, decoded as
+    trimesh was given them (`GltfBuffers.attribute`: sparse, quantized and compressed positions
+    too), so that the file's other per-vertex values line up with them. Raises ValueError when
+    POSITION cannot be read."""
+    positions = buffers.attribute(attributes.get("POSITION"), "POSITION")
+    return positions.shape == mesh.vertices.shape and np.array_equal(positions, mesh.vertices)
+
+
 def gltf_tangents(path: str, mesh: Mesh, primitive: dict, buffers: GltfBuffers) -> np.ndarray | None:
     """The primitive's TANGENT as (n, 4) float32 aligned with mesh.vertices, or None (with a
     SceneLoadWarning saying why) when it cannot be used; None without a warning when it has none."""
@@ -41,8 +52,7 @@ def gltf_tangents(path: str, mesh: Mesh, primitive: dict, buffers: GltfBuffers) 
         return None
     try:
         # the tangents are per file vertex: usable only if trimesh kept the file's vertices in order
-        positions = buffers.accessor(attributes.get("POSITION"), 3, normalize=False)
-        if positions.shape != mesh.vertices.shape or not np.array_equal(positions, mesh.vertices):
+        if not same_vertices(buffers, attributes, mesh):
             warn(f"{where}: the loaded vertices are not the file's POSITION values in file order")
             return None
         # float, or normalized signed byte / short (KHR_mesh_quantization)
@@ -95,8 +105,7 @@ def gltf_colors(path: str, mesh: Mesh, primitive: dict, buffers: GltfBuffers) ->
         width = {"VEC3": 3, "VEC4": 4}.get(kind)
         if width is None:
             raise ValueError(f"accessor {index!r} is {kind!r}, not VEC3 or VEC4")
-        positions = buffers.accessor(attributes.get("POSITION"), 3, normalize=False)
-        if positions.shape != mesh.vertices.shape or not np.array_equal(positions, mesh.vertices):
+        if not same_vertices(buffers, attributes, mesh):
             raise ValueError("the loaded vertices are not the file's POSITION values in file order")
         colors = buffers.accessor(index, width, normalize=True, kinds=(5126, 5121, 5123))
     except (ValueError, TypeError, OSError) as exc:  # OSError: a buffer file that cannot be read

@@ -7,7 +7,11 @@ module stands in front of it:
 - `check_extensions`: ``extensionsRequired`` naming an extension the renderer does not
   implement is refused, as the glTF specification asks; a Draco-compressed file
   (KHR_draco_mesh_compression) needs the DracoPy package (``pip install DracoPy``), through which
-  trimesh decodes it. ``KHR_lights_punctual`` must have the shape the extension defines.
+  trimesh decodes it, and a meshopt-compressed one (EXT_meshopt_compression,
+  KHR_meshopt_compression) the meshopt package (``pip install meshopt``), through which the
+  loader decodes it, unless it may be read from its uncompressed fallback
+  (`renderer.loading.gltf_meshopt`). KHR_mesh_quantization is always supported.
+  ``KHR_lights_punctual`` must have the shape the extension defines.
 - `node_transforms`: the world matrix of every node of the default scene, walked iteratively
   (a chain of 100,000 nested nodes is fine), each node at most once (glTF's nodes form trees;
   this also stops cycles and diamond-shaped hierarchies that would expand exponentially), every
@@ -19,7 +23,9 @@ module stands in front of it:
   primitives itself with `node_transforms`' matrices. Materials are blank and there are no
   textures, images or samplers: the loader reads them from the JSON, so trimesh opens no image.
   TRIANGLE_FAN primitives (mode 6), which trimesh skips, become TRIANGLES with their indices in
-  a new data-URI buffer.
+  a new data-URI buffer; so do, decoded, the geometry accessors trimesh would misread (sparse
+  ones, KHR_mesh_quantization's integer POSITION, NORMAL and TEXCOORD_0, meshopt-compressed
+  ones).
 - `encode`: that document as the bytes trimesh is given (.gltf JSON, or GLB with the original
   BIN chunk).
 
@@ -34,9 +40,13 @@ import struct
 
 import numpy as np
 
+from .gltf_meshopt import check_meshopt, compression
+
 #: Extensions a file may list in ``extensionsRequired``: those the renderer implements (the
-#: Draco one when DracoPy is installed, see `check_extensions`).
-SUPPORTED_REQUIRED_EXTENSIONS = frozenset({"KHR_lights_punctual", "KHR_texture_transform"})
+#: Draco one when DracoPy is installed, and the meshopt ones when the meshopt package is, see
+#: `check_extensions`).
+SUPPORTED_REQUIRED_EXTENSIONS = frozenset({"KHR_lights_punctual", "KHR_texture_transform",
+                                           "KHR_mesh_quantization"})
 DRACO = "KHR_draco_mesh_compression"
 
 #: The key of a geometry's trimesh metadata that names the glTF primitive it was decoded from,
@@ -66,9 +76,12 @@ def _names(value, where: str) -> list:
     return value
 
 
-def check_extensions(header: dict) -> None:
+def check_extensions(header: dict, buffer_has_data=None) -> None:
     """Refuse what the renderer cannot honour: a required extension it does not implement, Draco
-    data without DracoPy, a KHR_lights_punctual block of the wrong shape."""
+    data without DracoPy, meshopt-compressed buffer views without the meshopt package (unless
+    their uncompressed fallback may be read: `renderer.loading.gltf_meshopt.check_meshopt`, with
+    `buffer_has_data(i)` saying whether buffer i holds bytes; by default, whether it has a uri),
+    a KHR_lights_punctual block of the wrong shape."""
     required = _names(header.get("extensionsRequired"), "'extensionsRequired'")
     _names(header.get("extensionsUsed"), "'extensionsUsed'")
     draco_prims = [p for m in header.get("meshes", []) if isinstance(m, dict)
@@ -78,7 +91,13 @@ def check_extensions(header: dict) -> None:
     if (DRACO in required or draco_prims) and not _draco_available():
         raise ValueError(f"the meshes are compressed with {DRACO}, which needs the DracoPy "
                          "package: pip install DracoPy")
-    supported = SUPPORTED_REQUIRED_EXTENSIONS | ({DRACO} if draco_prims or DRACO in required else set())
+    if buffer_has_data is None:
+        def buffer_has_data(i):
+            buffers = header.get("buffers")
+            return isinstance(buffers, list) and _index(i, buffers) and isinstance(buffers[i], dict) \
+                and isinstance(buffers[i].get("uri"), str)
+    supported = SUPPORTED_REQUIRED_EXTENSIONS | check_meshopt(header, buffer_has_data) \
+        | ({DRACO} if draco_prims or DRACO in required else set())
     unsupported = [name for name in dict.fromkeys(required) if name not in supported]
     if unsupported:
         s = "s" if len(unsupported) > 1 else ""
@@ -212,7 +231,13 @@ def _fan_indices(primitive: dict, header: dict, read_indices) -> np.ndarray:
     return np.stack([np.full(len(k), idx[0]), idx[k], idx[k + 1]], axis=1).astype("<u4").reshape(-1)
 
 
-def for_trimesh(header: dict, read_indices) -> dict:
+#: What trimesh reads of a primitive as float vertex data (it takes other component types as they
+#: are stored, without normalizing them) and therefore gets decoded when it is not plain.
+_TRIMESH_FLOATS = ("POSITION", "NORMAL", "TEXCOORD_0")
+_EMPTY_URI = "data:application/octet-stream;base64,"
+
+
+def for_trimesh(header: dict, read_indices, source=None) -> dict:
     """A shallow copy of `header` (checked by `check_structure`) for trimesh to decode the
     geometry of:
 
@@ -222,27 +247,73 @@ def for_trimesh(header: dict, read_indices) -> dict:
     - one node per such mesh, without a transform, all roots of the one scene;
     - blank materials (the primitives keep their material index, which makes trimesh keep their
       TEXCOORD_0), no textures, images, samplers or cameras;
-    - triangle fans as triangles.
+    - triangle fans as triangles;
+    - the geometry trimesh would misread given as plain arrays: trimesh ignores ``sparse``, takes
+      integer POSITION, NORMAL and TEXCOORD_0 (KHR_mesh_quantization) without normalizing them,
+      and cannot read meshopt-compressed views. Such a POSITION, NORMAL or TEXCOORD_0 becomes a
+      float accessor holding `source.attribute`'s values, such indices a uint32 accessor; every
+      other accessor that is sparse or on a decoded view becomes an empty placeholder (trimesh
+      reads every accessor, and the loader reads those from the file itself), decoded views
+      become empty, and buffers without data (meshopt fallback placeholders) empty data URIs.
 
-    `read_indices(accessor index)` returns an index accessor's values."""
+    `read_indices(accessor index)` returns an index accessor's values; `source` is the file's
+    `renderer.loading.gltf_buffers.GltfBuffers`, needed when anything is decoded (a ValueError
+    otherwise)."""
     out = dict(header)
     buffers = list(header.get("buffers", []))
     views = list(header.get("bufferViews", []))
     accessors = list(header.get("accessors", []))
-    fans = False
+    originals = header.get("accessors", [])
+    decoded = {v for v in range(len(views)) if source is not None and source.decodes(v)}
+    data_buffer = len(buffers)  # the buffer every new accessor's bytes go in, a data URI
+    blob = bytearray()
+    made: dict = {}  # (accessor index, what it is read as) -> the plain accessor's index
+
+    def plain(a) -> bool:  # trimesh reads accessor `a` as the file stores it
+        acc = originals[a] if _index(a, originals) else None
+        return not isinstance(acc, dict) or ("sparse" not in acc and acc.get("bufferView") not in decoded)
+
+    def add(values: np.ndarray, component: int, kind: str) -> int:
+        views.append({"buffer": data_buffer, "byteOffset": len(blob), "byteLength": values.nbytes})
+        blob.extend(values.tobytes())
+        blob.extend(b"\0" * (-len(blob) % 4))
+        accessors.append({"bufferView": len(views) - 1, "componentType": component,
+                          "count": int(len(values)), "type": kind})
+        return len(accessors) - 1
+
+    def decoded_accessor(a, role: str) -> int:
+        if (a, role) not in made:
+            if source is None:
+                raise ValueError(f"accessor {a} ({role}) is sparse, quantized or compressed and "
+                                 "no buffers were given to decode it")
+            if role == "indices":
+                values = np.asarray(read_indices(a), dtype=np.float64).reshape(-1)
+                if values.size and (not np.all(np.isfinite(values)) or values.min() < 0 or values.max() >= 2 ** 32):
+                    raise ValueError(f"accessor {a}: indices out of range")
+                made[(a, role)] = add(values.astype("<u4"), 5125, "SCALAR")
+            else:
+                values = source.attribute(a, role)
+                made[(a, role)] = add(values.astype("<f4"), 5126, "VEC2" if values.shape[1] == 2 else "VEC3")
+        return made[(a, role)]
+
     meshes = []
     for i, m in enumerate(header.get("meshes", [])):
         for j, p in enumerate(m["primitives"]):
             if p.get("mode") == _TRIANGLE_FAN:
                 tri = _fan_indices(p, header, read_indices)
-                blob = tri.tobytes()
-                buffers.append({"byteLength": len(blob), "uri": "data:application/octet-stream;base64,"
-                                + base64.b64encode(blob).decode("ascii")})
-                views.append({"buffer": len(buffers) - 1, "byteOffset": 0, "byteLength": len(blob)})
-                accessors.append({"bufferView": len(views) - 1, "componentType": 5125,
-                                  "count": int(tri.size), "type": "SCALAR"})
-                p = dict(p, mode=_TRIANGLES, indices=len(accessors) - 1)
-                fans = True
+                p = dict(p, mode=_TRIANGLES, indices=add(tri, 5125, "SCALAR"))
+            draco = isinstance(p.get("extensions"), dict) and DRACO in p["extensions"]
+            if not draco:  # (trimesh's Draco decoder fills the accessors of those itself)
+                attributes = {}
+                for name, a in p["attributes"].items():
+                    if name in _TRIMESH_FLOATS and (not plain(a) or originals[a].get("componentType") != 5126):
+                        attributes[name] = decoded_accessor(a, name)
+                    elif plain(a):
+                        attributes[name] = a
+                    # else: read from the file by the loader (TANGENT, COLOR_0 ...), not by trimesh
+                p = dict(p, attributes=attributes)
+                if "indices" in p and p["indices"] < len(originals) and not plain(p["indices"]):
+                    p["indices"] = decoded_accessor(p["indices"], "indices")
             entry = {"primitives": [p], "extras": {PRIMITIVE_KEY: [i, j]}}
             if "name" in m:  # absent, trimesh names it "GLTF", as it would the file's mesh
                 entry["name"] = m["name"]
@@ -255,8 +326,20 @@ def for_trimesh(header: dict, read_indices) -> dict:
         out["materials"] = [{} for _ in header["materials"]]
     for key in ("textures", "images", "samplers", "cameras"):
         out.pop(key, None)
-    if fans:
-        out.update(buffers=buffers, bufferViews=views, accessors=accessors)
+    placeholders = [a for a in range(len(originals)) if not plain(a)]
+    if not (decoded or placeholders or len(accessors) > len(originals)):
+        return out
+    for a in placeholders:
+        accessors[a] = {"componentType": 5126, "type": "SCALAR", "count": 0}
+    for v in decoded:
+        views[v] = {"buffer": data_buffer, "byteOffset": 0, "byteLength": 0}
+    if source is not None:
+        used = {view.get("buffer") for view in views}
+        for b in range(len(buffers)):
+            if b not in used and not source.has_data(b):
+                buffers[b] = {"byteLength": 0, "uri": _EMPTY_URI}
+    buffers.append({"byteLength": len(blob), "uri": _EMPTY_URI + base64.b64encode(bytes(blob)).decode("ascii")})
+    out.update(buffers=buffers, bufferViews=views, accessors=accessors)
     return out
 
 
@@ -310,9 +393,15 @@ def check_structure(header: dict, buffer_size) -> None:
                              "(glTF allows 4 to 252)")
         if b not in sizes:
             sizes[b] = buffer_size(b)
-        if start + length > sizes[b]:
+        size = sizes[b]
+        if compression(view) is not None and size == 0 and "uri" not in buffers[b]:
+            # a meshopt placeholder buffer: no bytes, but a byteLength that must hold the views
+            # decoded into it (the compressed bytes are checked where they are decoded)
+            declared = buffers[b].get("byteLength")
+            size = declared if _is_int(declared) and declared >= 0 else 0
+        if start + length > size:
             raise ValueError(f"malformed glTF: bufferView {i} runs past the end of buffer {b} "
-                             f"(bytes {start}..{start + length} of {sizes[b]})")
+                             f"(bytes {start}..{start + length} of {size})")
     for i, acc in enumerate(accessors):
         if not isinstance(acc, dict):
             raise ValueError(f"malformed glTF: accessor {i} is not an object")

@@ -15,7 +15,8 @@ derivatives and mip levels included, and tangents made from the mapped UVs follo
 A material's textures share the set and map of its base colour texture (else of its first
 textured slot); a slot whose set or map differs is dropped with a warning naming it, rather than
 drawn in the wrong place. A set other than TEXCOORD_0 is read from the file's own accessor
-(float, or normalized unsigned byte / short as KHR_mesh_quantization allows), where the loaded
+(float, or any byte or short type KHR_mesh_quantization allows: normalized ones mapped to [0, 1]
+or [-1, 1], others taken as they are, for the texture transform to dequantize), where the loaded
 vertices are the file's in file order.
 """
 from __future__ import annotations
@@ -26,6 +27,7 @@ import numpy as np
 
 from ..scene import Scene
 from .errors import one_line, warn
+from .gltf_attributes import same_vertices
 from .gltf_buffers import GltfBuffers
 
 # A material's texture slots, as Material fields, with where glTF keeps their textureInfo.
@@ -109,10 +111,9 @@ def _texcoord(buffers: GltfBuffers, primitive: dict, mesh, n: int) -> np.ndarray
     key = f"TEXCOORD_{n}"
     if not isinstance(attributes, dict) or key not in attributes:
         raise ValueError(f"the primitive has no {key}")
-    positions = buffers.accessor(attributes.get("POSITION"), 3, normalize=False)
-    if positions.shape != mesh.vertices.shape or not np.array_equal(positions, mesh.vertices):
+    if not same_vertices(buffers, attributes, mesh):
         raise ValueError("the loaded vertices are not the file's POSITION values in file order")
-    uv = buffers.accessor(attributes[key], 2, normalize=True, kinds=(5126, 5121, 5123))
+    uv = buffers.attribute(attributes[key], key)
     if len(uv) != len(mesh.vertices) or not np.all(np.isfinite(uv)):
         raise ValueError(f"{len(uv)} texture coordinates for {len(mesh.vertices)} vertices, or NaN / Inf")
     return np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])
