@@ -115,21 +115,26 @@ def _world_x(px: float, depth: float) -> float:
 
 def _cutout_wall(mode: str):
     """A wall across the whole frame at depth 2, lit by ambient light only; its right part
-    (from column EDGE) kept by a 2x1 nearest alpha map, or (blend) a quad covering columns
-    < EDGE blended over a second wall at alpha 0.5."""
+    (from column EDGE) kept by a 2x1 alpha map (0 then 1, clamped: bilinear crosses the cutoff
+    0.5 at u = 1/2 exactly), or (blend) a quad covering columns < EDGE blended over a second
+    wall at alpha 0.5. Behind the camera, out of sight, a quad with the other mode (and vertex
+    colours): every scene here then has the features of _layers(), and shares its kernels."""
     scene = rd.Scene(ambient=(1.0, 1.0, 1.0), background=(0.0, 0.0, 1.0))
     xe = _world_x(EDGE, 2.0)
+    rgba = np.array([[[1, 1, 1, 0.0], [1, 1, 1, 1.0]]], np.float32)
+    cutout = rd.Material(ambient=(0.8, 0.4, 0.2), specular=(0, 0, 0),
+                         diffuse_texture=rd.Texture(rgba, colorspace="linear", wrap="clamp"),
+                         alpha_mode="mask")
+    glass = rd.Material(ambient=(0.0, 0.6, 0.2), specular=(0, 0, 0), alpha=0.5, alpha_mode="blend")
     if mode == "mask":
-        rgba = np.array([[[1, 1, 1, 0.0], [1, 1, 1, 1.0]]], np.float32)
-        mat = rd.Material(ambient=(0.8, 0.4, 0.2), specular=(0, 0, 0),
-                          diffuse_texture=rd.Texture(rgba, colorspace="linear", filter="nearest"),
-                          alpha_mode="mask")
-        scene.add(_quad([[xe - 3, -2, -2], [xe + 3, -2, -2], [xe + 3, 2, -2], [xe - 3, 2, -2]], mat))
+        scene.add(_quad([[xe - 3, -2, -2], [xe + 3, -2, -2], [xe + 3, 2, -2], [xe - 3, 2, -2]], cutout))
+        unseen = glass
     else:
         back = rd.Material(ambient=(0.8, 0.4, 0.2), specular=(0, 0, 0))
         scene.add(_quad([[-4, -3, -3], [4, -3, -3], [4, 3, -3], [-4, 3, -3]], back))
-        glass = rd.Material(ambient=(0.0, 0.6, 0.2), specular=(0, 0, 0), alpha=0.5, alpha_mode="blend")
         scene.add(_quad([[-4, -2, -2], [xe, -2, -2], [xe, 2, -2], [-4, 2, -2]], glass))
+        unseen = cutout
+    scene.add(_quad([[-1, -1, 5], [1, -1, 5], [1, 1, 5], [-1, 1, 5]], unseen, colors=np.full((4, 4), 0.5)))
     return scene
 
 
@@ -145,11 +150,12 @@ def _kept_share(offsets_px: np.ndarray, keep_right: bool) -> np.ndarray:
 def test_cut_out_and_blended_edges_are_antialiased_per_sample(mode, aa):
     scene = _cutout_wall(mode)
     if aa == "msaa4":
-        frame = rd.render(scene, CAMERA, SW, SH, msaa=4, aovs=AOVS)
+        frame = rd.render(scene, CAMERA, SW, SH, msaa=4, aovs=AOVS, texture_filter="bilinear")
         offsets = np.array(MSAA_PATTERNS[4], float)[:, 0] / 16.0
     else:
-        frame = rd.render(scene, CAMERA, SW, SH, ssaa=2, aovs=AOVS)
+        frame = rd.render(scene, CAMERA, SW, SH, ssaa=2, aovs=AOVS, texture_filter="bilinear")
         offsets = np.array([-0.25, 0.25])
+    assert frame.stats["variant"].startswith("phong+bilinear+vertex-colors+mask+blend")
     if mode == "mask":
         share = _kept_share(offsets, keep_right=True)
         assert 0 < share[10] < 1  # the edge pixel is partly kept
@@ -167,7 +173,7 @@ def test_a_constant_alpha_of_one_compiles_no_alpha_code():
     for mesh, _ in scene.meshes:
         if mesh.material.alpha_mode == "blend":
             mesh.material.alpha = 1.0
-    frame = rd.render(scene, CAMERA, SW, SH, aovs=AOVS)
+    frame = rd.render(scene, CAMERA, SW, SH, aovs=AOVS, texture_filter="bilinear")
     assert "blend" not in frame.stats["variant"]
 
 
