@@ -100,13 +100,32 @@ def test_a_texture_on_texcoord_1_reads_that_set(tmp_path):
     np.testing.assert_allclose(_load(path)[0].meshes[0][0].uvs, _ours(UV1), rtol=0, atol=1e-7)
 
 
-def test_a_slot_on_another_set_is_dropped_with_a_warning(tmp_path):
+def test_occlusion_on_another_set_reads_the_second_uv_set(tmp_path):
+    # Baked occlusion on TEXCOORD_1 beside a base colour on TEXCOORD_0, with a transform of its own.
     path = _write(tmp_path, {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
-                             "occlusionTexture": {"index": 0, "texCoord": 1}})
+                             "occlusionTexture": {"index": 0, "texCoord": 1, "extensions": {
+                                 "KHR_texture_transform": {"offset": [0.1, 0.2]}}}})
+    scene, messages = _load(path)
+    mesh = scene.meshes[0][0]
+    assert not messages
+    assert mesh.material.occlusion_texture is not None and mesh.material.occlusion_uv_set == 1
+    np.testing.assert_allclose(mesh.uvs, _ours(UV0), rtol=0, atol=1e-7)
+    np.testing.assert_allclose(mesh.uvs2, _ours(UV1 + [0.1, 0.2]), rtol=0, atol=1e-7)
+    scene.ambient = np.array([0.8, 0.8, 0.8])
+    frame = rd.render(scene, CAMERA, 48, 36, texture_filter="bilinear")
+    ref = reference_render(scene, CAMERA, 48, 36, shading="phong", snap_bits=8)
+    same = (frame.triangle_id == ref["triangle_id"]) & (ref["triangle_id"] >= 0)
+    assert same.mean() > 0.15
+    assert np.abs(frame.color.astype(np.float64) - ref["color"]).max(axis=2)[same].max() < 2e-5
+
+
+def test_a_normal_map_on_another_set_is_dropped_with_a_warning(tmp_path):
+    path = _write(tmp_path, {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+                             "normalTexture": {"index": 0, "texCoord": 1}})
     scene, messages = _load(path)
     material = scene.meshes[0][0].material
-    assert material.diffuse_texture is not None and material.occlusion_texture is None
-    assert len(messages) == 1 and "occlusionTexture" in messages[0] and "TEXCOORD_1" in messages[0]
+    assert material.diffuse_texture is not None and material.normal_texture is None
+    assert len(messages) == 1 and "normalTexture" in messages[0] and "TEXCOORD_1" in messages[0]
     np.testing.assert_allclose(scene.meshes[0][0].uvs, _ours(UV0), rtol=0, atol=1e-7)
 
 

@@ -12,9 +12,11 @@ The renderer's meshes carry one UV set, in trimesh's convention (v up, v_ours = 
 the map becomes F (T R S) F with F: (u, v) -> (u, 1 - v), and is applied to the primitive's UVs.
 Interpolating affinely mapped UVs equals mapping the interpolated UVs, so the image is exact,
 derivatives and mip levels included, and tangents made from the mapped UVs follow a rotation.
-A material's textures share the set and map of its base colour texture (else of its first
-textured slot); a slot whose set or map differs is dropped with a warning naming it, rather than
-drawn in the wrong place. A set other than TEXCOORD_0 is read from the file's own accessor
+A material's base colour, normal and alpha maps share the set and map of its base colour texture
+(else of its normal map, else of its first textured slot); its occlusion and emission maps may
+read another (set, map), given to the mesh as its second UV set (Mesh.uvs2: baked occlusion on
+TEXCOORD_1 is common). A slot that fits neither is dropped with a warning naming it, rather
+than drawn in the wrong place. A set other than TEXCOORD_0 is read from the file's own accessor
 (float, or any byte or short type KHR_mesh_quantization allows: normalized ones mapped to [0, 1]
 or [-1, 1], others taken as they are, for the texture transform to dequantize), where the loaded
 vertices are the file's in file order.
@@ -81,10 +83,21 @@ def _slot_info(mat_json: dict, keys: tuple):
     return node if isinstance(node, dict) else None
 
 
-def material_coordinates(path: str, name: str, mat_json: dict, material) -> tuple[int, np.ndarray] | None:
-    """The (set, map) the textures of `material` (built from `mat_json`) read, or None when it
-    has no texture; slots of another set or map are dropped from `material` with a warning."""
-    chosen = None
+# Slots that may read a second UV set (Mesh.uvs2), with the Material field that says so.
+SECOND_SET_SLOTS = {"occlusion_texture": "occlusion_uv_set", "emission_texture": "emission_uv_set"}
+
+
+def _same(a, b) -> bool:
+    return a[0] == b[0] and np.allclose(a[1], b[1], rtol=0, atol=1e-12)
+
+
+def material_coordinates(path: str, name: str, mat_json: dict, material):
+    """((set, map) of the mesh's UVs, (set, map) of its second UVs or None), or None when the
+    material has no texture. The base colour, normal and alpha maps read the first: the base
+    colour's coordinates, else the normal map's, else the first textured slot's. Occlusion and
+    emission maps on other coordinates read the second set (their Material *_uv_set becomes 1);
+    a slot that fits neither is dropped from `material` with a warning."""
+    primary = secondary = None
     for field, keys in SLOTS:
         info = _slot_info(mat_json, keys)
         if info is None or getattr(material, field) is None:
@@ -95,14 +108,19 @@ def material_coordinates(path: str, name: str, mat_json: dict, material) -> tupl
             warn(f"{path}: material {name!r}: {keys[-1]}: {one_line(exc)}; the texture is not drawn")
             setattr(material, field, None)
             continue
-        if chosen is None:
-            chosen = coordinates
-        elif coordinates[0] != chosen[0] or not np.allclose(coordinates[1], chosen[1], rtol=0, atol=1e-12):
+        if primary is None:
+            primary = coordinates
+        elif _same(coordinates, primary):
+            pass
+        elif field in SECOND_SET_SLOTS and (secondary is None or _same(coordinates, secondary)):
+            secondary = coordinates
+            setattr(material, SECOND_SET_SLOTS[field], 1)
+        else:
             warn(f"{path}: material {name!r}: {keys[-1]} reads TEXCOORD_{coordinates[0]} or a texture "
-                 f"transform other than the material's first texture's; it is not drawn (one UV set "
-                 f"per material)")
+                 f"transform other than the material's other textures; it is not drawn (the base "
+                 f"colour and normal maps share one UV set, occlusion and emission may read a second)")
             setattr(material, field, None)
-    return chosen
+    return None if primary is None else (primary, secondary)
 
 
 def _texcoord(buffers: GltfBuffers, primitive: dict, mesh, n: int) -> np.ndarray:
@@ -121,9 +139,9 @@ def _texcoord(buffers: GltfBuffers, primitive: dict, mesh, n: int) -> np.ndarray
 
 def apply_texture_coordinates(path: str, scene: Scene, primitives: dict, materials: dict,
                               buffers: GltfBuffers) -> None:
-    """Give every mesh of `scene` the UVs its material's textures read. `primitives` maps
-    id(mesh) to its glTF primitive, `materials` id(Material) to (set, map) or None
-    (material_coordinates)."""
+    """Give every mesh of `scene` the UVs its material's textures read (Mesh.uvs, and uvs2 for
+    occlusion and emission maps on other coordinates). `primitives` maps id(mesh) to its glTF
+    primitive, `materials` id(Material) to what material_coordinates gives."""
     seen = set()
     for mesh, _ in scene.meshes:
         if id(mesh) in seen:
@@ -132,7 +150,9 @@ def apply_texture_coordinates(path: str, scene: Scene, primitives: dict, materia
         coordinates = materials.get(id(mesh.material))
         if coordinates is None:
             continue
-        n, matrix = coordinates
+        (n, matrix), secondary = coordinates
+        if secondary is not None:
+            mesh.uvs2 = _second_set(path, buffers, primitives[id(mesh)], mesh, *secondary)
         uvs = mesh.uvs
         if n != 0:
             try:
@@ -151,3 +171,20 @@ def apply_texture_coordinates(path: str, scene: Scene, primitives: dict, materia
             mesh.uvs = uvs
             # the file's tangents follow TEXCOORD_0 as it is: made again from these UVs instead
             mesh.tangents = None
+
+
+def _second_set(path: str, buffers: GltfBuffers, primitive: dict, mesh, n: int, matrix: np.ndarray):
+    """(count, 2) float64 frozen UVs of set n under `matrix` for Mesh.uvs2, or None (with a
+    warning: the maps that read them are then not drawn) when the set cannot be read."""
+    try:
+        uvs = _texcoord(buffers, primitive, mesh, n) if n != 0 else mesh.uvs
+        if uvs is None:
+            raise ValueError("the primitive has no TEXCOORD_0")
+    except (ValueError, TypeError, OSError) as exc:
+        warn(f"{path}: mesh {mesh.name!r}: TEXCOORD_{n} for its occlusion or emission map ignored "
+             f"({one_line(exc)}); those maps are not drawn")
+        return None
+    uvs = np.asarray(uvs, np.float64) @ matrix[:2, :2].T + matrix[:2, 2]
+    uvs = np.ascontiguousarray(uvs)
+    uvs.setflags(write=False)  # frozen, like the mesh's other arrays
+    return uvs
