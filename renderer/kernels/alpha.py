@@ -13,7 +13,7 @@ import numpy as np
 
 from .jit import kernel
 from .layout import FIRST_MIP_FILTER, M_ALPHA, MAP_ALPHA, TI_FILTER
-from .texture_sample import make_sample_texture
+from .texture_sample import make_sample_texture, uv_and_derivatives
 
 
 @functools.lru_cache(maxsize=None)
@@ -49,9 +49,7 @@ def make_sample_alpha(filters: int, vertex_colors: bool):
                 uvs = geometry.uvs
                 u0 = np.float64(uvs[i0, 0]); u1 = np.float64(uvs[i1, 0]); u2 = np.float64(uvs[i2, 0])
                 v0 = np.float64(uvs[i0, 1]); v1 = np.float64(uvs[i1, 1]); v2 = np.float64(uvs[i2, 1])
-                u = b0 * u0 + b1 * u1 + b2 * u2
-                v = b0 * v0 + b1 * v1 + b2 * v2
-                dudx = 0.0; dvdx = 0.0; dudy = 0.0; dvdy = 0.0
+                d1x = 0.0; d2x = 0.0; d1y = 0.0; d2y = 0.0
                 tex_info = textures.info
                 if MIP and tex_info[tex, TI_FILTER] >= FIRST_MIP_FILTER:
                     # The exact derivatives of the barycentrics, as the gather pass takes them.
@@ -60,10 +58,8 @@ def make_sample_alpha(filters: int, vertex_colors: bool):
                     d2x = (planes[s, 2, 0] - b2 * pa0) * w * footprint
                     d1y = (planes[s, 1, 1] - b1 * pb0) * w * footprint
                     d2y = (planes[s, 2, 1] - b2 * pb0) * w * footprint
-                    dudx = (u1 - u0) * d1x + (u2 - u0) * d2x
-                    dvdx = (v1 - v0) * d1x + (v2 - v0) * d2x
-                    dudy = (u1 - u0) * d1y + (u2 - u0) * d2y
-                    dvdy = (v1 - v0) * d1y + (v2 - v0) * d2y
+                u, v, dudx, dvdx, dudy, dvdy = uv_and_derivatives(
+                    b0, b1, b2, u0, u1, u2, v0, v1, v2, d1x, d2x, d1y, d2y)
                 r, _, _, _ = sample(textures.texels, textures.levels, tex_info, textures.lod, tex,
                                     u, v, dudx, dvdx, dudy, dvdy, textures.max_aniso)
                 a *= r

@@ -25,7 +25,7 @@ from .layout import (ENV_NONE, ENV_REFLECTED, M_ALPHA, M_EMISSION, M_KD, MAP_ALP
 from .shade import (F_ALPHA, F_AO, F_DEPTH, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ,
                     F_PX, F_PY, F_PZ, F_SHIN, F_SPEC)
 from .surface_detail import make_perturb_normal
-from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, make_sample_texture
+from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, make_sample_texture, uv_and_derivatives
 
 
 @kernel(inline=True)
@@ -363,24 +363,14 @@ def make_gather_row(features):
                     d1y = (pb1 - b1 * pb0) * w; d2y = (pb2 - b2 * pb0) * w
                     if footprint != 1.0:  # a sample's footprint is a fraction of the pixel's
                         d1x *= footprint; d2x *= footprint; d1y *= footprint; d2y *= footprint
-                if UVS and uses_uv:
-                    u = b0 * u0 + b1 * u1 + b2 * u2
-                    v = b0 * v0 + b1 * v1 + b2 * v2
-                    if DERIVATIVES and mipmapped:
-                        dudx = (u1 - u0) * d1x + (u2 - u0) * d2x
-                        dvdx = (v1 - v0) * d1x + (v2 - v0) * d2x
-                        dudy = (u1 - u0) * d1y + (u2 - u0) * d2y
-                        dvdy = (v1 - v0) * d1y + (v2 - v0) * d2y
+                if UVS and uses_uv:  # (the derivatives are 0 where no mip level is chosen)
+                    u, v, dudx, dvdx, dudy, dvdy = uv_and_derivatives(
+                        b0, b1, b2, u0, u1, u2, v0, v1, v2, d1x, d2x, d1y, d2y)
                 # The second set, for the maps that read it (its own derivatives, mip levels).
                 us = u; vs = v; dusdx = dudx; dvsdx = dvdx; dusdy = dudy; dvsdy = dvdy
                 if SECOND_UV and uv2 != 0:
-                    us = b0 * s0 + b1 * s1 + b2 * s2
-                    vs = b0 * t0 + b1 * t1 + b2 * t2
-                    if DERIVATIVES and mipmapped:
-                        dusdx = (s1 - s0) * d1x + (s2 - s0) * d2x
-                        dvsdx = (t1 - t0) * d1x + (t2 - t0) * d2x
-                        dusdy = (s1 - s0) * d1y + (s2 - s0) * d2y
-                        dvsdy = (t1 - t0) * d1y + (t2 - t0) * d2y
+                    us, vs, dusdx, dvsdx, dusdy, dvsdy = uv_and_derivatives(
+                        b0, b1, b2, s0, s1, s2, t0, t1, t2, d1x, d2x, d1y, d2y)
                 if TEXTURED and tex >= 0:
                     tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, tex, u, v, dudx,
                                            dvdx, dudy, dvdy, max_aniso)

@@ -349,6 +349,15 @@ ALL_FILTERS = (1 << FILTER_NEAREST | 1 << FILTER_BILINEAR | 1 << FILTER_BICUBIC
                | 1 << FILTER_TRILINEAR | 1 << FILTER_ANISOTROPIC | 1 << FILTER_EWA)
 
 
+@kernel(inline=True)
+def uv_and_derivatives(b0, b1, b2, u0, u1, u2, v0, v1, v2, d1x, d2x, d1y, d2y):
+    """(u, v, du/dx, dv/dx, du/dy, dv/dy) at barycentrics b0..b2 of the corner UVs (u_i, v_i),
+    whose screen-space derivatives of b1 and b2 are d1x, d2x (along x) and d1y, d2y."""
+    return (b0 * u0 + b1 * u1 + b2 * u2, b0 * v0 + b1 * v1 + b2 * v2,
+            (u1 - u0) * d1x + (u2 - u0) * d2x, (v1 - v0) * d1x + (v2 - v0) * d2x,
+            (u1 - u0) * d1y + (u2 - u0) * d2y, (v1 - v0) * d1y + (v2 - v0) * d2y)
+
+
 @functools.lru_cache(maxsize=None)
 def make_sample_texture(filters: int):
     """sample_texture compiled for the filters in the bit set `filters` (bit 1 << FILTER_*)
