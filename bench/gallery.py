@@ -137,8 +137,8 @@ def antialiasing():
 
 def real_files():
     """Files as exporters write them, drawn by the command line as a user would: a PLY scan with
-    vertex colours, a binary STL part, a GLB with COLOR_0 (trimesh's exporters), and an OBJ/MTL
-    as Blender writes it (Ka 1 beside a texture)."""
+    vertex colours, a binary STL part, a GLB with COLOR_0 (trimesh's exporters), an OBJ/MTL
+    as Blender writes it (Ka 1 beside a texture), and Blender's files with material alpha."""
     import tempfile
 
     import imageio.v3 as iio
@@ -176,6 +176,13 @@ def real_files():
                         "--size", f"{SIZE // 2}x{SIZE // 2}", "--view", view])
             if code != 0:
                 raise SystemExit(f"rendering {name} failed")
+    # Material alpha as Blender 3.4's exporters wrote it (tests/data/blender_alpha/README.md).
+    blender = HERE.parent / "tests" / "data" / "blender_alpha"
+    for name in ("cutout.glb", "glass.glb", "leaf.obj"):
+        code = cli(["render", str(blender / name), "-o", str(OUT / f"file_{name.replace('.', '_')}.png"),
+                    "--size", f"{SIZE // 2}x{SIZE // 2}", "--view", "20,25"])
+        if code != 0:
+            raise SystemExit(f"rendering {name} failed")
 
 
 def alpha():
