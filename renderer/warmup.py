@@ -37,12 +37,17 @@ FEATURE_VARIANTS = (
     ("ssaa", {"texture": True}, {"aovs": (), "ssaa": 2}),
     ("ssaa, tent filter", {"texture": True}, {"aovs": (), "ssaa": 2, "ssaa_filter": "tent"}),
     ("painter's algorithm", {"texture": True}, {"aovs": (), "visibility": "painter"}),
+    ("alpha mask (cut-outs)", {"texture": True, "alpha": "mask"}, {"aovs": ()}),
+    ("alpha blend", {"texture": True, "alpha": "blend"}, {"aovs": ()}),
     ("quality='reference'", {"texture": True}, {"quality": "reference", "ssaa": 2}),
 )
 
 
-def _scene(texture=False, normal_map=False, bump_map=False, environment=False, reflective=False):
-    """A lit, textured quad with the asked-for features (a few triangles: compiling is the work)."""
+def _scene(texture=False, normal_map=False, bump_map=False, environment=False, reflective=False,
+           alpha="opaque"):
+    """A lit, textured quad with the asked-for features (a few triangles: compiling is the work);
+    alpha "mask" gives its texture an alpha channel that cuts it, "blend" makes it half
+    transparent."""
     import renderer as rd
 
     rng = np.random.default_rng(0)
@@ -51,7 +56,11 @@ def _scene(texture=False, normal_map=False, bump_map=False, environment=False, r
     uvs = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float64)
     material = rd.Material(diffuse=(0.8, 0.7, 0.6), specular=(0.3, 0.3, 0.3), shininess=20)
     if texture:
-        material.diffuse_texture = rd.Texture(rng.integers(0, 256, (16, 16, 3), dtype=np.uint8))
+        channels = 4 if alpha == "mask" else 3
+        material.diffuse_texture = rd.Texture(rng.integers(0, 256, (16, 16, channels), dtype=np.uint8))
+    material.alpha_mode = alpha
+    if alpha == "blend":
+        material.alpha = 0.5
     if normal_map:
         normal = np.zeros((16, 16, 3), np.float32)
         normal[..., 0] = rng.uniform(0.4, 0.6, (16, 16))
