@@ -207,3 +207,16 @@ def test_info_names_the_alpha_modes(capsys):
     assert "alpha mask (cutoff 0.4)" in capsys.readouterr().out
     assert main(["info", os.path.join(folder, "glass.obj")]) == 0
     assert "alpha blend (0.5)" in capsys.readouterr().out
+
+
+def test_mtl_dissolve_loads_as_blend_and_odd_values_are_clamped(tmp_path):
+    (tmp_path / "a.obj").write_text("mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl glass\nf 1 2 3\n"
+                                    "usemtl smoke\nf 1 3 2\nusemtl odd\nf 2 1 3\n")
+    (tmp_path / "a.mtl").write_text("newmtl glass\nKd 0.2 0.4 0.9\nd 0.25\nnewmtl smoke\nTr 0.75\n"
+                                    "newmtl odd\nd 1.5\n")
+    with pytest.warns(Warning, match="d 1.5 is outside"):
+        scene = rd.Scene.load(str(tmp_path / "a.obj"))
+    by_name = {mesh.material.name: mesh.material for mesh, _ in scene.meshes}
+    assert (by_name["glass"].alpha_mode, by_name["glass"].alpha) == ("blend", 0.25)
+    assert (by_name["smoke"].alpha_mode, by_name["smoke"].alpha) == ("blend", 0.25)
+    assert (by_name["odd"].alpha_mode, by_name["odd"].alpha) == ("opaque", 1.0)

@@ -106,9 +106,10 @@ def scan_mtl(mtl_path: str, text: str) -> dict:
             except ValueError:
                 raise SceneLoadError(f"{mtl_path}: line {lineno}: material {current.name!r}: "
                                      f"{parts[0]} must be a number, got {parts[1]!r}") from None
-            if not 0.0 <= value <= 1.0:
-                raise SceneLoadError(f"{mtl_path}: line {lineno}: material {current.name!r}: "
-                                     f"{parts[0]} must lie in [0, 1], got {parts[1]!r}")
+            if not 0.0 <= value <= 1.0:  # usable once clamped: a warning, not an error
+                warn(f"{mtl_path}: line {lineno}: material {current.name!r}: {parts[0]} "
+                     f"{parts[1]} is outside [0, 1]; clamped")
+                value = min(max(value, 0.0), 1.0) if value == value else 1.0
             if key == "d":
                 current.dissolve = value
             elif current.dissolve is None or current.dissolve_from_tr:
