@@ -3,6 +3,7 @@ frequency, and the per-sample coverage of cut-outs and blended edges under MSAA 
 analytic counts of the samples."""
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 
 import renderer as rd
 from renderer.options import MSAA_PATTERNS
+from alpha_scenes import add_unseen_alpha_features
 from reference_renderer import reference_render
 
 W, H = 48, 36
@@ -22,7 +24,7 @@ def _quad(corners, material, colors=None):
                    uvs=[[0, 0], [1, 0], [1, 1], [0, 1]], colors=colors, material=material)
 
 
-def _layers():
+def _layers(pad: bool = True):
     """An opaque wall, a textured cut-out in front of it (its texture's alpha 0.15 or 0.85 per
     texel, bilinear, cutoff 0.5), and two blended quads nearer still: one with vertex alpha, and
     the nearest listed first, so that only sorting draws them in the right order."""
@@ -33,7 +35,8 @@ def _layers():
     cutout = rd.Material(ambient=(0.2, 0.2, 0.2), diffuse=(0.9, 0.8, 0.7), specular=(0.3, 0.3, 0.3),
                          shininess=24, diffuse_texture=rd.Texture(rgba, colorspace="linear", filter="bilinear"),
                          alpha_mode="mask", alpha_cutoff=0.5)
-    wall = rd.Material(ambient=(0.3, 0.1, 0.1), diffuse=(0.7, 0.2, 0.2), specular=(0.2, 0.2, 0.2), shininess=12)
+    wall = rd.Material(ambient=(0.3, 0.1, 0.1), diffuse=(0.7, 0.2, 0.2), specular=(0.2, 0.2, 0.2), shininess=12,
+                       double_sided=True)
     tinted = rd.Material(ambient=(0.1, 0.2, 0.1), diffuse=(0.2, 0.8, 0.3), specular=(0.5, 0.5, 0.5),
                          shininess=40, alpha=0.8, alpha_mode="blend")
     smoke = rd.Material(ambient=(0.1, 0.1, 0.3), diffuse=(0.2, 0.3, 0.9), specular=(0.1, 0.1, 0.1),
@@ -48,7 +51,7 @@ def _layers():
                     colors=vertex_rgba))
     scene.add(rd.PointLight((1.5, 2.0, 0.0), (6.0, 6.0, 6.0)))
     scene.add(rd.DirectionalLight((0.3, -0.5, -1.0), (0.4, 0.4, 0.4)))
-    return scene
+    return add_unseen_alpha_features(scene) if pad else scene
 
 
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
@@ -56,7 +59,7 @@ def test_cutouts_and_blending_match_the_ray_caster(shading):
     scene = _layers()
     frame = rd.render(scene, CAMERA, W, H, shading=shading, texture_filter="bilinear", aovs=AOVS)
     ref = reference_render(scene, CAMERA, W, H, shading=shading, snap_bits=8)
-    assert frame.stats["variant"].startswith(shading) and "mask+blend" in frame.stats["variant"]
+    assert frame.stats["variant"] == f"{shading}+bilinear+vertex-colors+two-sided+mask+blend+aov:depth,id,alpha"
     same = frame.triangle_id == ref["triangle_id"]
     # The cut-out's alpha crosses the cutoff on lines: a pixel centre within rounding of one
     # could go either way, which no pixel here is.
@@ -78,11 +81,15 @@ def test_cutouts_and_blending_match_the_ray_caster(shading):
 
 
 def _opaque_version(scene):
+    """The scene with its blended surfaces made invisible (alpha 0): the same kernel variant."""
     out = rd.Scene(ambient=scene.ambient, background=scene.background)
     for mesh, pose in scene.meshes:
         m = mesh.material
         if m.alpha_mode == "blend":
-            continue
+            clear = copy.copy(m)
+            clear.alpha = 0.0
+            mesh = rd.Mesh(mesh.vertices, mesh.faces, normals=mesh.normals, uvs=mesh.uvs,
+                           colors=mesh.colors, material=clear)
         out.add(mesh, pose=pose)
     for light in scene.lights:
         out.add(light)
@@ -135,7 +142,7 @@ def _cutout_wall(mode: str):
         scene.add(_quad([[-4, -2, -2], [xe, -2, -2], [xe, 2, -2], [-4, 2, -2]], glass))
         unseen = cutout
     scene.add(_quad([[-1, -1, 5], [1, -1, 5], [1, 1, 5], [-1, 1, 5]], unseen, colors=np.full((4, 4), 0.5)))
-    return scene
+    return add_unseen_alpha_features(scene)
 
 
 def _kept_share(offsets_px: np.ndarray, keep_right: bool) -> np.ndarray:
@@ -155,7 +162,7 @@ def test_cut_out_and_blended_edges_are_antialiased_per_sample(mode, aa):
     else:
         frame = rd.render(scene, CAMERA, SW, SH, ssaa=2, aovs=AOVS, texture_filter="bilinear")
         offsets = np.array([-0.25, 0.25])
-    assert frame.stats["variant"].startswith("phong+bilinear+vertex-colors+mask+blend")
+    assert frame.stats["variant"].startswith("phong+bilinear+vertex-colors+two-sided+mask+blend")
     if mode == "mask":
         share = _kept_share(offsets, keep_right=True)
         assert 0 < share[10] < 1  # the edge pixel is partly kept
@@ -169,12 +176,13 @@ def test_cut_out_and_blended_edges_are_antialiased_per_sample(mode, aa):
 
 
 def test_a_constant_alpha_of_one_compiles_no_alpha_code():
-    scene = _cutout_wall("blend")
-    for mesh, _ in scene.meshes:
-        if mesh.material.alpha_mode == "blend":
-            mesh.material.alpha = 1.0
-    frame = rd.render(scene, CAMERA, SW, SH, aovs=AOVS, texture_filter="bilinear")
-    assert "blend" not in frame.stats["variant"]
+    # Blend and mask with alpha 1 everywhere draw as opaque: the plain variant many tests share.
+    scene = rd.Scene(ambient=(1, 1, 1))
+    for mode, z in (("blend", -2.0), ("mask", -3.0)):
+        scene.add(_quad([[-3, -3, z], [3, -3, z], [3, 3, z], [-3, 3, z]], rd.Material(alpha_mode=mode)))
+    frame = rd.render(scene, CAMERA, SW, SH)
+    assert frame.stats["variant"] == "phong+aov:depth,normal,id"
+    assert (frame.triangle_id[SH // 2] >= 0).all()
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -188,8 +196,13 @@ def test_bad_alpha_arguments_are_refused(kwargs, message):
 
 def test_blending_under_the_painters_order():
     # These surfaces do not pierce one another, so the painter's order draws the opaque ones as
-    # the z-buffer does, and the blended ones go over them, tested against that depth.
-    scene = _layers()
+    # the z-buffer does, and the blended ones go over them, tested against that depth. (No
+    # mask here: this variant then shares its gather with the others, and its rasters with the
+    # painter's and no-hiz frames of other tests.)
+    scene = _layers(pad=False)
+    for mesh, _ in scene.meshes:
+        if mesh.material.alpha_mode == "mask":
+            mesh.material.alpha_mode = "opaque"
     frame = rd.render(scene, CAMERA, W, H, texture_filter="bilinear", aovs=AOVS, visibility="painter")
     ref = reference_render(scene, CAMERA, W, H, shading="phong", snap_bits=8)
     assert "painter" in frame.stats["variant"]

@@ -13,11 +13,13 @@ import pytest
 from PIL import Image
 
 import renderer as rd
+from alpha_scenes import add_unseen_alpha_features
 from reference_renderer import reference_render
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "blender_alpha")
 W, H = 32, 24
-# One set of render options for every file here: one compiled kernel variant per material set.
+# One set of render options for every file here, and the same features in every scene
+# (alpha_scenes): one compiled kernel variant, shared with tests/test_alpha.py.
 OPTIONS = dict(shading="phong", texture_filter="bilinear", aovs=("depth", "triangle_id", "alpha"))
 
 
@@ -95,7 +97,7 @@ def _lit(scene: rd.Scene) -> rd.Scene:
     scene.background = np.array([0.05, 0.07, 0.1])
     scene.add(rd.PointLight((1.0, 1.5, 2.0), (3.0, 3.0, 3.0)))
     scene.add(rd.DirectionalLight((0.3, -0.5, -1.0), (0.4, 0.4, 0.4)))
-    return scene
+    return add_unseen_alpha_features(scene)
 
 
 def _render_both(name: str):

@@ -140,8 +140,9 @@ def make_environment_lookups(environment_format: int):
 
 def gather_features(features):
     """What of `features` (a variants.Features) gather_row depends on: all but the AOVs (the
-    tile kernel writes them from what the gather leaves in its scratch) and the visibility."""
-    return features._replace(aovs=0, depth_test=True, hierarchical_z=True)
+    tile kernel writes them from what the gather leaves in its scratch), the visibility and
+    the alpha mask (the raster stage's)."""
+    return features._replace(aovs=0, depth_test=True, hierarchical_z=True, alpha_mask=False)
 
 
 MAX_GATHERS = 64  # gather kernels held in one process (as many as tile kernels)
