@@ -101,14 +101,17 @@ def test_a_texture_on_texcoord_1_reads_that_set(tmp_path):
 
 
 def test_occlusion_on_another_set_reads_the_second_uv_set(tmp_path):
-    # Baked occlusion on TEXCOORD_1 beside a base colour on TEXCOORD_0, with a transform of its own.
+    # Baked occlusion (and an emission map) on TEXCOORD_1 beside a base colour on TEXCOORD_0,
+    # with a transform of its own.
+    second = {"index": 0, "texCoord": 1, "extensions": {"KHR_texture_transform": {"offset": [0.1, 0.2]}}}
     path = _write(tmp_path, {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
-                             "occlusionTexture": {"index": 0, "texCoord": 1, "extensions": {
-                                 "KHR_texture_transform": {"offset": [0.1, 0.2]}}}})
+                             "occlusionTexture": second, "emissiveTexture": second,
+                             "emissiveFactor": [0.3, 0.2, 0.1]})
     scene, messages = _load(path)
     mesh = scene.meshes[0][0]
     assert not messages
     assert mesh.material.occlusion_texture is not None and mesh.material.occlusion_uv_set == 1
+    assert mesh.material.emission_texture is not None and mesh.material.emission_uv_set == 1
     np.testing.assert_allclose(mesh.uvs, _ours(UV0), rtol=0, atol=1e-7)
     np.testing.assert_allclose(mesh.uvs2, _ours(UV1 + [0.1, 0.2]), rtol=0, atol=1e-7)
     scene.ambient = np.array([0.8, 0.8, 0.8])

@@ -44,19 +44,24 @@ def test_maps_on_the_second_set_match_the_ray_caster(sets, shading="phong"):
     err = np.abs(frame.color.astype(np.float64) - ref["color"]).max(axis=2)[same].max()
     print(f"\n[uv2 {shading} {sets}] max error {err:.2e}")
     assert err < 2e-5
-    # the second set really is read: the first set gives another picture
-    first = rd.render(_scene(0, 0), CAMERA, W, H, shading=shading, texture_filter="bilinear")
-    assert np.abs(first.color - frame.color).max() > 0.05
+    # the second set really is read: the first set gives another picture (the ray caster's:
+    # another kernel variant would cost seconds of compiling)
+    first = reference_render(_scene(0, 0), CAMERA, W, H, shading=shading, snap_bits=8)
+    assert np.abs(first["color"] - frame.color).max(axis=2)[same].max() > 0.05
 
 
 def test_a_map_on_a_set_the_mesh_lacks_is_not_drawn():
+    from renderer.flatten import flatten_scene
+    from renderer.kernels.layout import M_UV_SETS, MAP_EMISSION, MAP_OCCLUSION
+
     scene = _scene(1, 0)
     mesh, _ = scene.meshes[0]
-    bare = rd.Mesh(mesh.vertices, mesh.faces, uvs=mesh.uvs, material=mesh.material)
     alone = rd.Scene(ambient=scene.ambient, background=scene.background)
-    alone.add(bare)
-    frame = rd.render(alone, CAMERA, W, H, texture_filter="bilinear")
-    assert "occlusion" not in frame.stats["variant"] and "uv2" not in frame.stats["variant"]
+    alone.add(rd.Mesh(mesh.vertices, mesh.faces, uvs=mesh.uvs, material=mesh.material))
+    flat = flatten_scene(alone, np.zeros(3))
+    assert flat.map_tex[0, MAP_OCCLUSION] == -1 and flat.map_tex[0, MAP_EMISSION] >= 0
+    assert flat.materials[0, M_UV_SETS] == 0
+    assert (flatten_scene(scene, np.zeros(3)).map_tex[0, MAP_OCCLUSION] >= 0)
 
 
 def test_uv_set_must_be_zero_or_one():
