@@ -333,8 +333,8 @@ class Scene:
     """
 
     def __init__(self, ambient=(0.0, 0.0, 0.0), background=(0.0, 0.0, 0.0)):
-        self.ambient = _rgb(ambient, "ambient")
-        self.background = _rgb(background, "background")
+        self.ambient = ambient
+        self.background = background
         self.meshes: list[tuple[Mesh, np.ndarray]] = []
         self.labels: list[int] = []  # per instance of self.meshes; missing entries count as 0
         self.lights: list[PointLight | DirectionalLight | SpotLight] = []
@@ -342,6 +342,13 @@ class Scene:
         # An rd.Environment: the background where nothing is drawn, and what reflective
         # materials (Material.reflectivity) mirror.
         self.environment = None
+
+    # Checked on every assignment (scene.ambient = (0.1, 0.1, 0.1), as in the constructor) and
+    # kept as a (3,) float64 array.
+    ambient = property(lambda self: self._ambient,
+                       lambda self, value: setattr(self, "_ambient", _rgb(value, "ambient")))
+    background = property(lambda self: self._background,
+                          lambda self, value: setattr(self, "_background", _rgb(value, "background")))
 
     def add(self, obj, pose=None, label: int = 0):
         """Add a Mesh, PointLight, DirectionalLight, SpotLight or Camera; `pose` (4, 4) places it in

@@ -614,3 +614,16 @@ def test_a_scene_without_specular_matches_one_whose_specular_path_runs():
     both = rd.render(scene, cam, width=40, height=40)
     np.testing.assert_allclose(both.color, plain.color, rtol=1e-6, atol=1e-7)
     assert (plain.triangle_id >= 0).mean() > 0.1
+
+
+def test_scene_ambient_and_background_are_checked_on_assignment():
+    # As in the constructor: a tuple or a number becomes a (3,) float64 array, bad values fail.
+    scene = rd.Scene()
+    scene.ambient = (0.1, 0.2, 0.3)
+    scene.background = 0.5
+    assert scene.ambient.dtype == np.float64 and scene.ambient.tolist() == [0.1, 0.2, 0.3]
+    assert scene.background.tolist() == [0.5, 0.5, 0.5]
+    with pytest.raises(ValueError, match="ambient must be three finite numbers"):
+        scene.ambient = (1.0, 2.0)
+    with pytest.raises(ValueError, match="background must be three finite numbers"):
+        scene.background = (0.0, float("nan"), 0.0)
