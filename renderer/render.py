@@ -369,6 +369,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     from .kernel_calls import CompileLog, worker_signature
     from .kernels import binning, clip, resolve, setup, shade, vertex
     from .kernels.variants import tile_kernel
+    from .tile_scratch import worker_scratch
 
     n_threads = numba.get_num_threads()
     stats = {}
@@ -415,7 +416,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     eye = shading_eye(camera)
     specular = bool((flat.materials[:, M_KS:M_KS + 3] != 0).any())
 
-    def tile_args(bins, vertex_light, face_light, color, depth, normal, triangle_id, alpha, hidden):
+    def tile_args(bins, vertex_light, face_light, color, depth, normal, triangle_id, alpha, hidden,
+                  buffers):
         """The tile kernel's arguments after (worker, counter): specular and the bundles."""
         return (specular, bins,
                 Grid(W, H, tile_size, tiles_x, n_workers, float(footprint), sample_offsets),
@@ -428,7 +430,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                             env_camera),
                 Lights(flat.light_vec, flat.light_rgb, flat.light_kind, flat.ambient,
                        flat.background, eye),
-                Target(color, depth, normal, triangle_id, alpha, hidden))
+                Target(color, depth, normal, triangle_id, alpha, hidden), buffers)
 
     # A child process compiles the tile kernel meanwhile when it is not ready
     # (renderer/compile_ahead.py), for the types of stand-ins of the arrays the stages below
@@ -442,7 +444,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
              np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64), np.zeros(1, np.int64)),
         np.zeros((1, 6), precision), np.zeros((1, 6), precision), np.zeros((1, 1, 3), precision),
         np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
-        np.zeros((1, 1), np.float32), np.zeros(1, np.int64))))
+        np.zeros((1, 1), np.float32), np.zeros(1, np.int64),
+        worker_scratch(1, 1, 1, precision, features.alpha_blend, reuse=False))))
     workers = kernels.run
     pass_workers = n_threads if max(n_vertices, len(flat.faces)) >= PARALLEL_MIN_ITEMS else 1
     workers(vertex.project_vertices, "vertex", pass_workers, flat.positions, camera.position,
@@ -550,7 +553,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     alpha = aov(take, "alpha", (H, W), np.float32, AOV_ALPHA)
     hidden = np.zeros(n_workers, np.int64)
     worker_args = tile_args(Bins(corners, bbox, planes, sub_src, bins, tile_start, blend_start), vertex_light,
-                            face_light, color, depth, normal, triangle_id, alpha, hidden)
+                            face_light, color, depth, normal, triangle_id, alpha, hidden,
+                            worker_scratch(n_workers, len(sample_offsets), tile_size, precision,
+                                           features.alpha_blend))
     if ahead is not None:
         # While the child compiles the raster and the gather, this process compiles the
         # lighting and combining kernels that the tile kernel calls last.

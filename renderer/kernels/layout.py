@@ -169,3 +169,10 @@ Lights = namedtuple("Lights", "vec rgb kind ambient background eye")
 # float32, triangle_id (H, W) int32, alpha (H, W) float32 coverage (the AOVs a frame does not ask
 # for may be 1-pixel stand-ins), hidden (n_workers,) int64 triangles skipped by hierarchical z.
 Target = namedtuple("Target", "color depth normal triangle_id alpha hidden")
+
+# Per-worker scratch of the tile kernel (renderer/kernels/tiles.py says what each holds), one
+# row per worker, allocated and cleared by the driver (renderer/tile_scratch.py): allocating
+# in compiled code cost a second of compiling NumPy's allocation routines on a cold cache.
+WorkerScratch = namedtuple("WorkerScratch", "zbuf sid F xs mats tris scratch_i pass_sid pass_w "
+                                            "pass_dx pass_dy bg_w pass_zbuf found hiz_far "
+                                            "hiz_spanned opaque_z sample_color sample_alpha bits")

@@ -34,43 +34,6 @@ SPAN_TILES = 8  # tiles per work unit, along x
 SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the L1 cache
 
 
-@kernel
-def worker_scratch(n_samples, plane, like, blend):
-    """One worker's buffers for the tile kernel: its span's z-buffer (n_samples * plane, the
-    dtype of `like`: float64 for the reference) and visibility buffer, cleared once here (the
-    gather pass clears each pixel behind it), the shading and MSAA scratch of one chunk, and
-    with `blend` a copy of the span's opaque depth and, under MSAA, the colour and coverage of
-    every sample (1 element otherwise).
-    A kernel of its own, shared by every variant: the allocations' code is compiled once, not
-    again in each variant's tile kernel."""
-    zbuf = np.zeros(n_samples * plane, like.dtype)
-    sid = np.full(n_samples * plane, -1, np.int32)
-    F = np.empty((N_FIELDS, SHADE_CHUNK))
-    xs = np.empty(SHADE_CHUNK, np.int64)
-    mats = np.empty(SHADE_CHUNK, np.int64)
-    tris = np.empty(SHADE_CHUNK, np.int64)
-    scratch_i = np.empty(SHADE_CHUNK, np.int64)
-    # MSAA: per chunk of a row, the triangles of each pixel as passes (pass p holds each
-    # pixel's p-th most covering triangle), their weights and centroid offsets.
-    pass_sid = np.full((n_samples, SHADE_CHUNK), -1, np.int32)
-    pass_w = np.zeros((n_samples, SHADE_CHUNK))
-    pass_dx = np.zeros((n_samples, SHADE_CHUNK))
-    pass_dy = np.zeros((n_samples, SHADE_CHUNK))
-    bg_w = np.zeros(SHADE_CHUNK)
-    pass_zbuf = np.zeros(SHADE_CHUNK, like.dtype)  # what the gather clears: unused
-    found = np.zeros((4, n_samples), np.int64)
-    hiz_far = np.zeros(n_samples)
-    hiz_spanned = np.zeros(n_samples, np.int64)
-    opaque_z = np.zeros(n_samples * plane if blend else 1, like.dtype)
-    # Blending under MSAA composites per sample (renderer/kernels/blend.py).
-    per_sample = blend and n_samples > 1
-    sample_color = np.zeros((n_samples * plane if per_sample else 1, 3))
-    sample_alpha = np.zeros(n_samples * plane if per_sample else 1)
-    bits = np.zeros(SHADE_CHUNK, np.int64)
-    return (zbuf, sid, F, xs, mats, tris, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w,
-            pass_zbuf, found, hiz_far, hiz_spanned, opaque_z, sample_color, sample_alpha, bits)
-
-
 @functools.lru_cache(maxsize=None)
 def _make_combine(additive: bool, occlusion: bool):
     """combine compiled with or without the additive term (the environment's reflection,
@@ -112,7 +75,7 @@ def shading_callees(features, tile_args):
     from numba import typeof
     from numba.core import types
 
-    _, _, _, _, materials, _, _, lights, target = tile_args
+    _, _, _, _, materials, _, _, lights, target, _ = tile_args
     count = types.int64  # gather_row's count and the row index
     F = typeof(np.empty((N_FIELDS, SHADE_CHUNK)))
     chunk = typeof(np.empty(SHADE_CHUNK, np.int64))
@@ -156,7 +119,7 @@ def make_render_tiles(features):
 
     @kernel(nogil=True)
     def render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,
-                     environment, lights, target):
+                     environment, lights, target, scratch):
         """Rasterise, shade and write the tiles of the frame that worker `worker` takes.
 
         The driver runs grid.n_workers of these side by side, in threads (the kernel releases
@@ -172,8 +135,11 @@ def make_render_tiles(features):
         The bundles (renderer/kernels/layout.py): bins from setup and binning, grid the frame's
         size, tiles and samples, geometry, materials, textures, environment and lights from
         flatten, target the output buffers (only the AOVs of the variant are written) and the
-        per-worker count of triangles hierarchical z skipped (target.hidden). specular: whether
-        some material has ks > 0 (otherwise the lights' specular half is skipped).
+        per-worker count of triangles hierarchical z skipped (target.hidden), scratch the
+        workers' buffers (layout.WorkerScratch, row `worker` this worker's: its span's z-buffer
+        and visibility buffer arrive cleared, and the gather pass clears each pixel behind it).
+        specular: whether some material has ks > 0 (otherwise the lights' specular half is
+        skipped).
 
         MSAA (grid.sample_offsets has S > 1 rows): each pixel shades each triangle covering any
         of its samples once, at the centroid of the samples it covers, weighted by their share;
@@ -206,10 +172,15 @@ def make_render_tiles(features):
         n_samples = sample_offsets.shape[0]
         plane = stride * tile_size  # one sample's span buffer
         footprint = grid.footprint
-        (zbuf, sid, F, xs, mats, tris, scratch_i, pass_sid, pass_w, pass_dx, pass_dy, bg_w,
-         pass_zbuf, found, hiz_far, hiz_spanned, opaque_z, sample_color, sample_alpha,
-         bits) = worker_scratch(
-            n_samples, plane, geometry.rel_pos, BLEND)
+        zbuf = scratch.zbuf[worker]; sid = scratch.sid[worker]; F = scratch.F[worker]
+        xs = scratch.xs[worker]; mats = scratch.mats[worker]; tris = scratch.tris[worker]
+        scratch_i = scratch.scratch_i[worker]; pass_sid = scratch.pass_sid[worker]
+        pass_w = scratch.pass_w[worker]; pass_dx = scratch.pass_dx[worker]
+        pass_dy = scratch.pass_dy[worker]; bg_w = scratch.bg_w[worker]
+        pass_zbuf = scratch.pass_zbuf[worker]; found = scratch.found[worker]
+        hiz_far = scratch.hiz_far[worker]; hiz_spanned = scratch.hiz_spanned[worker]
+        opaque_z = scratch.opaque_z[worker]; sample_color = scratch.sample_color[worker]
+        sample_alpha = scratch.sample_alpha[worker]; bits = scratch.bits[worker]
         if BLEND:
             blend_start = bins.blend_start; bbox = bins.bbox; binned = bins.bins
         while True:
