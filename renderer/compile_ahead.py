@@ -3,11 +3,15 @@
 On a cold cache most of a first frame's wait is compiling: the per-triangle kernels (vertex,
 clip, setup, bin) and the tile kernel of its variant (raster and shade, the larger half). The
 two are independent, and compiling runs on one core, so a child process compiles the tile
-kernel into the on-disk cache on another core while the frame compiles and runs its
-per-triangle stages, and then the light-sum and combine kernels that the tile kernel calls
-last (renderer/kernels/tiles.py, shading_callees): the child, reaching them, waits for them
-and loads them (one process compiles a kernel at a time: renderer/kernels/jit.py). The frame
-then loads the tile kernel from the cache.
+kernel into the on-disk cache on another core. Meanwhile the frame first compiles the kernels
+the tile kernel calls that can be compiled alone: the texture sampler, which the child's gather
+reaches right after its raster (renderer/kernels/gather.py, sampler_callees), and the
+light-sum and combine kernels it calls last (renderer/kernels/tiles.py, shading_callees); the
+child, reaching them, waits for them if need be and loads them (one process compiles a kernel
+at a time: renderer/kernels/jit.py). Then the frame compiles and runs its per-triangle stages,
+and loads the tile kernel from the cache. (With the callees compiled after the per-triangle
+kernels, the child compiled the sampler itself while this process sat idle for a third of the
+cold frame.)
 
 Only when it can pay and cannot go wrong: the JIT is on, the kernel cache has a writable
 folder, the process has two cores or more, the kernel is not compiled or cached yet, the frame

@@ -439,13 +439,30 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     overlap = compile_ahead.has_own_work(vertex.project_vertices, (
         0, np.zeros(1, np.int64), flat.positions, camera.position, view_projection, rel_pos,
         clip_pos))
-    ahead = None if not overlap else compile_ahead.start(tiles, features, worker_signature(tiles, tile_args(
-        Bins(np.zeros((0, 3, 2), np.int32), np.zeros((0, 4), np.int32), np.zeros((0, 4, 3)),
-             np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64), np.zeros(1, np.int64)),
-        np.zeros((1, 6), precision), np.zeros((1, 6), precision), np.zeros((1, 1, 3), precision),
-        np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
-        np.zeros((1, 1), np.float32), np.zeros(1, np.int64),
-        worker_scratch(1, 1, 1, precision, features.alpha_blend, reuse=False))))
+    ahead = None
+    if overlap:
+        stand_in = tile_args(
+            Bins(np.zeros((0, 3, 2), np.int32), np.zeros((0, 4), np.int32), np.zeros((0, 4, 3)),
+                 np.zeros(0, np.int32), np.zeros(0, np.int32), np.zeros(1, np.int64),
+                 np.zeros(1, np.int64)),
+            np.zeros((1, 6), precision), np.zeros((1, 6), precision), np.zeros((1, 1, 3), precision),
+            np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
+            np.zeros((1, 1), np.float32), np.zeros(1, np.int64),
+            worker_scratch(1, 1, 1, precision, features.alpha_blend, reuse=False))
+        ahead = compile_ahead.start(tiles, features, worker_signature(tiles, stand_in))
+    if ahead is not None:
+        # While the child compiles the raster, the gather and the tile kernel, this process
+        # compiles the kernels they call that need nothing else: first the texture sampler,
+        # which the child's gather reaches right after the raster, then the lighting and
+        # combining that the tile kernel calls last; its own per-triangle kernels after them.
+        # (With the per-triangle kernels first, the child compiled the sampler too and this
+        # process sat idle for a third of a cold frame.)
+        from .kernels.gather import sampler_callees
+        from .kernels.tiles import shading_callees
+
+        for callee, label, sig in (sampler_callees(features, stand_in)
+                                   + shading_callees(features, stand_in)):
+            kernels.compile_for(callee, label, sig)
     workers = kernels.run
     pass_workers = n_threads if max(n_vertices, len(flat.faces)) >= PARALLEL_MIN_ITEMS else 1
     workers(vertex.project_vertices, "vertex", pass_workers, flat.positions, camera.position,
@@ -556,13 +573,6 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                             face_light, color, depth, normal, triangle_id, alpha, hidden,
                             worker_scratch(n_workers, len(sample_offsets), tile_size, precision,
                                            features.alpha_blend))
-    if ahead is not None:
-        # While the child compiles the raster and the gather, this process compiles the
-        # lighting and combining kernels that the tile kernel calls last.
-        from .kernels.tiles import shading_callees
-
-        for callee, label, sig in shading_callees(features, worker_args):
-            kernels.compile_for(callee, label, sig)
     kernels.wait(compile_ahead.finish, ahead, "raster and shade")
     workers(tiles, "raster and shade", n_workers, *worker_args)
     lap("raster_shade")

@@ -87,15 +87,16 @@ def test_child_that_ends_before_reading_its_task_is_reaped(monkeypatch, tmp_path
     assert child is None  # the frame compiles in-process
 
 
-def _callee_types(kernel) -> dict:
+def _callee_types(kernel, sig=None) -> dict:
     """{callee dispatcher: {argument types}} of the calls in `kernel`, typed afresh (uncached:
-    a kernel loaded from the cache has no typing to read) for its first signature."""
+    a kernel loaded from the cache has no typing to read) for `sig` (default: its first
+    signature)."""
     import numba as nb
     from numba.core import types
 
     options = {k: v for k, v in kernel.targetoptions.items() if k != "nopython"}
     fresh = nb.njit(**options)(kernel.py_func)
-    sig = kernel.signatures[0]
+    sig = kernel.signatures[0] if sig is None else sig
     fresh.compile(sig)
     annotation = fresh.overloads[sig].type_annotation
     found = {}
@@ -111,26 +112,41 @@ def _callee_types(kernel) -> dict:
 @pytest.mark.parametrize("scene_kw, render_kw", [CASES[0], CASES[2]])
 def test_the_callees_the_frame_compiles_meanwhile_have_the_tile_kernels_types(monkeypatch,
                                                                               scene_kw, render_kw):
-    """While a child compiles the tile kernel, the frame compiles the light sums and combine
-    kernels for the types render_tiles will call them with (renderer/kernels/tiles.py,
-    shading_callees): any other types would be a second, wasted compile. The tile kernel's
-    own calls are read from its typing."""
+    """While a child compiles the tile kernel, the frame compiles, before its per-triangle
+    kernels, the texture sampler (renderer/kernels/gather.py, sampler_callees) and the light
+    sums and combine kernels (renderer/kernels/tiles.py, shading_callees), for the types the
+    tile kernel and its gather will call them with: any other types would be a second, wasted
+    compile. The calls are read from the kernels' own typing."""
     from renderer.kernel_calls import CompileLog
 
     helped = []
+    order = []
     monkeypatch.setattr(compile_ahead, "has_own_work", lambda kernel, args: True)
     monkeypatch.setattr(compile_ahead, "start", lambda kernel, features, sig: object())
     monkeypatch.setattr(compile_ahead, "finish", lambda child: None)
-    monkeypatch.setattr(CompileLog, "compile_for",
-                        lambda self, kernel, label, sig: helped.append((kernel, label, sig)))
+    monkeypatch.setattr(CompileLog, "compile_for", lambda self, kernel, label, sig: (
+        helped.append((kernel, label, sig)), order.append(label)))
+    real_prepare = CompileLog.prepare
+
+    def prepare(self, kernel, label, args):
+        order.append(label)
+        return real_prepare(self, kernel, label, args)
+
+    monkeypatch.setattr(CompileLog, "prepare", prepare)
     scene, camera = _scene(**scene_kw)
     frame = rd.render(scene, camera, 24, 16, **render_kw)
     labels = [label for _, label, _ in helped]
     shading = render_kw.get("shading", "phong")
-    assert labels == (["light sums", "combine"] if shading == "phong" else ["combine"])
+    textured = scene_kw.get("texture", False)
+    assert labels == ((["texture sampler"] if textured else [])
+                      + (["light sums", "combine"] if shading == "phong" else ["combine"]))
+    assert order[:len(labels) + 1] == labels + ["vertex"]  # all before the frame's own kernels
     tiles, = [k for k in variants._variants.values() if k.signatures
               and frame.stats["variant"] == _describe(k)]
     calls = _callee_types(tiles)
+    (gather_row, gather_sigs), = [(k, s) for k, s in calls.items()
+                                  if k.py_func.__name__ == "gather_row"]
+    calls.update(_callee_types(gather_row, next(iter(gather_sigs))))
     for kernel, label, sig in helped:
         assert calls.get(kernel) == {tuple(sig)}, (label, sig, calls.get(kernel))
 

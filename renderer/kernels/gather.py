@@ -145,6 +145,25 @@ def gather_features(features):
     return features._replace(aovs=0, depth_test=True, hierarchical_z=True, alpha_mask=False)
 
 
+def sampler_callees(features, tile_args):
+    """[(kernel, label, argument types)] of the texture sampler as gather_row calls it for a
+    pixel's diffuse texture, for `features` (a variants.Features) and the tile kernel's
+    arguments after (worker, counter): one entry when the variant has diffuse textures, else
+    none. A driver whose compile-ahead child compiles the tile kernel compiles this one itself
+    meanwhile (renderer/compile_ahead.py); the types are those gather_row passes
+    (tests/test_compile_ahead.py checks them)."""
+    from numba import from_dtype, typeof
+    from numba.core import types
+
+    if not features.diffuse_texture:
+        return []
+    materials, textures = tile_args[4], tile_args[5]
+    coordinate = types.float64  # u, v, their four derivatives and the anisotropy cap
+    return [(make_sample_texture(gather_features(features).filters), "texture sampler",
+             (typeof(textures.texels), typeof(textures.levels), typeof(textures.info),
+              typeof(textures.lod), from_dtype(materials.texture.dtype)) + (coordinate,) * 7)]
+
+
 MAX_GATHERS = 64  # gather kernels held in one process (as many as tile kernels)
 
 
