@@ -311,10 +311,10 @@ COSTS = (
          "per visible pixel: zbuf and sid reset for the next span (4 + 4 B)"),
     Cost("attribute set-up", "triangles", Work(memory=252),
          "per visible sub-triangle, once: its data (as per run) from memory"),
-    Cost("attribute set-up", "runs", Work(cache=252, flops=12),
+    Cost("attribute set-up", "runs", Work(cache=284, flops=12),
          "per run of one sub-triangle in a 128-pixel chunk of a row (gather_row): sub_src 4 B, "
          "4 planes 96 B, faces 12 B, face_material 4 B, kd and shininess 16 B, texture index "
-         "4 B, its filter 8 B, 3 UVs 24 B, face normal 12 B, 3 normals 36 B, 3 positions "
+         "4 B, its filter, first level, level count and wrap modes 40 B, 3 UVs 24 B, face normal 12 B, 3 normals 36 B, 3 positions "
          "36 B; the planes' row offsets (4 x 2) and the UV differences (4)"),
     Cost("attribute set-up", "covered", Work(cache=112, flops=92),
          "per shaded pixel: x + 0.5 (1); w = 1 / plane_0 (3); b1, b2 (2 x 3), b0 (2); "
@@ -322,13 +322,12 @@ COSTS = (
          "derivatives (4 x 3); kd x texel (3); the normal interpolated (15), its length (5), "
          "sqrt, reciprocal, scaling (5); the position (15); the depth w plane_3 (3); stores "
          "11 rows of F (88 B) and xs, mats, tris (24 B)"),
-    Cost("LOD", "textured", Work(cache=48, flops=15),
-         "per textured pixel (sample_texture before it calls trilinear): the filter 8 B, base "
-         "size 16 B, lod bias / min / max 24 B; derivatives in texels (4), the footprint's two "
+    Cost("LOD", "textured", Work(cache=40, flops=15),
+         "per textured pixel (the gather's footprint_in_texels and trilinear_lod): base size "
+         "16 B, lod bias / min / max 24 B; derivatives in texels (4), the footprint's two "
          "lengths (2 x 4), log2 (1), + bias (1), the top level n - 1 (1)"),
-    Cost("texel fetch", "textured", Work(cache=32, flops=3),
-         "per textured pixel (trilinear): the texture's first level, level count and wrap modes "
-         "(4 x 8 B); the blend weight 2^(lam - d) - 1 (3)"),
+    Cost("texel fetch", "textured", Work(flops=3),
+         "per textured pixel (trilinear): the blend weight 2^(lam - d) - 1 (3)"),
     Cost("texel fetch", "levels", Work(cache=72, flops=35),
          "per mip level read (bilinear_level): its (offset, w, h) 24 B and 4 texels x 12 B "
          "(float32 RGB); u, v reduced and scaled to texels (2 x 3), fractions (2), 1 - fx, "
@@ -814,14 +813,17 @@ def make_texture_loop(features, mode: int):
     """A worker kernel that walks the frame's textured pixels (pixel_inputs' rows, chunks of
     PIXEL_CHUNK taken from the shared counter) and, per pixel, reads all eight inputs and
     stores one result: NULL_LOOP nothing more (the loop's own cost), FETCH_LOOP trilinear at
-    the pixel's level of detail (the texel fetch), SAMPLE_LOOP the frame's sample_texture from
-    the UV derivatives (level of detail and texel fetch)."""
+    the pixel's level of detail (the texel fetch), SAMPLE_LOOP the gather's lookup from the UV
+    derivatives (level of detail and texel fetch: gather_row's own trilinear path when every
+    texture is trilinear, else the frame's sample_texture)."""
     from renderer.kernels.jit import borrowed, kernel
     from renderer.kernels.layout import TI_FIRST, TI_LEVELS, TI_WRAP_S, TI_WRAP_T
-    from renderer.kernels.texture_sample import make_sample_texture, trilinear
+    from renderer.kernels.texture_sample import (FILTER_TRILINEAR, footprint_in_texels,
+                                                 make_sample_texture, trilinear, trilinear_lod)
     from renderer.kernels.work_queue import next_unit
 
     sample = make_sample_texture(features.filters)
+    DIRECT = features.filters == 1 << FILTER_TRILINEAR  # as gather_row's DIRECT_TRILINEAR
     MODE = mode
     KEY = BENCH_KEY
 
@@ -850,6 +852,13 @@ def make_texture_loop(features, mode: int):
                     r, g, b = trilinear(texels, levels, info[tex, TI_FIRST], info[tex, TI_LEVELS],
                                         info[tex, TI_WRAP_S], info[tex, TI_WRAP_T], u, v, lam)
                     out[i] = r + g + b + dudx + dvdx + dudy + dvdy
+                elif DIRECT:
+                    first = info[tex, TI_FIRST]; count = info[tex, TI_LEVELS]
+                    _, _, _, _, px, py = footprint_in_texels(levels, first, dudx, dvdx, dudy, dvdy)
+                    level = min(trilinear_lod(tex_lod, tex, max(px, py)), count - 1.0)
+                    r, g, b = trilinear(texels, levels, first, count, info[tex, TI_WRAP_S],
+                                        info[tex, TI_WRAP_T], u, v, level)
+                    out[i] = r + g + b + lam
                 else:
                     r, g, b, _ = sample(texels, levels, info, tex_lod, tex, u, v, dudx, dvdx,
                                         dudy, dvdy, max_aniso)
@@ -1130,10 +1139,11 @@ METHOD_NOTES = [
     "stores, and the calls.",
     "**LOD** and **texel fetch**: the texture lookups alone, over the frame's visible pixels in "
     "the tile kernel's order, with each pixel's UV and derivatives computed from the frame's "
-    "raster output by the gather's formulas: a loop calling the frame's `sample_texture` "
-    "(level of detail + trilinear), one calling `trilinear` at the pixel's level of detail "
-    "(texel fetch), one reading the same inputs and doing neither (the loop's own cost). "
-    "Texel fetch = trilinear loop - empty loop; LOD = sample_texture loop - trilinear loop.",
+    "raster output by the gather's formulas: a loop doing the gather's lookup (level of "
+    "detail + trilinear: `footprint_in_texels`, `trilinear_lod`, `trilinear`), one calling "
+    "`trilinear` at the pixel's level of detail (texel fetch), one reading the same inputs "
+    "and doing neither (the loop's own cost). Texel fetch = trilinear loop - empty loop; "
+    "LOD = lookup loop - trilinear loop.",
     "**lighting**: (+ `light_sums_span` driver) - (raster + gather driver).",
     "**resolve**: (full driver, + `combine`) - (+ lighting driver), plus the background fill: "
     "the gather driver on a frame with nothing rasterised (it fills every pixel with the "
@@ -1262,7 +1272,7 @@ def write_report(results: dict, path_md: pathlib.Path):
                   f"{fmt_ms(parts['gather'])} ms (of which background fill "
                   f"{fmt_ms(parts['background fill'])} ms), combine {fmt_ms(parts['combine'])} "
                   f"ms. Texture loops alone: empty {fmt_ms(pieces['null'])} ms, trilinear "
-                  f"{fmt_ms(pieces['fetch'])} ms, sample_texture {fmt_ms(pieces['sample'])} ms. "
+                  f"{fmt_ms(pieces['fetch'])} ms, the gather's lookup {fmt_ms(pieces['sample'])} ms. "
                   "In the gather, the same scene without its texture (no UVs, derivatives or "
                   f"lookups) gathers {fmt_ms(parts['texturing in situ'])} ms faster, where LOD "
                   f"+ texel fetch alone take {fmt_ms(parts['texturing alone'])} ms. "

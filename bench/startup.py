@@ -48,6 +48,16 @@ FEATURES = (
 )
 
 
+NUMBA_FLOOR = """import numba, numpy as np
+
+@numba.njit(cache=True)
+def total(x):
+    return x.sum()
+
+total(np.zeros(3))
+"""
+
+
 def _env(cache: Path) -> dict:
     env = dict(os.environ)
     env["NUMBA_CACHE_DIR"] = str(cache)
@@ -104,6 +114,11 @@ def main(argv=None) -> int:
     parser.add_argument("--cold-runs", type=int, default=3, help="cold runs (default 3)")
     parser.add_argument("--no-install-size", action="store_true")
     args = parser.parse_args(argv)
+    # A user's warm run imports the package from bytecode: pip writes it at install, and a first
+    # import writes it beside an editable checkout, unless PYTHONDONTWRITEBYTECODE is set (as
+    # some sandboxes and CI images do), which would add compiling every module's source to
+    # every timed run here. compileall writes it whatever that variable says.
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "renderer")], check=True)
     work = Path(tempfile.mkdtemp(prefix="renderer-startup-"))
     out_png = str(work / "out.png")
     rows = {}
@@ -122,6 +137,13 @@ def main(argv=None) -> int:
         imports = [timed([sys.executable, "-c", "import renderer"], _env(base_cache))
                    for _ in range(args.runs)]
         bare = [timed([sys.executable, "-c", "pass"], _env(base_cache)) for _ in range(args.runs)]
+        # Numba's own floor: a process that imports it and calls one cached one-line kernel.
+        floor_script = work / "numba_floor.py"
+        floor_script.write_text(NUMBA_FLOOR)
+        floor_cache = work / "floor-cache"
+        timed([sys.executable, str(floor_script)], _env(floor_cache))  # fills its cache
+        floor = [timed([sys.executable, str(floor_script)], _env(floor_cache))
+                 for _ in range(args.runs)]
         # Each feature's first use: a copy of the main command's cache, then warm runs.
         features = []
         for name, options in FEATURES:
@@ -147,7 +169,10 @@ def main(argv=None) -> int:
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
         f"{platform.python_version()}. Whole processes, wall time; `compile` and `cache load` "
         "are the CLI's own `--stats` figures for the kernels. Command: "
-        f"`{' '.join(MAIN)} OUT.png` (700x700).",
+        f"`{' '.join(MAIN)} OUT.png` (700x700). The package's bytecode is compiled first "
+        "(`python -m compileall renderer`), as an install or a first import leaves it"
+        + (" (this environment sets PYTHONDONTWRITEBYTECODE, which stops the latter)"
+           if os.environ.get("PYTHONDONTWRITEBYTECODE") else "") + ".",
         "",
         "| run | wall s: median [min, max] | CPU s | compile s | cache load s | peak RSS MB |",
         "|---|---|---|---|---|---|",
@@ -166,6 +191,9 @@ def main(argv=None) -> int:
     lines.append(row("warm, after `renderer warmup --all`", [after_warmup]))
     lines += [
         "",
+        f"- Numba's own floor, a process importing Numba and calling one cached one-line kernel: "
+        f"{med([r['wall'] for r in floor]):.2f} s (median of {len(floor)}): no warm run of a "
+        "Numba program is faster here.",
         f"- `import renderer` alone: {med([r['wall'] for r in imports]) - med([r['wall'] for r in bare]):.2f} s "
         f"(median of {len(imports)} processes, less an empty interpreter's "
         f"{med([r['wall'] for r in bare]):.2f} s).",
@@ -197,6 +225,7 @@ def main(argv=None) -> int:
         "cold_wall_median_s": med([r["wall"] for r in cold]),
         "warm_wall_median_s": med([r["wall"] for r in warm]),
         "import_s": med([r["wall"] for r in imports]) - med([r["wall"] for r in bare]),
+        "numba_floor_s": med([r["wall"] for r in floor]),
         "warmup_all_s": warmup_all["wall"], "cache_mb": warmup_all_size, "install_mb": install,
         "features_added_s": {name: first["wall"] - med([r["wall"] for r in again])
                              for name, _, first, again in features},

@@ -25,7 +25,9 @@ from .layout import (ENV_NONE, ENV_REFLECTED, M_ALPHA, M_EMISSION, M_KD, MAP_ALP
 from .shade import (F_ALPHA, F_AO, F_DEPTH, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ,
                     F_PX, F_PY, F_PZ, F_SHIN, F_SPEC)
 from .surface_detail import make_perturb_normal
-from .texture_sample import FIRST_MIP_FILTER, TI_FILTER, make_sample_texture, uv_and_derivatives
+from .texture_sample import (FILTER_TRILINEAR, FIRST_MIP_FILTER, TI_FILTER, TI_FIRST, TI_LEVELS,
+                             TI_WRAP_S, TI_WRAP_T, footprint_in_texels, make_sample_texture,
+                             trilinear, trilinear_lod, uv_and_derivatives)
 
 
 @kernel(inline=True)
@@ -147,7 +149,8 @@ def gather_features(features):
 
 def sampler_callees(features, tile_args):
     """[(kernel, label, argument types)] of the texture sampler as gather_row calls it for a
-    pixel's diffuse texture, for `features` (a variants.Features) and the tile kernel's
+    pixel's diffuse texture (trilinear itself when every texture is trilinear, else
+    sample_texture), for `features` (a variants.Features) and the tile kernel's
     arguments after (worker, counter): one entry when the variant has diffuse textures, else
     none. A driver whose compile-ahead child compiles the tile kernel compiles this one itself
     meanwhile (renderer/compile_ahead.py); the types are those gather_row passes
@@ -158,6 +161,10 @@ def sampler_callees(features, tile_args):
     if not features.diffuse_texture:
         return []
     materials, textures = tile_args[4], tile_args[5]
+    if features.filters == 1 << FILTER_TRILINEAR:  # gather_row's DIRECT_TRILINEAR
+        index = from_dtype(textures.info.dtype)  # first level, level count, wrap modes
+        return [(trilinear, "texture sampler", (typeof(textures.texels), typeof(textures.levels))
+                 + (index,) * 4 + (types.float64,) * 3)]
     coordinate = types.float64  # u, v, their four derivatives and the anisotropy cap
     return [(make_sample_texture(gather_features(features).filters), "texture sampler",
              (typeof(textures.texels), typeof(textures.levels), typeof(textures.info),
@@ -192,6 +199,10 @@ def make_gather_row(features):
     MSAA = features.msaa
     TOKSVIG = features.toksvig  # normal maps in Phong shading: their filtered length widens highlights
     sample = make_sample_texture(features.filters)
+    # Every texture trilinear (the default): the diffuse lookup computes its level of detail
+    # here and calls trilinear itself. Through sample_texture, a call whose four arrays and
+    # eight scalars are passed on the stack, the same lookup took 40 % longer.
+    DIRECT_TRILINEAR = TEXTURED and features.filters == 1 << FILTER_TRILINEAR
     environment_row, reflection = (make_environment_lookups(features.environment_format)
                                    if ENVIRONMENT else (None, None))
     perturb = make_perturb_normal(features.normal_map, features.bump_map, sample) if DETAIL else None
@@ -285,6 +296,10 @@ def make_gather_row(features):
             kb0 = np.float64(table[mat, M_KD + 2])
             shin = table[mat, M_SHININESS]
             tex = material_texture[mat] if TEXTURED else -1
+            tex_first = 0; tex_levels = 1; tex_ws = 0; tex_wt = 0
+            if DIRECT_TRILINEAR and tex >= 0:  # the texture's row, read once per run
+                tex_first = tex_info[tex, TI_FIRST]; tex_levels = tex_info[tex, TI_LEVELS]
+                tex_ws = tex_info[tex, TI_WRAP_S]; tex_wt = tex_info[tex, TI_WRAP_T]
             normal_tex = -1
             bump_tex = -1
             if DETAIL:
@@ -391,7 +406,14 @@ def make_gather_row(features):
                 if SECOND_UV and uv2 != 0:
                     us, vs, dusdx, dvsdx, dusdy, dvsdy = uv_and_derivatives(
                         b0, b1, b2, s0, s1, s2, t0, t1, t2, d1x, d2x, d1y, d2y)
-                if TEXTURED and tex >= 0:
+                if DIRECT_TRILINEAR and tex >= 0:  # sample_texture's trilinear path
+                    _, _, _, _, fpx, fpy = footprint_in_texels(levels, tex_first, dudx, dvdx,
+                                                               dudy, dvdy)
+                    lam = min(trilinear_lod(tex_lod, tex, max(fpx, fpy)), tex_levels - 1.0)
+                    tr, tg, tb = trilinear(texels, levels, tex_first, tex_levels, tex_ws, tex_wt,
+                                           u, v, lam)
+                    kr *= tr; kg *= tg; kb *= tb
+                elif TEXTURED and tex >= 0:
                     tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, tex, u, v, dudx,
                                            dvdx, dudy, dvdy, max_aniso)
                     kr *= tr; kg *= tg; kb *= tb

@@ -345,6 +345,34 @@ def ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy, max_aniso
     return r, g, bl, wanted
 
 
+@kernel(inline=True)
+def footprint_in_texels(levels, first, dudx, dvdx, dudy, dvdy):
+    """(ux, vx, uy, vy, px, py): the screen derivatives of (u, v) scaled to texels of the base
+    level `first`, and the lengths of the footprint's two axes (along x and along y)."""
+    W0 = np.float64(levels[first, 1])
+    H0 = np.float64(levels[first, 2])
+    ux = dudx * W0
+    vx = dvdx * H0
+    uy = dudy * W0
+    vy = dvdy * H0
+    return ux, vx, uy, vy, math.sqrt(ux * ux + vx * vx), math.sqrt(uy * uy + vy * vy)
+
+
+@kernel(inline=True)
+def trilinear_lod(tex_lod, tex, pmax):
+    """Trilinear's level of detail for a footprint whose longer axis is pmax texels: GL's
+    clamp(log2 pmax + bias, min lod, max lod). No footprint (0) magnifies; an infinite or NaN
+    one (derivatives at the horizon) takes the coarsest level. (trilinear itself stops at
+    the top packed level: callers pass min(lod, levels - 1).)"""
+    if pmax > 0.0 and pmax < math.inf:
+        lam = math.log2(pmax)
+    elif pmax == 0.0:
+        lam = -math.inf
+    else:
+        lam = math.inf
+    return clamp_lod(tex_lod, tex, lam)
+
+
 ALL_FILTERS = (1 << FILTER_NEAREST | 1 << FILTER_BILINEAR | 1 << FILTER_BICUBIC
                | 1 << FILTER_TRILINEAR | 1 << FILTER_ANISOTROPIC | 1 << FILTER_EWA)
 
@@ -400,14 +428,7 @@ def make_sample_texture(filters: int):
         if MAGNIFY_ONLY:  # a filter outside the set: the base level, bilinear
             r, g, b = bilinear_level(texels, levels, first, ws, wt, u, v)
             return r, g, b, False
-        W0 = np.float64(levels[first, 1])
-        H0 = np.float64(levels[first, 2])
-        ux = dudx * W0
-        vx = dvdx * H0
-        uy = dudy * W0
-        vy = dvdy * H0
-        px = math.sqrt(ux * ux + vx * vx)
-        py = math.sqrt(uy * uy + vy * vy)
+        ux, vx, uy, vy, px, py = footprint_in_texels(levels, first, dudx, dvdx, dudy, dvdy)
         pmax = max(px, py)
         if HAS_EWA and mode == FILTER_EWA:
             # EWA is a minification filter: a footprint within one texel whose GL lambda is <= 0
@@ -419,15 +440,12 @@ def make_sample_texture(filters: int):
             r, g, b, lam = ewa(texels, levels, first, n_levels, ws, wt, u, v, ux, vx, uy, vy,
                                max_aniso, tex_lod, tex)
             return r, g, b, n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
-        if not (pmax < HUGE_FOOTPRINT):  # huge, inf or NaN derivatives: no probes, one lookup
-            lam = clamp_lod(tex_lod, tex, math.log2(pmax) if pmax < math.inf else math.inf)
+        # Trilinear, and any filter on huge, inf or NaN derivatives (no probes, one lookup).
+        if TRILINEAR_ONLY or mode == FILTER_TRILINEAR or not (pmax < HUGE_FOOTPRINT):
+            lam = trilinear_lod(tex_lod, tex, pmax)
             wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
-            r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, min(lam, n_levels - 1.0))
-            return r, g, b, wants
-        if TRILINEAR_ONLY or mode == FILTER_TRILINEAR:
-            lam = clamp_lod(tex_lod, tex, math.log2(pmax) if pmax > 0.0 else -math.inf)
-            wants = n_levels == 1 and tex_info[tex, TI_FULL_LEVELS] > 1 and lam > 0.0
-            r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v, min(lam, n_levels - 1.0))
+            r, g, b = trilinear(texels, levels, first, n_levels, ws, wt, u, v,
+                                min(lam, n_levels - 1.0))
             return r, g, b, wants
         # Anisotropic (EXT_texture_filter_anisotropic): N probes along the major axis, each a
         # trilinear lookup at the level of the footprint's extent divided by N.
