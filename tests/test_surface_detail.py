@@ -32,12 +32,12 @@ def plain(**maps):
     return rd.Material(ambient=(0, 0, 0), diffuse=(1, 1, 1), specular=(0, 0, 0), shininess=1, **maps)
 
 
-def data_texture(values):
+def data_texture(values, filter="bilinear"):
     """A linear (data) texture from an (H, W) or (H, W, 3) array given with row 0 at v = 0."""
     arr = np.asarray(values, np.float32)
     if arr.ndim == 2:
         arr = np.repeat(arr[:, :, None], 3, axis=2)
-    return rd.Texture(arr[::-1], colorspace="linear", wrap="clamp", filter="bilinear")
+    return rd.Texture(arr[::-1], colorspace="linear", wrap="clamp", filter=filter)
 
 
 def render(scene, camera, shading="phong"):
@@ -72,6 +72,49 @@ def test_linear_height_ramp_tilts_the_normal_by_the_analytic_angle(slope, scale)
                                rtol=0, atol=2e-6)
     tilt = math.degrees(math.acos(inner[SIZE // 2, SIZE // 4, 2]))  # a pixel inside
     assert tilt == pytest.approx(math.degrees(math.atan(abs(dpdu))), abs=1e-3)
+
+
+# Minified and trilinear, the frame's default: the gather and the maps then take trilinear's level
+# of detail themselves and call trilinear directly (renderer/kernels/surface_detail.py). Both maps
+# are on in both tests, one of them flat (which changes nothing, as the tests above show), so
+# that the two share one kernel variant.
+FLAT_NORMALS = np.tile([0.5, 0.5, 1.0], (8, 8, 1))
+
+
+def test_minified_trilinear_height_ramp_tilts_the_normal_by_the_analytic_angle():
+    # 256 texels over 48 pixels: levels 2 and 3 are read. A box-filtered pyramid of a linear
+    # ramp is the same ramp, which bilinear interpolation reproduces on every level, and the
+    # bump map's finite difference is one base texel: the same analytic normal as magnified.
+    W, slope, scale = 256, 2.0, 3.0
+    h = slope * (np.arange(W) + 0.5) / W
+    tex = data_texture(np.tile(h, (8, 1)), filter="trilinear")
+    material = plain(bump_texture=tex, bump_scale=scale,
+                     normal_texture=data_texture(FLAT_NORMALS, filter="trilinear"))
+    frame = render(*quad_scene(material))
+    dpdu = scale * slope / W
+    expected = np.array([-dpdu, 0.0, 1.0]) / math.hypot(dpdu, 1.0)
+    inner = frame.normal[:, 2: SIZE - SIZE // 16 - 2]  # clear of level 3's clamped half texels
+    np.testing.assert_allclose(inner.reshape(-1, 3), np.broadcast_to(expected, (inner.size // 3, 3)),
+                               rtol=0, atol=2e-6)
+
+
+def test_minified_trilinear_normal_map_gives_the_analytic_shading():
+    # Columns alternate between two normals, 128 texels over 48 pixels: levels 1 and 2 are
+    # read, where every texel is the mean of the two (the base level would show stripes).
+    t1 = np.array([0.3, -0.4, 0.8]) / np.linalg.norm([0.3, -0.4, 0.8])
+    t2 = np.array([-0.2, 0.1, 0.9]) / np.linalg.norm([-0.2, 0.1, 0.9])
+    columns = np.where((np.arange(128) % 2 == 0)[None, :, None], (t1 + 1) / 2, (t2 + 1) / 2)
+    tex = data_texture(np.repeat(columns, 128, axis=0), filter="trilinear")
+    material = plain(normal_texture=tex, bump_texture=data_texture(np.full((8, 8), 0.3),
+                                                                   filter="trilinear"))
+    frame = render(*quad_scene(material, light=LIGHT))
+    mean = (t1 + t2) / 2  # the filtered texel, decoded
+    n = mean / np.linalg.norm(mean)
+    l = -LIGHT / np.linalg.norm(LIGHT)
+    drawn = frame.triangle_id >= 0
+    assert drawn.all()
+    np.testing.assert_allclose(frame.normal[drawn], np.broadcast_to(n, (drawn.sum(), 3)), atol=2e-6)
+    np.testing.assert_allclose(frame.color[drawn], max(0.0, float(n @ l)), atol=2e-6)
 
 
 def test_flat_normal_map_changes_nothing():

@@ -205,7 +205,9 @@ def make_gather_row(features):
     DIRECT_TRILINEAR = TEXTURED and features.filters == 1 << FILTER_TRILINEAR
     environment_row, reflection = (make_environment_lookups(features.environment_format)
                                    if ENVIRONMENT else (None, None))
-    perturb = make_perturb_normal(features.normal_map, features.bump_map, sample) if DETAIL else None
+    perturb = (make_perturb_normal(features.normal_map, features.bump_map, sample,
+                                   features.filters == 1 << FILTER_TRILINEAR)
+               if DETAIL else None)
 
     @kernel
     def gather_row(y, x_begin, x_end, zbuf, sid, sid_base, first, shade_dx, shade_dy, bins,

@@ -17,7 +17,7 @@ import functools
 import math
 
 
-from .texture_sample import TI_FIRST, sample_texture
+from .texture_sample import TI_FIRST, sample_texture, trilinear_level, trilinear_of
 from .jit import kernel
 
 MAP_NORMAL = 0  # columns of the per-material map table
@@ -66,11 +66,16 @@ def _to_world(lx, ly, lz, tx, ty, tz, bx, by, bz, nx, ny, nz):
 
 
 @functools.lru_cache(maxsize=None)
-def make_perturb_normal(normal_map: bool, bump_map: bool, sample):
+def make_perturb_normal(normal_map: bool, bump_map: bool, sample, direct_trilinear: bool = False):
     """perturb_normal compiled for normal maps and/or bump maps only, reading them with
-    `sample` (a kernels.texture_sample.make_sample_texture kernel)."""
+    `sample` (a kernels.texture_sample.make_sample_texture kernel), or, with
+    `direct_trilinear` (every texture of the frame is trilinear), with sample_texture's
+    trilinear path written out: the level of detail here, then trilinear itself. The same
+    texels and weights, without sample_texture's call and dispatch per lookup; the bump map's
+    three lookups share one footprint, so one level of detail."""
     NORMAL_MAP = normal_map
     BUMP_MAP = bump_map
+    DIRECT = direct_trilinear
 
     @kernel
     def perturb_normal(nx, ny, nz, tx, ty, tz, handedness, u, v, dudx, dvdx, dudy, dvdy,
@@ -87,8 +92,12 @@ def make_perturb_normal(normal_map: bool, bump_map: bool, sample):
         tx, ty, tz, bx, by, bz = tangent_frame(nx, ny, nz, tx, ty, tz, handedness)
         length = 1.0
         if NORMAL_MAP and normal_tex >= 0:
-            r, g, b, _ = sample(texels, levels, tex_info, tex_lod, normal_tex, u, v,
-                                dudx, dvdx, dudy, dvdy, max_aniso)
+            if DIRECT:
+                lam = trilinear_level(levels, tex_info, tex_lod, normal_tex, dudx, dvdx, dudy, dvdy)
+                r, g, b = trilinear_of(texels, levels, tex_info, normal_tex, u, v, lam)
+            else:
+                r, g, b, _ = sample(texels, levels, tex_info, tex_lod, normal_tex, u, v,
+                                    dudx, dvdx, dudy, dvdy, max_aniso)
             lx = 2.0 * r - 1.0
             ly = 2.0 * g - 1.0
             lz = 2.0 * b - 1.0
@@ -102,12 +111,18 @@ def make_perturb_normal(normal_map: bool, bump_map: bool, sample):
             first = tex_info[bump_tex, TI_FIRST]
             du = 1.0 / levels[first, 1]  # one texel of the base level
             dv = 1.0 / levels[first, 2]
-            h, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u, v,
-                                dudx, dvdx, dudy, dvdy, max_aniso)
-            hu, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u + du, v,
-                                 dudx, dvdx, dudy, dvdy, max_aniso)
-            hv, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u, v + dv,
-                                 dudx, dvdx, dudy, dvdy, max_aniso)
+            if DIRECT:
+                lam = trilinear_level(levels, tex_info, tex_lod, bump_tex, dudx, dvdx, dudy, dvdy)
+                h, _, _ = trilinear_of(texels, levels, tex_info, bump_tex, u, v, lam)
+                hu, _, _ = trilinear_of(texels, levels, tex_info, bump_tex, u + du, v, lam)
+                hv, _, _ = trilinear_of(texels, levels, tex_info, bump_tex, u, v + dv, lam)
+            else:
+                h, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u, v,
+                                    dudx, dvdx, dudy, dvdy, max_aniso)
+                hu, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u + du, v,
+                                     dudx, dvdx, dudy, dvdy, max_aniso)
+                hv, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u, v + dv,
+                                     dudx, dvdx, dudy, dvdy, max_aniso)
             dpdu = bump_scale * (hu - h)
             dpdv = bump_scale * (hv - h)
             nx, ny, nz = _to_world(-dpdu, -dpdv, 1.0, tx, ty, tz, bx, by, bz, nx, ny, nz)

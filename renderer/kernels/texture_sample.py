@@ -373,6 +373,22 @@ def trilinear_lod(tex_lod, tex, pmax):
     return clamp_lod(tex_lod, tex, lam)
 
 
+@kernel(inline=True)
+def trilinear_level(levels, tex_info, tex_lod, tex, dudx, dvdx, dudy, dvdy):
+    """The level of detail sample_texture's trilinear path reads texture `tex` at, for these
+    screen derivatives of (u, v): at most its top packed level."""
+    first = tex_info[tex, TI_FIRST]
+    _, _, _, _, px, py = footprint_in_texels(levels, first, dudx, dvdx, dudy, dvdy)
+    return min(trilinear_lod(tex_lod, tex, max(px, py)), tex_info[tex, TI_LEVELS] - 1.0)
+
+
+@kernel(inline=True)
+def trilinear_of(texels, levels, tex_info, tex, u, v, lam):
+    """trilinear on texture `tex` at (u, v) and level of detail lam (trilinear_level)."""
+    return trilinear(texels, levels, tex_info[tex, TI_FIRST], tex_info[tex, TI_LEVELS],
+                     tex_info[tex, TI_WRAP_S], tex_info[tex, TI_WRAP_T], u, v, lam)
+
+
 ALL_FILTERS = (1 << FILTER_NEAREST | 1 << FILTER_BILINEAR | 1 << FILTER_BICUBIC
                | 1 << FILTER_TRILINEAR | 1 << FILTER_ANISOTROPIC | 1 << FILTER_EWA)
 
