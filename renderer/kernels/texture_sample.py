@@ -201,6 +201,23 @@ def clamp_lod(tex_lod, tex, lam):
 
 
 @kernel
+def trilinear_blend(texels, levels, level, f, ws, wt, u, v):
+    """Bilinear on packed level `level`, blended with level + 1 by weight f (0: that level
+    alone, not read). trilinear's lookup once it has chosen its levels."""
+    # One call site for both levels: each inlined copy of bilinear_level costs compile time.
+    r0 = 0.0; g0 = 0.0; b0 = 0.0; r1 = 0.0; g1 = 0.0; b1 = 0.0
+    for k in range(1 if f == 0.0 else 2):
+        r, g, b = bilinear_level(texels, levels, level + k, ws, wt, u, v)
+        if k == 0:
+            r0 = r; g0 = g; b0 = b
+        else:
+            r1 = r; g1 = g; b1 = b
+    if f == 0.0:
+        return r0, g0, b0
+    return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
+
+
+@kernel(inline=True)
 def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
     """Mipmapped trilinear filtering at level of detail lam (already clamped): bilinear on
     levels d = floor(lam) and d + 1, blended linearly; lam <= 0 magnifies with bilinear at the
@@ -222,17 +239,24 @@ def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
         d = int(math.floor(lam))
         f = 2.0 ** (lam - d) - 1.0
         level = first + d
-    # One call site for both levels: each inlined copy of bilinear_level costs compile time.
-    r0 = 0.0; g0 = 0.0; b0 = 0.0; r1 = 0.0; g1 = 0.0; b1 = 0.0
-    for k in range(1 if f == 0.0 else 2):
-        r, g, b = bilinear_level(texels, levels, level + k, ws, wt, u, v)
-        if k == 0:
-            r0 = r; g0 = g; b0 = b
-        else:
-            r1 = r; g1 = g; b1 = b
-    if f == 0.0:
-        return r0, g0, b0
-    return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
+    return trilinear_blend(texels, levels, level, f, ws, wt, u, v)
+
+
+@kernel(inline=True)
+def trilinear_footprint(texels, levels, first, n_levels, ws, wt, u, v, pmax):
+    """trilinear at the level of detail log2 pmax of a texture without lod bias whose lod
+    clamps do not bind (min lod <= 0, max lod >= its top level): the levels and the weight
+    from pmax's binary exponent and mantissa (pmax = m 2^e, 1/2 <= m < 1: d = e - 1 and
+    f = 2^(log2 pmax - d) - 1 = 2 m - 1), with no logarithm or power. The same levels and
+    weights as trilinear(..., log2 pmax) up to their last bit."""
+    top = n_levels - 1
+    if pmax <= 1.0:  # no footprint, or magnified
+        return trilinear_blend(texels, levels, first, 0.0, ws, wt, u, v)
+    if pmax < 2.0 ** top:
+        m, e = math.frexp(pmax)
+        return trilinear_blend(texels, levels, first + e - 1, 2.0 * m - 1.0, ws, wt, u, v)
+    # Beyond the top level, or inf or NaN derivatives: the coarsest level, as trilinear_lod.
+    return trilinear_blend(texels, levels, first + top, 0.0, ws, wt, u, v)
 
 
 @kernel
