@@ -37,7 +37,12 @@ GL_TEXTURE_2D = 0x0DE1
 GL_TEXTURE_WRAP_S = 0x2802
 GL_TEXTURE_WRAP_T = 0x2803
 GL_MIRRORED_REPEAT = 0x8370
+GL_SRGB8 = 0x8C41
 GL_SRGB8_ALPHA8 = 0x8C43
+# Stored values given to GLPeer.set_scene: storage -> (moderngl dtype, GL internal format or None
+# for moderngl's own: GL_RGB[A]8, GL_RGB[A]16, GL_RGB[A]32F); srgb8 picks GL_SRGB8[_ALPHA8].
+SOURCE_FORMATS = {"srgb8": ("f1", None), "unorm8": ("f1", None), "unorm16": ("nu2", None),
+                  "float32": ("f4", None)}
 
 VERTEX_SHADER = """
 #version 330
@@ -246,6 +251,7 @@ class GLPeer:
             color_attachments=[ctx.renderbuffer((self.width, self.height), 4, dtype="f4")],
             depth_attachment=ctx.depth_renderbuffer((self.width, self.height)))  # DEPTH_COMPONENT24
         self._textures: dict = {}  # id(Texture) -> (Texture, moderngl.Texture, upload kind)
+        self._sources: dict = {}   # id(Texture) -> (stored values, kind) given to set_scene
         self._draws: list = []     # (vao, vbo, ibo, material uniforms, moderngl.Texture or None)
         self._background = (0.0, 0.0, 0.0)
         self.texture_upload: list = []
@@ -258,8 +264,19 @@ class GLPeer:
         if hit is not None:
             return hit[1]
         h, w = texture.texels.shape[:2]
-        rgba8 = _source_rgba8(texture)
-        if rgba8 is not None:
+        given = self._sources.get(id(texture))
+        rgba8 = None if given is not None else _source_rgba8(texture)
+        if given is not None:
+            # The stored values the caller gave, in the GL format of their storage.
+            source, kind = given
+            kind_storage = kind.split("-")[0]
+            dtype, internal = SOURCE_FORMATS[kind_storage]
+            channels = source.shape[2]
+            if kind_storage == "srgb8":
+                internal = GL_SRGB8_ALPHA8 if channels == 4 else GL_SRGB8
+            gltex = self.ctx.texture((w, h), channels, np.ascontiguousarray(source).tobytes(),
+                                     dtype=dtype, internal_format=internal)
+        elif rgba8 is not None:
             # 8-bit storage, as a GL application would upload the PNG; GL decodes sRGB before
             # filtering, and glGenerateMipmap averages in linear (checked: the level-1 texel of
             # codes 0 and 255 reads 0.496), as docs/conventions.md#colour-spaces asks.
@@ -300,15 +317,18 @@ class GLPeer:
                 raise ValueError(f"unknown texture wrap {mode!r}")
 
     def set_scene(self, scene, camera, texture_filter: str = "trilinear", anisotropy: float = 16,
-                  shading: str = "phong") -> None:
+                  shading: str = "phong", sources=()) -> None:
         """Upload `scene` (a renderer.Scene) seen by `camera` (a renderer.Camera).
 
         Geometry goes to world space in float64 and is uploaded as float32 VBOs; each diffuse
         texture is uploaded once per GLPeer. texture_filter: "nearest" | "bilinear" (base level)
         | "trilinear" | "anisotropic" (trilinear plus up to `anisotropy` probes, when the driver
         has EXT_texture_filter_anisotropic; otherwise it stays trilinear and anisotropy_used is
-        None). Only Phong shading is ported.
+        None). Only Phong shading is ported. sources: (Texture, array, kind) triples giving
+        a texture's stored values to upload instead, (H, W, 3 or 4) with row 0 at v = 0, kind
+        "STORAGE-rgb" or "STORAGE-rgba" with STORAGE one of SOURCE_FORMATS (bench/texture_cases.py).
         """
+        self._sources = {id(tex): (array, kind) for tex, array, kind in sources}
         if shading != "phong":
             raise ValueError(f"GLPeer ports Phong shading only, not {shading!r}")
         if texture_filter not in FILTERS:

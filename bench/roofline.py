@@ -56,7 +56,8 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
 import renderer as rd  # noqa: E402
-from scenes import SPHERE_TEXTURE_REPEATS, checkerboard, spot_scene, textured_sphere_scene  # noqa: E402
+import scenes  # noqa: E402
+from scenes import checkerboard, spot_scene  # noqa: E402
 
 WIDTH, HEIGHT = 1920, 1080
 THREADS = 2
@@ -87,18 +88,8 @@ BENCH_KEY = int(hashlib.sha256(pathlib.Path(__file__).read_bytes()).hexdigest()[
 def checker_sphere_scene():
     """bench/scenes.py's 20k textured icosphere (lat-long UVs, seam cut, one point light) with a
     CHECKER_SIZE^2 linear checker repeated CHECKER_REPEATS times instead of Spot's texture."""
-    base, camera = textured_sphere_scene(5)
-    mesh, pose = base.meshes[0]
-    uvs = mesh.uvs / np.array(SPHERE_TEXTURE_REPEATS, np.float64) * np.array(CHECKER_REPEATS)
-    material = mesh.material
-    material.diffuse_texture = rd.Texture(checkerboard(CHECKER_SIZE, CHECKER_SQUARES),
-                                          colorspace="linear")
-    scene = rd.Scene(ambient=base.ambient)
-    scene.add(rd.Mesh(mesh.vertices, mesh.faces, normals=mesh.normals, uvs=uvs, material=material),
-              pose=pose)
-    for light in base.lights:
-        scene.add(light)
-    return scene, camera
+    texture = rd.Texture(checkerboard(CHECKER_SIZE, CHECKER_SQUARES), colorspace="linear")
+    return scenes.checker_sphere_scene(5, texture, CHECKER_REPEATS)
 
 
 def untextured(scene):
@@ -311,10 +302,11 @@ COSTS = (
          "per visible pixel: zbuf and sid reset for the next span (4 + 4 B)"),
     Cost("attribute set-up", "triangles", Work(memory=252),
          "per visible sub-triangle, once: its data (as per run) from memory"),
-    Cost("attribute set-up", "runs", Work(cache=284, flops=12),
+    Cost("attribute set-up", "runs", Work(cache=308, flops=12),
          "per run of one sub-triangle in a 128-pixel chunk of a row (gather_row): sub_src 4 B, "
          "4 planes 96 B, faces 12 B, face_material 4 B, kd and shininess 16 B, texture index "
-         "4 B, its filter, first level, level count and wrap modes 40 B, 3 UVs 24 B, face normal 12 B, 3 normals 36 B, 3 positions "
+         "4 B, its filter, first level, level count and wrap modes 40 B, lod bias / min / "
+         "max 24 B, 3 UVs 24 B, face normal 12 B, 3 normals 36 B, 3 positions "
          "36 B; the planes' row offsets (4 x 2) and the UV differences (4)"),
     Cost("attribute set-up", "covered", Work(cache=112, flops=92),
          "per shaded pixel: x + 0.5 (1); w = 1 / plane_0 (3); b1, b2 (2 x 3), b0 (2); "
@@ -322,12 +314,12 @@ COSTS = (
          "derivatives (4 x 3); kd x texel (3); the normal interpolated (15), its length (5), "
          "sqrt, reciprocal, scaling (5); the position (15); the depth w plane_3 (3); stores "
          "11 rows of F (88 B) and xs, mats, tris (24 B)"),
-    Cost("LOD", "textured", Work(cache=40, flops=15),
-         "per textured pixel (the gather's footprint_in_texels and trilinear_lod): base size "
-         "16 B, lod bias / min / max 24 B; derivatives in texels (4), the footprint's two "
-         "lengths (2 x 4), log2 (1), + bias (1), the top level n - 1 (1)"),
-    Cost("texel fetch", "textured", Work(flops=3),
-         "per textured pixel (trilinear): the blend weight 2^(lam - d) - 1 (3)"),
+    Cost("LOD", "textured", Work(cache=16, flops=12),
+         "per textured pixel (the gather's footprint_in_texels, then trilinear_footprint's "
+         "levels from pmax's exponent): base size 16 B; derivatives in texels (4), the "
+         "footprint's two lengths (2 x 4); the exponent and mantissa (frexp) not counted"),
+    Cost("texel fetch", "textured", Work(flops=2),
+         "per textured pixel (trilinear_footprint): the blend weight 2 m - 1 (2)"),
     Cost("texel fetch", "levels", Work(cache=72, flops=35),
          "per mip level read (bilinear_level): its (offset, w, h) 24 B and 4 texels x 12 B "
          "(float32 RGB); u, v reduced and scaled to texels (2 x 3), fractions (2), 1 - fx, "
@@ -818,8 +810,10 @@ def make_texture_loop(features, mode: int):
     texture is trilinear, else the frame's sample_texture)."""
     from renderer.kernels.jit import borrowed, kernel
     from renderer.kernels.layout import TI_FIRST, TI_LEVELS, TI_WRAP_S, TI_WRAP_T
+    from renderer.kernels.layout import TL_BIAS, TL_MAX, TL_MIN
     from renderer.kernels.texture_sample import (FILTER_TRILINEAR, footprint_in_texels,
-                                                 make_sample_texture, trilinear, trilinear_lod)
+                                                 make_sample_texture, trilinear,
+                                                 trilinear_footprint, trilinear_lod)
     from renderer.kernels.work_queue import next_unit
 
     sample = make_sample_texture(features.filters)
@@ -855,9 +849,15 @@ def make_texture_loop(features, mode: int):
                 elif DIRECT:
                     first = info[tex, TI_FIRST]; count = info[tex, TI_LEVELS]
                     _, _, _, _, px, py = footprint_in_texels(levels, first, dudx, dvdx, dudy, dvdy)
-                    level = min(trilinear_lod(tex_lod, tex, max(px, py)), count - 1.0)
-                    r, g, b = trilinear(texels, levels, first, count, info[tex, TI_WRAP_S],
-                                        info[tex, TI_WRAP_T], u, v, level)
+                    if (tex_lod[tex, TL_BIAS] == 0.0 and tex_lod[tex, TL_MIN] <= 0.0
+                            and tex_lod[tex, TL_MAX] >= count - 1):  # the gather's tex_plain
+                        r, g, b = trilinear_footprint(texels, levels, first, count,
+                                                      info[tex, TI_WRAP_S], info[tex, TI_WRAP_T],
+                                                      u, v, max(px, py))
+                    else:
+                        level = min(trilinear_lod(tex_lod, tex, max(px, py)), count - 1.0)
+                        r, g, b = trilinear(texels, levels, first, count, info[tex, TI_WRAP_S],
+                                            info[tex, TI_WRAP_T], u, v, level)
                     out[i] = r + g + b + lam
                 else:
                     r, g, b, _ = sample(texels, levels, info, tex_lod, tex, u, v, dudx, dvdx,
@@ -1140,7 +1140,8 @@ METHOD_NOTES = [
     "**LOD** and **texel fetch**: the texture lookups alone, over the frame's visible pixels in "
     "the tile kernel's order, with each pixel's UV and derivatives computed from the frame's "
     "raster output by the gather's formulas: a loop doing the gather's lookup (level of "
-    "detail + trilinear: `footprint_in_texels`, `trilinear_lod`, `trilinear`), one calling "
+    "detail + trilinear: `footprint_in_texels`, then `trilinear_footprint`, or `trilinear_lod` "
+    "and `trilinear` for a texture with a lod bias or binding lod clamps), one calling "
     "`trilinear` at the pixel's level of detail (texel fetch), one reading the same inputs "
     "and doing neither (the loop's own cost). Texel fetch = trilinear loop - empty loop; "
     "LOD = lookup loop - trilinear loop.",

@@ -131,6 +131,37 @@ def checkerboard(size: int = 64, squares: int = 8) -> np.ndarray:
     return np.repeat((0.05 + 0.9 * board)[:, :, None], 3, axis=2)
 
 
+def colour_checker(width: int = 1024, height: int = 1024, cell: int = 32,
+                   alpha: bool = False) -> np.ndarray:
+    """(height, width, 3 or 4) float32 stored values in [0, 1] (row 0 at the top, as an image
+    file): a checker of cell x cell texel squares in two colours, (0.95, 0.6, 0.2) and
+    (0.05, 0.3, 0.7), and an alpha of 1 when `alpha`. The texture-format benchmarks store these
+    values as 8-bit sRGB or linear codes, 16-bit codes or float32."""
+    rows = (np.arange(height) // cell)[:, None]
+    cols = (np.arange(width) // cell)[None, :]
+    odd = ((rows + cols) % 2).astype(bool)
+    image = np.where(odd[:, :, None], np.float32([0.95, 0.6, 0.2]), np.float32([0.05, 0.3, 0.7]))
+    if alpha:
+        image = np.concatenate([image, np.ones(image.shape[:2] + (1,), np.float32)], axis=2)
+    return image.astype(np.float32)
+
+
+def checker_sphere_scene(subdivisions: int, texture, repeats=(8, 8)):
+    """textured_sphere_scene's icosphere, UVs (lat-long, seam cut), material, light and camera
+    with `texture` (a renderer.Texture) in place of Spot's, repeated `repeats` times (u, v)."""
+    base, camera = textured_sphere_scene(subdivisions)
+    mesh, pose = base.meshes[0]
+    uvs = mesh.uvs / np.array(SPHERE_TEXTURE_REPEATS, np.float64) * np.array(repeats, np.float64)
+    material = mesh.material
+    material.diffuse_texture = texture
+    scene = rd.Scene(ambient=base.ambient)
+    scene.add(rd.Mesh(mesh.vertices, mesh.faces, normals=mesh.normals, uvs=uvs, material=material),
+              pose=pose)
+    for light in base.lights:
+        scene.add(light)
+    return scene, camera
+
+
 GRAZING_TILT_DEGREES = 80.0   # the central ray's angle from the plane's normal
 GRAZING_PLANE_HALF = 200.0    # the plane spans [-half, half]^2 in x and z
 GRAZING_UV_PERIOD = 1.0       # world units per texture repeat

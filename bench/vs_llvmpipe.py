@@ -49,6 +49,7 @@ sys.path.insert(0, str(HERE))
 import renderer as rd  # noqa: E402
 import llvmpipe  # noqa: E402
 from scenes import SCENES, SPHERE_TEXTURE_REPEATS  # noqa: E402
+from texture_cases import TEXTURE_CASES  # noqa: E402
 
 # The driver module (renderer.render is the function): its reference constants and AOV names.
 render_module = importlib.import_module("renderer.render")
@@ -66,8 +67,9 @@ CASES = {
     "spot_1080p": ("spot", 1920, 1080),
     "spot_700": ("spot", 700, 700),
 }
-RATIO_TARGET = 1.0     # ours / llvmpipe, medians
-SPEEDUP_TARGET = 1.8   # ours, 1 thread / 2 threads, on the 1080p cases
+RATIO_TARGET = 0.5     # ours / llvmpipe, medians
+SPEEDUP_TARGET = 1.9   # ours, 1 thread / 2 threads, on the 1080p cases
+ALL_CASES = list(CASES) + list(TEXTURE_CASES)  # the scenes above, then bench/texture_cases.py
 MEMORY_TARGET_MB = 400  # 10^6 bytes
 MEMORY_SCENE, MEMORY_SIZE, MEMORY_FRAMES = "sphere330k_textured", (1920, 1080), 3
 MEMORY_REPEATS = 3
@@ -191,8 +193,14 @@ class Peers:
 
 def measure_case(case, frames, peers) -> dict:
     """Times, errors and stage breakdown of one case (see the module docstring)."""
-    scene_name, width, height = CASES[case]
-    scene, camera = SCENES[scene_name]()
+    if case in TEXTURE_CASES:
+        factory, width, height = TEXTURE_CASES[case]
+        scene, camera, sources = factory()
+        scene_name = case
+    else:
+        scene_name, width, height = CASES[case]
+        scene, camera = SCENES[scene_name]()
+        sources = ()
     print(f"{case}: {width}x{height}, {scene.triangle_count:,} triangles", flush=True)
     truth = reference(scene_name, scene, camera, width, height)
 
@@ -205,12 +213,14 @@ def measure_case(case, frames, peers) -> dict:
         "ours_1t": lambda: ours_frame(scene, camera, width, height, 1).stats,
     }
     result = {"case": case, "scene": scene_name, "width": width, "height": height,
-              "triangles": scene.triangle_count, "ours_err": errors(ours_color, truth)}
+              "triangles": scene.triangle_count, "ours_err": errors(ours_color, truth),
+              "texture": ", ".join(kind for _, _, kind in sources) or "PNG file"}
 
     peer = peers.get(width, height)
     if peer is not None:
         try:
-            peer.set_scene(scene, camera, texture_filter=TEXTURE_FILTER, shading="phong")
+            peer.set_scene(scene, camera, texture_filter=TEXTURE_FILTER, shading="phong",
+                           sources=sources)
             for _ in range(WARMUP):
                 peer.render()
             result["llvmpipe_err"] = errors(peer.render(), truth)
@@ -395,7 +405,7 @@ def load_average() -> str:
 def write_results(args, results, peers, memory, path, loads):
     """bench/results/vs_llvmpipe.md: the figures, their targets and the stage breakdown."""
     command = f"python bench/vs_llvmpipe.py --frames {args.frames}"
-    if args.scenes != list(CASES):
+    if args.scenes != ALL_CASES:
         command += " --scenes " + " ".join(args.scenes)
     if args.skip_memory:
         command += " --skip-memory"
@@ -423,6 +433,13 @@ def write_results(args, results, peers, memory, path, loads):
         "seam and poles face away from the camera), Spot's 1024 x 1024 sRGB texture repeated "
         f"{SPHERE_TEXTURE_REPEATS[0]} x {SPHERE_TEXTURE_REPEATS[1]} times (u x v), one point "
         "light; spot = textured Spot under two point lights (SCENES[\"spot\"]).", "",
+        "The tex_ cases (bench/texture_cases.py): the 20k sphere at 1920x1080 with a 1024 x 1024 "
+        "colour checker (cells of 32 texels) repeated 8 x 8 times, stored as 8-bit sRGB RGB, "
+        "each case changing one thing: the storage (8-bit sRGB, 8-bit linear, 16-bit linear, "
+        "float32; RGB and RGBA), the size (1000 x 600), the repeats (1, 4), the angle (a ground "
+        "plane at 80 degrees), the mesh (330k) or the frame (700x700). Both sides read the same "
+        "stored values: ours decodes them to float32 linear texels, llvmpipe gets them in the "
+        "matching GL internal format (the texture column).", "",
     ]
     if peers.gl_renderer is not None:
         uploads = sorted({kind for r in results for _, kind in r.get("upload", [])})
@@ -432,9 +449,9 @@ def write_results(args, results, peers, memory, path, loads):
         lines += [f"llvmpipe not measured: {peers.reason}", ""]
 
     lines += ["## Time per frame and error", "",
-              "| case | size | triangles | ours ms | llvmpipe ms | ours / llvmpipe (target <= "
-              f"{RATIO_TARGET}) | ours RMSE | ours p99 | llvmpipe RMSE | llvmpipe p99 |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "| case | size | triangles | texture | ours ms | llvmpipe ms | ours / llvmpipe "
+              f"(target <= {RATIO_TARGET}) | ours RMSE | ours p99 | llvmpipe RMSE | llvmpipe p99 |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         ratio = ratio_of(r)
         if ratio is None:
@@ -444,7 +461,7 @@ def write_results(args, results, peers, memory, path, loads):
             peer_ratio = f"{ratio:.2f} {verdict(ratio <= RATIO_TARGET)}"
             peer_rmse, peer_p99 = (f"{e:.2e}" for e in r["llvmpipe_err"])
         ours_rmse, ours_p99 = (f"{e:.2e}" for e in r["ours_err"])
-        cols = [r["case"], f"{r['width']}x{r['height']}", f"{r['triangles']:,}",
+        cols = [r["case"], f"{r['width']}x{r['height']}", f"{r['triangles']:,}", r["texture"],
                 median_min(r["runs"]["ours"][0]), peer_time, peer_ratio, ours_rmse, ours_p99,
                 peer_rmse, peer_p99]
         lines.append("| " + " | ".join(cols) + " |")
@@ -520,8 +537,8 @@ def target_summary(results, memory) -> list:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=15, help="timed frames per side (default 15)")
-    parser.add_argument("--scenes", nargs="+", choices=list(CASES), default=list(CASES),
-                        metavar="CASE", help=f"a subset of {', '.join(CASES)}")
+    parser.add_argument("--scenes", nargs="+", choices=ALL_CASES, default=ALL_CASES,
+                        metavar="CASE", help=f"a subset of {', '.join(ALL_CASES)}")
     parser.add_argument("--skip-memory", action="store_true", help="skip the peak-memory children")
     parser.add_argument("--out", default=str(HERE / "results" / "vs_llvmpipe.md"))
     args = parser.parse_args(argv)

@@ -23,7 +23,8 @@ if str(BENCH) not in sys.path:
     sys.path.insert(0, str(BENCH))
 
 import llvmpipe  # noqa: E402
-from scenes import spot_scene  # noqa: E402
+import texture_cases  # noqa: E402
+from scenes import checker_sphere_scene, spot_scene  # noqa: E402
 
 OK, REASON = llvmpipe.available()
 
@@ -124,6 +125,26 @@ def test_bilinear_textured_spot(peer, upload, bound):
     _, _, _, d = compare(peer, scene, camera, texture_filter="bilinear")
     assert rmse(d) < bound
     assert abs(float(d.mean())) < bound / 2
+
+
+# RMSE over the interior, measured (Mesa 22.3.6, 128x128): srgb8 2.5e-4 (llvmpipe's sRGB decode
+# is an approximation, see above), unorm8 3.9e-4 (llvmpipe filters 8-bit unorm texels with 8-bit
+# weights: single pixels 1/256 off), unorm16 and float32 4.1e-5; RGBA as RGB.
+TEXTURE_FORMAT_BOUND = {"srgb8": 1e-3, "unorm8": 1e-3, "unorm16": 2e-4, "float32": 2e-4}
+
+
+@pytest.mark.parametrize("storage", ["srgb8", "unorm8", "unorm16", "float32"])
+@pytest.mark.parametrize("alpha", [False, True])
+def test_stored_texture_formats_upload_as_we_decode_them(peer, storage, alpha):
+    # bench/texture_cases.py: the same stored values as each renderer's own storage (GL's
+    # internal format, our float32 texels): a magnified colour checker on a sphere, bilinear.
+    tex, source, kind = texture_cases.checker_texture(storage, alpha, 64, 64, cell=8)
+    scene, camera = checker_sphere_scene(4, tex, repeats=(1, 1))
+    peer.set_scene(scene, camera, texture_filter="bilinear", sources=[(tex, source, kind)])
+    assert [k for _, k in peer.texture_upload] == [kind]
+    _, _, _, d = compare(peer, scene, camera, texture_filter="bilinear")
+    assert rmse(d) < TEXTURE_FORMAT_BOUND[storage]
+    assert abs(float(d.mean())) < TEXTURE_FORMAT_BOUND[storage] / 2
 
 
 def test_render_is_top_down_and_timed(peer):
