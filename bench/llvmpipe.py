@@ -221,6 +221,17 @@ def _source_rgba8(texture) -> np.ndarray | None:
     return rgba
 
 
+def _in_own_context(method):
+    """`method` run with its GLPeer's context current: with more than one GLPeer in a process
+    (one per frame size), GL calls otherwise go to whichever context was made last (measured:
+    a 1080p peer drew into nothing once a 700x700 one existed)."""
+    @functools.wraps(method)
+    def run(self, *args, **kwargs):
+        with self.ctx:
+            return method(self, *args, **kwargs)
+    return run
+
+
 class GLPeer:
     """An llvmpipe context with a width x height RGBA32F + depth framebuffer.
 
@@ -316,6 +327,7 @@ class GLPeer:
             else:
                 raise ValueError(f"unknown texture wrap {mode!r}")
 
+    @_in_own_context
     def set_scene(self, scene, camera, texture_filter: str = "trilinear", anisotropy: float = 16,
                   shading: str = "phong", sources=()) -> None:
         """Upload `scene` (a renderer.Scene) seen by `camera` (a renderer.Camera).
@@ -384,6 +396,7 @@ class GLPeer:
         self.texture_upload = [(getattr(tex, "path", None), kind) for tex, _, kind in self._textures.values()]
 
     # -- frames ------------------------------------------------------------------------------
+    @_in_own_context
     def _frame(self) -> np.ndarray:
         """Clear, draw, finish and read back: (H, W, 4) float32 read-only view, row 0 at the top."""
         import moderngl
@@ -429,13 +442,14 @@ class GLPeer:
 
     def release(self) -> None:
         """Free the GL objects and the context."""
-        for vao, vbo, ibo, _, _ in self._draws:
-            vao.release(); vbo.release(); ibo.release()
-        for _, gltex, _ in self._textures.values():
-            gltex.release()
-        self._draws, self._textures = [], {}
-        self.fbo.release()
-        self.program.release()
+        with self.ctx:  # the objects in their own context, then the context itself
+            for vao, vbo, ibo, _, _ in self._draws:
+                vao.release(); vbo.release(); ibo.release()
+            for _, gltex, _ in self._textures.values():
+                gltex.release()
+            self._draws, self._textures = [], {}
+            self.fbo.release()
+            self.program.release()
         self.ctx.release()
 
 

@@ -147,6 +147,21 @@ def test_stored_texture_formats_upload_as_we_decode_them(peer, storage, alpha):
     assert abs(float(d.mean())) < TEXTURE_FORMAT_BOUND[storage] / 2
 
 
+def test_a_second_peer_leaves_the_first_drawing_its_own_frame(peer):
+    scene, camera = sphere_scene()
+    peer.set_scene(scene, camera)
+    alone = peer.render().copy()
+    other = llvmpipe.GLPeer(SIZE // 2, SIZE // 2, threads=2)  # made last: current, until...
+    try:
+        other.set_scene(scene, camera)
+        assert other.render().shape == (SIZE // 2, SIZE // 2, 3)
+        peer.set_scene(scene, camera)
+        np.testing.assert_array_equal(peer.render(), alone)
+    finally:
+        other.release()
+    np.testing.assert_array_equal(peer.render(), alone)
+
+
 def test_render_is_top_down_and_timed(peer):
     # A sphere lit from above is brighter in the top half of the image: row 0 is the top.
     scene = rd.Scene(background=(0, 0, 0))
