@@ -222,13 +222,15 @@ def _source_rgba8(texture) -> np.ndarray | None:
 
 
 def _in_own_context(method):
-    """`method` run with its GLPeer's context current: with more than one GLPeer in a process
-    (one per frame size), GL calls otherwise go to whichever context was made last (measured:
-    a 1080p peer drew into nothing once a 700x700 one existed)."""
+    """`method` run with its GLPeer's context made current: with more than one GLPeer in a
+    process (one per frame size), GL calls otherwise go to whichever context was made last
+    (measured: a 1080p peer drew into nothing once a 700x700 one existed). The context stays
+    current afterwards, as a single peer's always was, for callers that use `ctx` directly
+    (bench/accuracy.py's multisampled framebuffers)."""
     @functools.wraps(method)
     def run(self, *args, **kwargs):
-        with self.ctx:
-            return method(self, *args, **kwargs)
+        self.ctx.__enter__()  # makes it current; the matching __exit__ would undo that
+        return method(self, *args, **kwargs)
     return run
 
 
