@@ -315,11 +315,11 @@ COSTS = (
          "sqrt, reciprocal, scaling (5); the position (15); the depth w plane_3 (3); stores "
          "11 rows of F (88 B) and xs, mats, tris (24 B)"),
     Cost("LOD", "textured", Work(cache=16, flops=12),
-         "per textured pixel (the gather's footprint_in_texels, then trilinear_footprint's "
+         "per textured pixel (the gather's footprint_in_texels, then footprint_levels' "
          "levels from pmax's exponent): base size 16 B; derivatives in texels (4), the "
          "footprint's two lengths (2 x 4); the exponent and mantissa (frexp) not counted"),
     Cost("texel fetch", "textured", Work(flops=2),
-         "per textured pixel (trilinear_footprint): the blend weight 2 m - 1 (2)"),
+         "per textured pixel (footprint_levels): the blend weight 2 m - 1 (2)"),
     Cost("texel fetch", "levels", Work(cache=72, flops=35),
          "per mip level read (bilinear_level): its (offset, w, h) 24 B and 4 texels x 12 B "
          "(float32 RGB); u, v reduced and scaled to texels (2 x 3), fractions (2), 1 - fx, "
@@ -810,10 +810,9 @@ def make_texture_loop(features, mode: int):
     texture is trilinear, else the frame's sample_texture)."""
     from renderer.kernels.jit import borrowed, kernel
     from renderer.kernels.layout import TI_FIRST, TI_LEVELS, TI_WRAP_S, TI_WRAP_T
-    from renderer.kernels.layout import TL_BIAS, TL_MAX, TL_MIN
     from renderer.kernels.texture_sample import (FILTER_TRILINEAR, footprint_in_texels,
-                                                 make_sample_texture, trilinear,
-                                                 trilinear_footprint, trilinear_lod)
+                                                 footprint_levels, make_sample_texture, trilinear,
+                                                 trilinear_blend)
     from renderer.kernels.work_queue import next_unit
 
     sample = make_sample_texture(features.filters)
@@ -846,18 +845,13 @@ def make_texture_loop(features, mode: int):
                     r, g, b = trilinear(texels, levels, info[tex, TI_FIRST], info[tex, TI_LEVELS],
                                         info[tex, TI_WRAP_S], info[tex, TI_WRAP_T], u, v, lam)
                     out[i] = r + g + b + dudx + dvdx + dudy + dvdy
-                elif DIRECT:
-                    first = info[tex, TI_FIRST]; count = info[tex, TI_LEVELS]
+                elif DIRECT:  # as gather_row's DIRECT_TRILINEAR
+                    first = info[tex, TI_FIRST]
                     _, _, _, _, px, py = footprint_in_texels(levels, first, dudx, dvdx, dudy, dvdy)
-                    if (tex_lod[tex, TL_BIAS] == 0.0 and tex_lod[tex, TL_MIN] <= 0.0
-                            and tex_lod[tex, TL_MAX] >= count - 1):  # the gather's tex_plain
-                        r, g, b = trilinear_footprint(texels, levels, first, count,
-                                                      info[tex, TI_WRAP_S], info[tex, TI_WRAP_T],
-                                                      u, v, max(px, py))
-                    else:
-                        level = min(trilinear_lod(tex_lod, tex, max(px, py)), count - 1.0)
-                        r, g, b = trilinear(texels, levels, first, count, info[tex, TI_WRAP_S],
-                                            info[tex, TI_WRAP_T], u, v, level)
+                    level, f = footprint_levels(tex_lod, tex, first, info[tex, TI_LEVELS],
+                                                max(px, py))
+                    r, g, b = trilinear_blend(texels, levels, level, f, info[tex, TI_WRAP_S],
+                                              info[tex, TI_WRAP_T], u, v)
                     out[i] = r + g + b + lam
                 else:
                     r, g, b, _ = sample(texels, levels, info, tex_lod, tex, u, v, dudx, dvdx,
@@ -1140,8 +1134,8 @@ METHOD_NOTES = [
     "**LOD** and **texel fetch**: the texture lookups alone, over the frame's visible pixels in "
     "the tile kernel's order, with each pixel's UV and derivatives computed from the frame's "
     "raster output by the gather's formulas: a loop doing the gather's lookup (level of "
-    "detail + trilinear: `footprint_in_texels`, then `trilinear_footprint`, or `trilinear_lod` "
-    "and `trilinear` for a texture with a lod bias or binding lod clamps), one calling "
+    "detail + trilinear: `footprint_in_texels`, `footprint_levels` (from pmax's exponent, or "
+    "through log2 for a texture with a lod bias or binding lod clamps), `trilinear_blend`), one calling "
     "`trilinear` at the pixel's level of detail (texel fetch), one reading the same inputs "
     "and doing neither (the loop's own cost). Texel fetch = trilinear loop - empty loop; "
     "LOD = lookup loop - trilinear loop.",

@@ -26,9 +26,8 @@ from .shade import (F_ALPHA, F_AO, F_DEPTH, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, 
                     F_PX, F_PY, F_PZ, F_SHIN, F_SPEC)
 from .surface_detail import make_perturb_normal
 from .texture_sample import (FILTER_TRILINEAR, FIRST_MIP_FILTER, TI_FILTER, TI_FIRST, TI_LEVELS,
-                             TI_WRAP_S, TI_WRAP_T, TL_BIAS, TL_MAX, TL_MIN, footprint_in_texels,
-                             make_sample_texture, trilinear, trilinear_blend, trilinear_footprint,
-                             trilinear_lod, uv_and_derivatives)
+                             TI_WRAP_S, TI_WRAP_T, footprint_in_texels, footprint_levels,
+                             make_sample_texture, trilinear_blend, uv_and_derivatives)
 
 
 @kernel(inline=True)
@@ -300,14 +299,10 @@ def make_gather_row(features):
             kb0 = np.float64(table[mat, M_KD + 2])
             shin = table[mat, M_SHININESS]
             tex = material_texture[mat] if TEXTURED else -1
-            tex_first = 0; tex_levels = 1; tex_ws = 0; tex_wt = 0; tex_plain = False
+            tex_first = 0; tex_levels = 1; tex_ws = 0; tex_wt = 0
             if DIRECT_TRILINEAR and tex >= 0:  # the texture's row, read once per run
                 tex_first = tex_info[tex, TI_FIRST]; tex_levels = tex_info[tex, TI_LEVELS]
                 tex_ws = tex_info[tex, TI_WRAP_S]; tex_wt = tex_info[tex, TI_WRAP_T]
-                # No lod bias and clamps that cannot bind: the levels follow from the footprint
-                # alone (trilinear_footprint), with no logarithm or power per pixel.
-                tex_plain = (tex_lod[tex, TL_BIAS] == 0.0 and tex_lod[tex, TL_MIN] <= 0.0
-                             and tex_lod[tex, TL_MAX] >= tex_levels - 1)
             normal_tex = -1
             bump_tex = -1
             if DETAIL:
@@ -417,13 +412,10 @@ def make_gather_row(features):
                 if DIRECT_TRILINEAR and tex >= 0:  # sample_texture's trilinear path
                     _, _, _, _, fpx, fpy = footprint_in_texels(levels, tex_first, dudx, dvdx,
                                                                dudy, dvdy)
-                    if tex_plain:
-                        tr, tg, tb = trilinear_footprint(texels, levels, tex_first, tex_levels,
-                                                         tex_ws, tex_wt, u, v, max(fpx, fpy))
-                    else:
-                        lam = min(trilinear_lod(tex_lod, tex, max(fpx, fpy)), tex_levels - 1.0)
-                        tr, tg, tb = trilinear(texels, levels, tex_first, tex_levels, tex_ws,
-                                               tex_wt, u, v, lam)
+                    tex_level, tex_blend = footprint_levels(tex_lod, tex, tex_first, tex_levels,
+                                                            max(fpx, fpy))
+                    tr, tg, tb = trilinear_blend(texels, levels, tex_level, tex_blend, tex_ws,
+                                                 tex_wt, u, v)
                     kr *= tr; kg *= tg; kb *= tb
                 elif TEXTURED and tex >= 0:
                     tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, tex, u, v, dudx,

@@ -17,7 +17,7 @@ import functools
 import math
 
 
-from .texture_sample import TI_FIRST, sample_texture, trilinear_level, trilinear_of
+from .texture_sample import TI_FIRST, sample_texture, trilinear_blend_of, trilinear_weights
 from .jit import kernel
 
 MAP_NORMAL = 0  # columns of the per-material map table
@@ -93,8 +93,8 @@ def make_perturb_normal(normal_map: bool, bump_map: bool, sample, direct_triline
         length = 1.0
         if NORMAL_MAP and normal_tex >= 0:
             if DIRECT:
-                lam = trilinear_level(levels, tex_info, tex_lod, normal_tex, dudx, dvdx, dudy, dvdy)
-                r, g, b = trilinear_of(texels, levels, tex_info, normal_tex, u, v, lam)
+                lv, f = trilinear_weights(levels, tex_info, tex_lod, normal_tex, dudx, dvdx, dudy, dvdy)
+                r, g, b = trilinear_blend_of(texels, levels, tex_info, normal_tex, lv, f, u, v)
             else:
                 r, g, b, _ = sample(texels, levels, tex_info, tex_lod, normal_tex, u, v,
                                     dudx, dvdx, dudy, dvdy, max_aniso)
@@ -112,10 +112,10 @@ def make_perturb_normal(normal_map: bool, bump_map: bool, sample, direct_triline
             du = 1.0 / levels[first, 1]  # one texel of the base level
             dv = 1.0 / levels[first, 2]
             if DIRECT:
-                lam = trilinear_level(levels, tex_info, tex_lod, bump_tex, dudx, dvdx, dudy, dvdy)
-                h, _, _ = trilinear_of(texels, levels, tex_info, bump_tex, u, v, lam)
-                hu, _, _ = trilinear_of(texels, levels, tex_info, bump_tex, u + du, v, lam)
-                hv, _, _ = trilinear_of(texels, levels, tex_info, bump_tex, u, v + dv, lam)
+                lv, f = trilinear_weights(levels, tex_info, tex_lod, bump_tex, dudx, dvdx, dudy, dvdy)
+                h, _, _ = trilinear_blend_of(texels, levels, tex_info, bump_tex, lv, f, u, v)
+                hu, _, _ = trilinear_blend_of(texels, levels, tex_info, bump_tex, lv, f, u + du, v)
+                hv, _, _ = trilinear_blend_of(texels, levels, tex_info, bump_tex, lv, f, u, v + dv)
             else:
                 h, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u, v,
                                     dudx, dvdx, dudy, dvdy, max_aniso)

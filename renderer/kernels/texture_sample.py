@@ -229,34 +229,43 @@ def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
     weight lam - d overstates it by up to 6 % (over-blur). Both pick exactly level d at
     lam = d. Measured on the grazing checkerboard (tests/test_texture_filtering.py): RMSE
     against the box-filtered truth 0.0568 with this weight, 0.0587 with GL's."""
-    top = n_levels - 1
-    f = 0.0
-    if lam <= 0.0:
-        level = first
-    elif lam >= top:
-        level = first + top
-    else:
-        d = int(math.floor(lam))
-        f = 2.0 ** (lam - d) - 1.0
-        level = first + d
+    level, f = lod_levels(first, n_levels, lam)
     return trilinear_blend(texels, levels, level, f, ws, wt, u, v)
 
 
 @kernel(inline=True)
-def trilinear_footprint(texels, levels, first, n_levels, ws, wt, u, v, pmax):
-    """trilinear at the level of detail log2 pmax of a texture without lod bias whose lod
-    clamps do not bind (min lod <= 0, max lod >= its top level): the levels and the weight
-    from pmax's binary exponent and mantissa (pmax = m 2^e, 1/2 <= m < 1: d = e - 1 and
-    f = 2^(log2 pmax - d) - 1 = 2 m - 1), with no logarithm or power. The same levels and
-    weights as trilinear(..., log2 pmax) up to their last bit."""
+def lod_levels(first, n_levels, lam):
+    """(packed level, blend weight f) that trilinear reads at level of detail lam (already
+    clamped): level d = floor(lam) and d + 1 blended by f = 2^(lam - d) - 1 (trilinear's
+    docstring says why); lam <= 0 magnifies at the base, lam >= the top reads the top alone."""
     top = n_levels - 1
+    if lam <= 0.0:
+        return first, 0.0
+    if lam >= top:
+        return first + top, 0.0
+    d = int(math.floor(lam))
+    return first + d, 2.0 ** (lam - d) - 1.0
+
+
+@kernel(inline=True)
+def footprint_levels(tex_lod, tex, first, n_levels, pmax):
+    """(packed level, blend weight) that trilinear reads texture `tex` at for a footprint whose
+    longer axis is pmax texels: lod_levels at min(trilinear_lod, the top level). For a texture
+    without lod bias whose lod clamps cannot bind (min lod <= 0, max lod >= its top level, the
+    default), straight from pmax's binary exponent and mantissa, with no logarithm or power:
+    pmax = m 2^e (1/2 <= m < 1) gives d = e - 1 and f = 2^(log2 pmax - d) - 1 = 2 m - 1, the
+    same up to the last bit."""
+    top = n_levels - 1
+    if not (tex_lod[tex, TL_BIAS] == 0.0 and tex_lod[tex, TL_MIN] <= 0.0
+            and tex_lod[tex, TL_MAX] >= top):
+        return lod_levels(first, n_levels, min(trilinear_lod(tex_lod, tex, pmax), top * 1.0))
     if pmax <= 1.0:  # no footprint, or magnified
-        return trilinear_blend(texels, levels, first, 0.0, ws, wt, u, v)
+        return first, 0.0
     if pmax < 2.0 ** top:
         m, e = math.frexp(pmax)
-        return trilinear_blend(texels, levels, first + e - 1, 2.0 * m - 1.0, ws, wt, u, v)
+        return first + e - 1, 2.0 * m - 1.0
     # Beyond the top level, or inf or NaN derivatives: the coarsest level, as trilinear_lod.
-    return trilinear_blend(texels, levels, first + top, 0.0, ws, wt, u, v)
+    return first + top, 0.0
 
 
 @kernel
@@ -398,19 +407,19 @@ def trilinear_lod(tex_lod, tex, pmax):
 
 
 @kernel(inline=True)
-def trilinear_level(levels, tex_info, tex_lod, tex, dudx, dvdx, dudy, dvdy):
-    """The level of detail sample_texture's trilinear path reads texture `tex` at, for these
-    screen derivatives of (u, v): at most its top packed level."""
+def trilinear_weights(levels, tex_info, tex_lod, tex, dudx, dvdx, dudy, dvdy):
+    """(packed level, blend weight) of sample_texture's trilinear path for texture `tex` and
+    these screen derivatives of (u, v) (footprint_levels)."""
     first = tex_info[tex, TI_FIRST]
     _, _, _, _, px, py = footprint_in_texels(levels, first, dudx, dvdx, dudy, dvdy)
-    return min(trilinear_lod(tex_lod, tex, max(px, py)), tex_info[tex, TI_LEVELS] - 1.0)
+    return footprint_levels(tex_lod, tex, first, tex_info[tex, TI_LEVELS], max(px, py))
 
 
 @kernel(inline=True)
-def trilinear_of(texels, levels, tex_info, tex, u, v, lam):
-    """trilinear on texture `tex` at (u, v) and level of detail lam (trilinear_level)."""
-    return trilinear(texels, levels, tex_info[tex, TI_FIRST], tex_info[tex, TI_LEVELS],
-                     tex_info[tex, TI_WRAP_S], tex_info[tex, TI_WRAP_T], u, v, lam)
+def trilinear_blend_of(texels, levels, tex_info, tex, level, f, u, v):
+    """trilinear_blend on texture `tex` (its wrap modes) at (u, v) and trilinear_weights."""
+    return trilinear_blend(texels, levels, level, f, tex_info[tex, TI_WRAP_S],
+                           tex_info[tex, TI_WRAP_T], u, v)
 
 
 ALL_FILTERS = (1 << FILTER_NEAREST | 1 << FILTER_BILINEAR | 1 << FILTER_BICUBIC
