@@ -233,6 +233,32 @@ def trilinear(texels, levels, first, n_levels, ws, wt, u, v, lam):
     return trilinear_blend(texels, levels, level, f, ws, wt, u, v)
 
 
+@kernel
+def anisotropic_probes(texels, levels, level, f, ws, wt, u, v, au, av, n_probes):
+    """The mean of n_probes trilinear lookups on packed level `level` blended with level + 1
+    by f (lod_levels), at (u, v) + t (au, av) for t = (k + 1/2) / n_probes - 1/2: the
+    anisotropic filter's probes along the footprint's major axis. The probes share one level
+    and one weight (they have one level of detail); the loop runs level by level, each probe's
+    bilinear lookup inlined once, so a probe costs no call and no second level choice."""
+    r0 = 0.0; g0 = 0.0; b0 = 0.0; r1 = 0.0; g1 = 0.0; b1 = 0.0
+    step = 1.0 / n_probes
+    for lv in range(1 if f == 0.0 else 2):
+        sr = 0.0; sg = 0.0; sb = 0.0
+        for k in range(n_probes):
+            t = (k + 0.5) * step - 0.5
+            r, g, b = bilinear_level(texels, levels, level + lv, ws, wt, u + t * au, v + t * av)
+            sr += r; sg += g; sb += b
+        if lv == 0:
+            r0 = sr; g0 = sg; b0 = sb
+        else:
+            r1 = sr; g1 = sg; b1 = sb
+    r0 *= step; g0 *= step; b0 *= step
+    if f == 0.0:
+        return r0, g0, b0
+    r1 *= step; g1 *= step; b1 *= step
+    return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
+
+
 @kernel(inline=True)
 def lod_levels(first, n_levels, lam):
     """(packed level, blend weight f) that trilinear reads at level of detail lam (already
@@ -513,17 +539,9 @@ def make_sample_texture(filters: int):
         else:
             au = dudy
             av = dvdy
-        r = 0.0
-        g = 0.0
-        b = 0.0
-        for k in range(n_probes):
-            t = (k + 0.5) / n_probes - 0.5
-            sr, sg, sb = trilinear(texels, levels, first, n_levels, ws, wt, u + t * au, v + t * av, lam)
-            r += sr
-            g += sg
-            b += sb
-        inv = 1.0 / n_probes
-        return r * inv, g * inv, b * inv, wants
+        level, f = lod_levels(first, n_levels, lam)
+        r, g, b = anisotropic_probes(texels, levels, level, f, ws, wt, u, v, au, av, n_probes)
+        return r, g, b, wants
 
     return sample_texture
 
