@@ -362,7 +362,7 @@ ALL_ENV_FILTERS = 1 << ENV_FILTER_NEAREST | 1 << ENV_FILTER_BILINEAR | 1 << ENV_
 
 
 @functools.lru_cache(maxsize=None)
-def make_sample_environment(formats: int, filters: int):
+def make_sample_environment(formats: int, filters: int, inline: bool = False):
     """sample_environment compiled for the formats (bits 1 << ENV_LATLONG, ENV_SPHEREMAP,
     ENV_CUBE) and filters (bits 1 << ENV_FILTER_*) in the sets only: a frame compiles the
     lookups of its own environment. An environment or filter outside the sets reads as the
@@ -376,7 +376,7 @@ def make_sample_environment(formats: int, filters: int):
     BILINEAR = bool(filters & (1 << ENV_FILTER_BILINEAR))
     NO_TRILINEAR = not filters & (1 << ENV_FILTER_TRILINEAR)
 
-    @kernel
+    @kernel(inline=inline)
     def sample_environment(texels, levels, info, params, dx, dy, dz,
                            dxdx, dydx, dzdx, dxdy, dydy, dzdy, filter_mode):
         """Linear RGB (float64) of the environment along world direction d, times its intensity.

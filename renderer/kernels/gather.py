@@ -49,7 +49,10 @@ def _unit_and_derivatives(x, y, z, ax, ay, az, bx, by, bz):
 def make_environment_lookups(environment_format: int):
     """(environment_row, reflection) compiled for one environment layout (ENV_LATLONG,
     ENV_SPHEREMAP or ENV_CUBE), trilinear: a frame compiles its own environment's lookups."""
-    sample_env = make_sample_environment(1 << environment_format, 1 << ENV_FILTER_TRILINEAR)
+    # Inlined into both of its callers: a call per pixel with four arrays and ten scalars cost
+    # a third of a skybox lookup (cube map, 1.4 M background pixels of a 1080p frame).
+    sample_env = make_sample_environment(1 << environment_format, 1 << ENV_FILTER_TRILINEAR,
+                                         inline=True)
 
     @kernel
     def environment_row(y, x_begin, x_end, grid, environment, color):
@@ -78,7 +81,7 @@ def make_environment_lookups(environment_format: int):
             color[y, r, 2] = eb
 
 
-    @kernel
+    @kernel(inline=True)
     def reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, i0, i1, i2, P, N, env_texels,
                    env_levels, env_info, env_params, eye):
         """The environment along the mirror reflection r = 2 (n . v) n - v of the view vector v
