@@ -109,7 +109,12 @@ def _callee_types(kernel, sig=None) -> dict:
     return found
 
 
-@pytest.mark.parametrize("scene_kw, render_kw", [CASES[0], CASES[2]])
+@pytest.mark.parametrize("scene_kw, render_kw", [
+    CASES[0], CASES[2],
+    # The command line's --filter variants (tests/test_cli.py): the sampler is inlined into the
+    # gather, and the kernels it calls are compiled meanwhile.
+    ({"texture": True}, {"aovs": (), "texture_filter": "anisotropic"}),
+    ({"texture": True}, {"aovs": (), "texture_filter": "ewa"})])
 def test_the_callees_the_frame_compiles_meanwhile_have_the_tile_kernels_types(monkeypatch,
                                                                               scene_kw, render_kw):
     """While a child compiles the tile kernel, the frame compiles, before its per-triangle
@@ -138,7 +143,9 @@ def test_the_callees_the_frame_compiles_meanwhile_have_the_tile_kernels_types(mo
     labels = [label for _, label, _ in helped]
     shading = render_kw.get("shading", "phong")
     textured = scene_kw.get("texture", False)
-    assert labels == ((["texture sampler"] if textured else [])
+    extra = {"anisotropic": ["anisotropic probes"], "ewa": ["EWA"]}.get(
+        render_kw.get("texture_filter"), [])
+    assert labels == ((["texture sampler"] + extra if textured else [])
                       + (["light sums", "combine"] if shading == "phong" else ["combine"]))
     assert order[:len(labels) + 1] == labels + ["vertex"]  # all before the frame's own kernels
     tiles, = [k for k in variants._variants.values() if k.signatures

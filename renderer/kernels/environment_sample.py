@@ -366,7 +366,8 @@ def make_sample_environment(formats: int, filters: int, inline: bool = False):
     """sample_environment compiled for the formats (bits 1 << ENV_LATLONG, ENV_SPHEREMAP,
     ENV_CUBE) and filters (bits 1 << ENV_FILTER_*) in the sets only: a frame compiles the
     lookups of its own environment. An environment or filter outside the sets reads as the
-    last one that is in them."""
+    last one that is in them. inline: inlined into its callers in Numba's IR (the skybox row
+    and the reflection, one call site each)."""
     CUBE = bool(formats & (1 << ENV_CUBE))
     LATLONG = bool(formats & (1 << ENV_LATLONG))
     SPHERE = bool(formats & (1 << ENV_SPHEREMAP))

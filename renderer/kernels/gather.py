@@ -25,8 +25,9 @@ from .layout import (ENV_NONE, ENV_REFLECTED, M_ALPHA, M_EMISSION, M_KD, MAP_ALP
 from .shade import (F_ALPHA, F_AO, F_DEPTH, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ,
                     F_PX, F_PY, F_PZ, F_SHIN, F_SPEC)
 from .surface_detail import make_perturb_normal
-from .texture_sample import (FILTER_TRILINEAR, FIRST_MIP_FILTER, TI_FILTER, TI_FIRST, TI_LEVELS,
-                             TI_WRAP_S, TI_WRAP_T, footprint_in_texels, footprint_levels,
+from .texture_sample import (FILTER_ANISOTROPIC, FILTER_EWA, FILTER_TRILINEAR, FIRST_MIP_FILTER,
+                             TI_FILTER, TI_FIRST, TI_LEVELS, TI_WRAP_S, TI_WRAP_T,
+                             anisotropic_probes, ewa, footprint_in_texels, footprint_levels,
                              make_sample_texture, trilinear_blend, uv_and_derivatives)
 
 
@@ -151,28 +152,33 @@ def gather_features(features):
 
 
 def sampler_callees(features, tile_args):
-    """[(kernel, label, argument types)] of the texture sampler as gather_row calls it for a
-    pixel's diffuse texture (trilinear itself when every texture is trilinear, else
-    sample_texture), for `features` (a variants.Features) and the tile kernel's
-    arguments after (worker, counter): one entry when the variant has diffuse textures, else
-    none. A driver whose compile-ahead child compiles the tile kernel compiles this one itself
-    meanwhile (renderer/compile_ahead.py); the types are those gather_row passes
+    """[(kernel, label, argument types)] of the kernels gather_row calls to read a pixel's
+    diffuse texture, for `features` (a variants.Features) and the tile kernel's arguments after
+    (worker, counter): trilinear_blend when every texture is trilinear (the gather chooses the
+    levels itself); otherwise the kernels of the filters that the sampler, inlined into the
+    gather, calls (trilinear_blend for the mipmapped filters' trilinear path,
+    anisotropic_probes, ewa); none without diffuse textures or mipmapped filters. A driver
+    whose compile-ahead child compiles the tile kernel compiles these itself meanwhile
+    (renderer/compile_ahead.py); the types are those gather_row passes
     (tests/test_compile_ahead.py checks them)."""
     from numba import from_dtype, typeof
     from numba.core import types
 
-    if not features.diffuse_texture:
+    if not features.diffuse_texture or not features.filters >> FIRST_MIP_FILTER:
         return []
     materials, textures = tile_args[4], tile_args[5]
-    if features.filters == 1 << FILTER_TRILINEAR:  # gather_row's DIRECT_TRILINEAR
-        index = from_dtype(textures.info.dtype)  # the level, the wrap modes
-        return [(trilinear_blend, "texture sampler",
-                 (typeof(textures.texels), typeof(textures.levels), index, types.float64, index,
-                  index, types.float64, types.float64))]
-    coordinate = types.float64  # u, v, their four derivatives and the anisotropy cap
-    return [(make_sample_texture(gather_features(features).filters), "texture sampler",
-             (typeof(textures.texels), typeof(textures.levels), typeof(textures.info),
-              typeof(textures.lod), from_dtype(materials.texture.dtype)) + (coordinate,) * 7)]
+    index = from_dtype(textures.info.dtype)  # a level, a level count, the wrap modes
+    real = types.float64
+    texels, levels = typeof(textures.texels), typeof(textures.levels)
+    calls = [(trilinear_blend, "texture sampler",
+              (texels, levels, index, real, index, index, real, real))]
+    if features.filters & 1 << FILTER_ANISOTROPIC:
+        calls.append((anisotropic_probes, "anisotropic probes",
+                      (texels, levels, index, real, index, index) + (real,) * 4 + (types.intp,)))
+    if features.filters & 1 << FILTER_EWA:
+        calls.append((ewa, "EWA", (texels, levels, index, index, index, index) + (real,) * 7
+                      + (typeof(textures.lod), from_dtype(materials.texture.dtype))))
+    return calls
 
 
 MAX_GATHERS = 64  # gather kernels held in one process (as many as tile kernels)
@@ -202,7 +208,10 @@ def make_gather_row(features):
     ADDITIVE = features.additive  # the F_ER..F_EB rows: reflection, emission, unlit colour
     MSAA = features.msaa
     TOKSVIG = features.toksvig  # normal maps in Phong shading: their filtered length widens highlights
-    sample = make_sample_texture(features.filters)
+    sample = make_sample_texture(features.filters)  # the maps' lookups
+    # The diffuse lookup inlines the sampler: a call with four arrays and eight scalars per
+    # pixel cost 15 % of a bilinear frame (grazing plane, 1080p).
+    sample_diffuse = make_sample_texture(features.filters, inline=True)
     # Every texture trilinear (the default): the diffuse lookup computes its level of detail
     # here and calls trilinear itself. Through sample_texture, a call whose four arrays and
     # eight scalars are passed on the stack, the same lookup took 40 % longer.
@@ -421,8 +430,8 @@ def make_gather_row(features):
                                                  tex_wt, u, v)
                     kr *= tr; kg *= tg; kb *= tb
                 elif TEXTURED and tex >= 0:
-                    tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, tex, u, v, dudx,
-                                           dvdx, dudy, dvdy, max_aniso)
+                    tr, tg, tb, _ = sample_diffuse(texels, levels, tex_info, tex_lod, tex, u, v,
+                                                   dudx, dvdx, dudy, dvdy, max_aniso)
                     kr *= tr; kg *= tg; kb *= tb
                 if BLEND:  # the alpha map and the vertex alpha, as renderer/kernels/alpha.py
                     a = alpha0

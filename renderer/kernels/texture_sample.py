@@ -462,10 +462,13 @@ def uv_and_derivatives(b0, b1, b2, u0, u1, u2, v0, v1, v2, d1x, d2x, d1y, d2y):
 
 
 @functools.lru_cache(maxsize=None)
-def make_sample_texture(filters: int):
+def make_sample_texture(filters: int, inline: bool = False):
     """sample_texture compiled for the filters in the bit set `filters` (bit 1 << FILTER_*)
     only: a frame pays, in compile time and in branches, for the filters its textures use.
-    A texture whose filter is not in the set is read with trilinear (the default filter)."""
+    A texture whose filter is not in the set is read with trilinear (the default filter).
+    inline: inlined into its caller in Numba's IR (the gather's diffuse lookup, where a call
+    per pixel cost more than the bilinear lookup's own arithmetic); its filters' kernels
+    (trilinear_blend, anisotropic_probes, ewa) stay calls."""
     HAS_NEAREST = bool(filters & (1 << FILTER_NEAREST))
     HAS_BILINEAR = bool(filters & (1 << FILTER_BILINEAR))
     HAS_BICUBIC = bool(filters & (1 << FILTER_BICUBIC))
@@ -475,7 +478,7 @@ def make_sample_texture(filters: int):
     TRILINEAR_ONLY = not HAS_ANISOTROPIC
     MAGNIFY_ONLY = not (filters >> FIRST_MIP_FILTER)
 
-    @kernel
+    @kernel(inline=inline)
     def sample_texture(texels, levels, tex_info, tex_lod, tex, u, v, dudx, dvdx, dudy, dvdy,
                        max_aniso):
         """Filtered linear RGB of texture `tex` at (u, v) with the filter in its tex_info row.
