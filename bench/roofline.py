@@ -281,7 +281,7 @@ STAGES = ("raster", "attribute set-up", "LOD", "texel fetch", "lighting", "resol
 # index arithmetic. Bytes are those the code loads or stores; "memory" for the data a frame
 # touches once (the triangles' data on first use, the texels it reads at least once, the
 # colour frame: 25 MB at 1080p), "cache" for re-reads and the per-worker scratch (the span's
-# z-buffer and ids, 256 KB per worker; the shading rows F, 30 KB) that stay in L1 / L2.
+# z-buffer and ids, 256 KB per worker; the shading rows F, 60 KB) that stay in L1 / L2.
 COSTS = (
     Cost("raster", "pairs", Work(memory=92, flops=25),
          "per (sub-triangle, tile) pair (raster_tile's loop over the bin): bins[q] 4 B, bbox "
@@ -303,7 +303,7 @@ COSTS = (
     Cost("attribute set-up", "triangles", Work(memory=252),
          "per visible sub-triangle, once: its data (as per run) from memory"),
     Cost("attribute set-up", "runs", Work(cache=308, flops=12),
-         "per run of one sub-triangle in a 128-pixel chunk of a row (gather_row): sub_src 4 B, "
+         "per run of one sub-triangle in a 256-pixel chunk of a row (gather_row): sub_src 4 B, "
          "4 planes 96 B, faces 12 B, face_material 4 B, kd and shininess 16 B, texture index "
          "4 B, its filter, first level, level count and wrap modes 40 B, lod bias / min / "
          "max 24 B, 3 UVs 24 B, face normal 12 B, 3 normals 36 B, 3 positions "
@@ -1211,7 +1211,7 @@ def write_report(results: dict, path_md: pathlib.Path):
               "rows = their rectangles' rows; visited = samples inside a triangle, overdraw "
               "included; passes = depth-test passes in the frame's order; covered = visible "
               "pixels; triangles = distinct visible sub-triangles; runs = runs of one "
-              "sub-triangle in the gather's 128-pixel chunks; textured = covered pixels with a "
+              "sub-triangle in the gather's 256-pixel chunks; textured = covered pixels with a "
               "texture; levels = mip levels read (1 or 2 per textured pixel); blended = pixels "
               "reading two; texels = distinct texels read; light_pixels = covered x point "
               "lights. Counted on the frame's own data with the project's kernels "

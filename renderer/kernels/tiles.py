@@ -31,7 +31,10 @@ from .shade import (F_AO, F_DB, F_DEPTH, F_DG, F_DR, F_EB, F_EG, F_ER, F_KB, F_K
 from .work_queue import next_unit
 
 SPAN_TILES = 8  # tiles per work unit, along x
-SHADE_CHUNK = 128  # pixels shaded per batch: the scratch rows then stay in the L1 cache
+# Pixels shaded per batch, one gather_row call each. Its scratch rows (60 KB) outgrow the L1
+# cache, yet frames ran 3-9 % faster than with 128 (fewer calls, each with its bundles to
+# unpack); 512 was slower again. 1080p, 2 threads: textured and untextured spheres, Spot.
+SHADE_CHUNK = 256
 
 
 @functools.lru_cache(maxsize=None)
