@@ -17,7 +17,8 @@ import functools
 import math
 
 
-from .texture_sample import TI_FIRST, sample_texture, trilinear_blend_of, trilinear_weights
+from .texture_sample import (TI_FIRST, TI_WRAP_S, TI_WRAP_T, sample_texture, trilinear_blend_of,
+                             trilinear_heights, trilinear_weights)
 from .jit import kernel
 
 MAP_NORMAL = 0  # columns of the per-material map table
@@ -113,9 +114,8 @@ def make_perturb_normal(normal_map: bool, bump_map: bool, sample, direct_triline
             dv = 1.0 / levels[first, 2]
             if DIRECT:
                 lv, f = trilinear_weights(levels, tex_info, tex_lod, bump_tex, dudx, dvdx, dudy, dvdy)
-                h, _, _ = trilinear_blend_of(texels, levels, tex_info, bump_tex, lv, f, u, v)
-                hu, _, _ = trilinear_blend_of(texels, levels, tex_info, bump_tex, lv, f, u + du, v)
-                hv, _, _ = trilinear_blend_of(texels, levels, tex_info, bump_tex, lv, f, u, v + dv)
+                h, hu, hv = trilinear_heights(texels, levels, lv, f, tex_info[bump_tex, TI_WRAP_S],
+                                              tex_info[bump_tex, TI_WRAP_T], u, v, du, dv)
             else:
                 h, _, _, _ = sample(texels, levels, tex_info, tex_lod, bump_tex, u, v,
                                     dudx, dvdx, dudy, dvdy, max_aniso)

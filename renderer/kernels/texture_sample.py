@@ -118,8 +118,10 @@ def nearest_level(texels, levels, lv, ws, wt, u, v):
 
 
 @kernel(inline=True)
-def bilinear_level(texels, levels, lv, ws, wt, u, v):
-    """GL LINEAR on packed level lv: taps floor(u w - 0.5) and the next, in each axis."""
+def bilinear_taps(levels, lv, ws, wt, u, v):
+    """GL LINEAR's four taps on packed level lv at (u, v): floor(u w - 0.5) and the next, in
+    each axis, as (p00, p10, p01, p11, w00, w10, w01, w11): their rows of the packed texels
+    and their weights."""
     offset = levels[lv, 0]
     w = levels[lv, 1]
     h = levels[lv, 2]
@@ -135,18 +137,47 @@ def bilinear_level(texels, levels, lv, ws, wt, u, v):
     i1 = _wrap_near(ix + 1, w, ws)
     r0 = offset + _wrap_near(iy, h, wt) * w
     r1 = offset + _wrap_near(iy + 1, h, wt) * w
-    w00 = (1.0 - ax) * (1.0 - ay)
-    w10 = ax * (1.0 - ay)
-    w01 = (1.0 - ax) * ay
-    w11 = ax * ay
-    p00 = r0 + i0
-    p10 = r0 + i1
-    p01 = r1 + i0
-    p11 = r1 + i1
+    return (r0 + i0, r0 + i1, r1 + i0, r1 + i1,
+            (1.0 - ax) * (1.0 - ay), ax * (1.0 - ay), (1.0 - ax) * ay, ax * ay)
+
+
+@kernel(inline=True)
+def bilinear_level(texels, levels, lv, ws, wt, u, v):
+    """GL LINEAR on packed level lv: taps floor(u w - 0.5) and the next, in each axis."""
+    p00, p10, p01, p11, w00, w10, w01, w11 = bilinear_taps(levels, lv, ws, wt, u, v)
     r = w00 * texels[p00, 0] + w10 * texels[p10, 0] + w01 * texels[p01, 0] + w11 * texels[p11, 0]
     g = w00 * texels[p00, 1] + w10 * texels[p10, 1] + w01 * texels[p01, 1] + w11 * texels[p11, 1]
     b = w00 * texels[p00, 2] + w10 * texels[p10, 2] + w01 * texels[p01, 2] + w11 * texels[p11, 2]
     return r, g, b
+
+
+@kernel
+def trilinear_heights(texels, levels, level, f, ws, wt, u, v, du, dv):
+    """The first channel of trilinear_blend at (u, v), (u + du, v) and (u, v + dv): a bump
+    map's height and its two neighbours, on the levels of one footprint. Only the heights'
+    channel is read: a third of the texels and arithmetic of three full lookups."""
+    h0 = 0.0; hu0 = 0.0; hv0 = 0.0; h1 = 0.0; hu1 = 0.0; hv1 = 0.0
+    for k in range(1 if f == 0.0 else 2):
+        for q in range(3):  # one call site: each inlined copy costs compile time
+            p00, p10, p01, p11, w00, w10, w01, w11 = bilinear_taps(
+                levels, level + k, ws, wt, u + du * (q == 1), v + dv * (q == 2))
+            h = w00 * texels[p00, 0] + w10 * texels[p10, 0] + w01 * texels[p01, 0] + w11 * texels[p11, 0]
+            if k == 0:
+                if q == 0:
+                    h0 = h
+                elif q == 1:
+                    hu0 = h
+                else:
+                    hv0 = h
+            elif q == 0:
+                h1 = h
+            elif q == 1:
+                hu1 = h
+            else:
+                hv1 = h
+    if f == 0.0:
+        return h0, hu0, hv0
+    return h0 + f * (h1 - h0), hu0 + f * (hu1 - hu0), hv0 + f * (hv1 - hv0)
 
 
 @kernel(inline=True)
