@@ -307,6 +307,24 @@ def test_trilinear_integer_lambda_is_bilinear_on_that_level(mip32x16):
                           f"level {level} d={d} u={u} v={v}")
 
 
+def test_trilinear_heights_are_the_first_channel_at_three_points(mip32x16):
+    """A bump map's lookups (renderer/kernels/surface_detail.py): trilinear_heights gives the
+    first channel of the trilinear blend of two levels at (u, v), (u + du, v) and (u, v + dv),
+    against the float64 reference; f = 0 reads one level."""
+    base, pyr = mip32x16
+    H, W = base.shape[:2]
+    for ws, wt in ((REPEAT, CLAMP), (MIRROR, REPEAT), (CLAMP, MIRROR)):
+        texels, levels, _, _ = one(base, ws, wt, TRILINEAR, levels=pyr)
+        for level, f in ((0, 0.0), (1, 0.37), (2, 0.91), (4, 0.5), (5, 0.0)):
+            for u, v in ((0.3, 0.7), (-0.21, 1.6), (0.999, 0.05)):
+                du, dv = 1.0 / W, 1.0 / H
+                got = ts.trilinear_heights(texels, levels, level, f, ws, wt, u, v, du, dv)
+                lam = math.log2(1.0 + f) + level  # the reference's weight 2^(lam - d) - 1 = f
+                expected = [ref.trilinear_at(pyr, ws, wt, pu, pv, lam)[0]
+                            for pu, pv in ((u, v), (u + du, v), (u, v + dv))]
+                close(np.array(got), np.array(expected), f"level {level} f={f} u={u} v={v}")
+
+
 def test_trilinear_rotated_footprint_uses_its_length(mip32x16):
     base, pyr = mip32x16
     H, W = base.shape[:2]
