@@ -47,11 +47,11 @@ Conventions (docs/conventions.md#environment-maps), for a lookup direction d aft
 Level of detail, from the screen-space derivatives dd/dx and dd/dy of the (unrotated, not
 necessarily unit) lookup direction: the exact Jacobian of the map's (s, t) or (u, v) with
 respect to d (GL 4.6 §8.14.1's cube formula, ∂s/∂x = (∂sc/∂x |ma| - sc ∂|ma|/∂x) / (2 ma²);
-for lat-long it carries the 1 / cos(latitude) stretch of u), scaled to base-level texels;
-rho = max of the two footprint lengths and lambda = log2(rho), as for textures. Trilinear
-filtering blends levels floor(lambda) and the next with texture_sample.trilinear's weight
-2^(lambda - d) - 1. Near the poles of a lat-long map the isotropic footprint is set by the
-stretched u axis, so the lookup there blurs more in v than it needs to (as GL would).
+for lat-long the footprint's true extent on the sphere, latlong_footprint), scaled to
+base-level texels; rho = max of the two footprint lengths and lambda = log2(rho), as for
+textures. Trilinear filtering blends levels floor(lambda) and the next with
+texture_sample.trilinear's weight 2^(lambda - d) - 1, both read off rho's binary exponent and
+mantissa (texture_sample.exponent_levels: no logarithm or power per lookup).
 
 A direction that is zero or not finite reads black (0, 0, 0).
 """
@@ -61,8 +61,8 @@ import math
 import numpy as np
 
 from .jit import kernel
-from .texture_sample import (WRAP_CLAMP, WRAP_REPEAT, bilinear_level, nearest_level,
-                             trilinear)
+from .texture_sample import (WRAP_CLAMP, WRAP_REPEAT, bilinear_level, exponent_levels,
+                             nearest_level, trilinear_blend)
 
 from .layout import (EI_FORMAT, EI_LEVELS, ENV_CUBE, ENV_FILTER_BILINEAR,  # noqa: F401
                      ENV_FILTER_NEAREST, ENV_FILTER_TRILINEAR, ENV_INFO_FIELDS, ENV_LATLONG,
@@ -226,29 +226,30 @@ def cube_bilinear(texels, levels, n_levels, lv, face, s, t):
 
 
 @kernel
-def cube_trilinear(texels, levels, n_levels, face, s, t, lam):
-    """Mipmapped seamless trilinear on `face` at level of detail lam: bilinear on levels
-    floor(lam) and the next, blended with weight 2^(lam - d) - 1 (texture_sample.trilinear)."""
-    if lam <= 0.0:
-        return cube_bilinear(texels, levels, n_levels, 0, face, s, t)
-    top = n_levels - 1
-    if lam >= top:
-        return cube_bilinear(texels, levels, n_levels, top, face, s, t)
-    d = int(math.floor(lam))
-    f = 2.0 ** (lam - d) - 1.0
-    r0, g0, b0 = cube_bilinear(texels, levels, n_levels, d, face, s, t)
+def cube_trilinear(texels, levels, n_levels, face, s, t, level, f):
+    """Mipmapped seamless trilinear on `face`: bilinear on level `level` blended with the next
+    by weight f (texture_sample.exponent_levels gives both from the footprint)."""
+    r0, g0, b0 = cube_bilinear(texels, levels, n_levels, level, face, s, t)
     if f == 0.0:
         return r0, g0, b0
-    r1, g1, b1 = cube_bilinear(texels, levels, n_levels, d + 1, face, s, t)
+    r1, g1, b1 = cube_bilinear(texels, levels, n_levels, level + 1, face, s, t)
     return r0 + f * (r1 - r0), g0 + f * (g1 - g0), b0 + f * (b1 - b0)
 
 
 @kernel
-def _lambda(ux, vx, uy, vy):
-    """log2 of rho = max(|(ux, vx)|, |(uy, vy)|) (derivatives in texels): -inf for no footprint,
-    +inf for a huge, infinite or NaN one."""
+def _footprint(ux, vx, uy, vy):
+    """rho = max(|(ux, vx)|, |(uy, vy)|) (derivatives in texels): +inf for a huge, infinite or
+    NaN one."""
     rho = max(math.sqrt(ux * ux + vx * vx), math.sqrt(uy * uy + vy * vy))
     if not (rho < HUGE_FOOTPRINT):  # also NaN
+        return math.inf
+    return rho
+
+
+@kernel
+def _lambda(rho):
+    """log2 of a footprint rho (_footprint): -inf for no footprint, +inf for an infinite one."""
+    if rho == math.inf:
         return math.inf
     if rho > 0.0:
         return math.log2(rho)
@@ -257,7 +258,13 @@ def _lambda(ux, vx, uy, vy):
 
 @kernel
 def cube_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, size):
-    """Level of detail lambda of a cube lookup along d with screen derivatives dd/dx, dd/dy, on
+    """Level of detail lambda = log2 rho of cube_footprint."""
+    return _lambda(cube_footprint(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, size))
+
+
+@kernel
+def cube_footprint(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, size):
+    """Footprint rho (base texels) of a cube lookup along d with screen derivatives dd/dx, dd/dy, on
     faces `size` texels wide at the base: GL 4.6 §8.14.1's derivatives of s and t on the face
     of d, ∂s/∂x = (∂sc/∂x |ma| - sc ∂|ma|/∂x) / (2 ma²), in texels. At a face's centre this
     is |dd| / |ma| * size / 2 for dd across the axis."""
@@ -270,7 +277,7 @@ def cube_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, size):
     vx = (tcx * ma - tc * max_) * k
     uy = (scy * ma - sc * may) * k
     vy = (tcy * ma - tc * may) * k
-    return _lambda(ux, vx, uy, vy)
+    return _footprint(ux, vx, uy, vy)
 
 
 # --- lat-long maps -------------------------------------------------------------------------
@@ -292,7 +299,14 @@ def _unit_derivative(nx, ny, nz, length, ax, ay, az):
 
 @kernel
 def latlong_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height):
-    """Level of detail lambda of a lat-long lookup on a width x height base level, from the
+    """Level of detail lambda = log2 rho of latlong_footprint."""
+    return _lambda(latlong_footprint(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width,
+                                     height))
+
+
+@kernel
+def latlong_footprint(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height):
+    """Footprint rho (base texels) of a lat-long lookup on a width x height base level, from the
     footprint's true extent on the sphere: with n the unit direction and dn its derivative (a
     tangent of the sphere), its east component (along the parallel: the longitude's change
     times cos(latitude)) in texels of width / 2π per radian and its north component (the
@@ -318,7 +332,7 @@ def latlong_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height):
     b_north = math.sqrt(max(bx * bx + by * by + bz * bz - b_east * b_east, 0.0))
     ku = width / TWO_PI
     kv = height / math.pi
-    return _lambda(a_east * ku, a_north * kv, b_east * ku, b_north * kv)
+    return _footprint(a_east * ku, a_north * kv, b_east * ku, b_north * kv)
 
 
 # --- sphere maps ---------------------------------------------------------------------------
@@ -339,7 +353,14 @@ def spheremap_uv(dx, dy, dz):
 
 @kernel
 def spheremap_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height):
-    """Level of detail lambda of a sphere-map lookup: the Jacobian of (s, t) with respect to the
+    """Level of detail lambda = log2 rho of spheremap_footprint."""
+    return _lambda(spheremap_footprint(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width,
+                                       height))
+
+
+@kernel
+def spheremap_footprint(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height):
+    """Footprint rho (base texels) of a sphere-map lookup: the Jacobian of (s, t) with respect to the
     unit direction, ds = dr_x / m - r_x dm / m², dm = 4 (r · dr + dr_z) / m, in texels."""
     length = math.sqrt(dx * dx + dy * dy + dz * dz)
     rx = dx / length
@@ -351,8 +372,8 @@ def spheremap_lod(dx, dy, dz, dxdx, dydx, dzdx, dxdy, dydy, dzdy, width, height)
     dmx = 4.0 * (rx * ax + ry * ay + (rz + 1.0) * az) / m
     dmy = 4.0 * (rx * bx + ry * by + (rz + 1.0) * bz) / m
     m2 = m * m
-    return _lambda((ax * m - rx * dmx) / m2 * width, (ay * m - ry * dmx) / m2 * height,
-                   (bx * m - rx * dmy) / m2 * width, (by * m - ry * dmy) / m2 * height)
+    return _footprint((ax * m - rx * dmx) / m2 * width, (ay * m - ry * dmx) / m2 * height,
+                      (bx * m - rx * dmy) / m2 * width, (by * m - ry * dmy) / m2 * height)
 
 
 # --- dispatch ------------------------------------------------------------------------------
@@ -412,8 +433,9 @@ def make_sample_environment(formats: int, filters: int, inline: bool = False):
             elif NO_TRILINEAR or (BILINEAR and filter_mode == ENV_FILTER_BILINEAR):
                 r, g, b = cube_bilinear(texels, levels, n_levels, 0, face, s, t)
             else:
-                lam = cube_lod(x, y, z, ax, dydx, az, bx, dydy, bz, np.float64(levels[0, 1]))
-                r, g, b = cube_trilinear(texels, levels, n_levels, face, s, t, lam)
+                rho = cube_footprint(x, y, z, ax, dydx, az, bx, dydy, bz, np.float64(levels[0, 1]))
+                level, f = exponent_levels(0, n_levels, rho)
+                r, g, b = cube_trilinear(texels, levels, n_levels, face, s, t, level, f)
             return r * k, g * k, b * k
         if LATLONG_ONLY or (LATLONG and fmt == ENV_LATLONG):
             latlong = True
@@ -431,13 +453,13 @@ def make_sample_environment(formats: int, filters: int, inline: bool = False):
             w0 = np.float64(levels[0, 1])
             h0 = np.float64(levels[0, 2])
             if LATLONG_ONLY:
-                lam = latlong_lod(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
+                rho = latlong_footprint(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
             elif latlong:
-                lam = latlong_lod(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
+                rho = latlong_footprint(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
             else:
-                lam = spheremap_lod(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
-            r, g, b = trilinear(texels, levels, 0, n_levels, ws, WRAP_CLAMP, u, v,
-                                min(lam, n_levels - 1.0))
+                rho = spheremap_footprint(x, y, z, ax, dydx, az, bx, dydy, bz, w0, h0)
+            level, f = exponent_levels(0, n_levels, rho)
+            r, g, b = trilinear_blend(texels, levels, level, f, ws, WRAP_CLAMP, u, v)
         return r * k, g * k, b * k
 
     return sample_environment

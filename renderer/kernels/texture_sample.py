@@ -316,6 +316,15 @@ def footprint_levels(tex_lod, tex, first, n_levels, pmax):
     if not (tex_lod[tex, TL_BIAS] == 0.0 and tex_lod[tex, TL_MIN] <= 0.0
             and tex_lod[tex, TL_MAX] >= top):
         return lod_levels(first, n_levels, min(trilinear_lod(tex_lod, tex, pmax), top * 1.0))
+    return exponent_levels(first, n_levels, pmax)
+
+
+@kernel(inline=True)
+def exponent_levels(first, n_levels, pmax):
+    """lod_levels at lambda = log2 pmax (no bias, no clamps but the pyramid's own), straight
+    from pmax's binary exponent and mantissa (footprint_levels says how): first the packed
+    base level, n_levels the pyramid's levels, pmax the footprint's longer axis in base texels."""
+    top = n_levels - 1
     if pmax <= 1.0:  # no footprint, or magnified
         return first, 0.0
     if pmax < 2.0 ** top:
