@@ -1,17 +1,13 @@
 """Compiling a frame's tile kernel in a second process while this one compiles the rest.
 
 On a cold cache most of a first frame's wait is compiling: the per-triangle kernels (vertex,
-clip, setup, bin) and the tile kernel of its variant (raster and shade, the larger half). The
-two are independent, and compiling runs on one core, so a child process compiles the tile
-kernel into the on-disk cache on another core. Meanwhile the frame first compiles the kernels
-the tile kernel calls that can be compiled alone: the texture sampler, which the child's gather
-reaches right after its raster (renderer/kernels/gather.py, sampler_callees), and the
-light-sum and combine kernels it calls last (renderer/kernels/tiles.py, shading_callees); the
-child, reaching them, waits for them if need be and loads them (one process compiles a kernel
-at a time: renderer/kernels/jit.py). Then the frame compiles and runs its per-triangle stages,
-and loads the tile kernel from the cache. (With the callees compiled after the per-triangle
-kernels, the child compiled the sampler itself while this process sat idle for a third of the
-cold frame.)
+clip, setup, bin) and the tile kernel of its variant, which calls the raster, the gather (which
+calls the texture sampler), the light sums and the combine, each a kernel of its own. Compiling
+runs on one core, so a child process takes one share of these into the on-disk cache on
+another core while the frame compiles the other share (frame_share and child_share below), and
+then its per-triangle kernels; the child compiles the tile kernel last, loading what the frame
+compiled (a process reaching a kernel that another is compiling waits for it and loads it:
+renderer/kernels/jit.py), and the frame loads the tile kernel from the cache.
 
 Only when it can pay and cannot go wrong: the JIT is on, the kernel cache has a writable
 folder, the process has two cores or more, the kernel is not compiled or cached yet, the frame
@@ -20,8 +16,8 @@ cache), and no other child is running (there are no more cores to give it). What
 compiles another signature, outlives WAIT_LIMIT), the frame compiles what it still lacks
 itself, as without it. RENDERER_COMPILE_AHEAD=0 turns it off.
 
-Child: python -m renderer.compile_ahead, reading (features, signature, cache folder) pickled
-on stdin.
+Child: python -m renderer.compile_ahead, reading (features, signature, cache folder, its share
+as [(label, argument types)]) pickled on stdin.
 """
 from __future__ import annotations
 
@@ -54,9 +50,52 @@ def has_own_work(vertex_kernel, vertex_args) -> bool:
     return not is_ready(vertex_kernel, vertex_args)
 
 
-def start(kernel, features, sig):
-    """A child compiling `kernel` (tile_kernel(features)) for `sig` (a tuple of Numba types,
-    None: unknown), or None when compiling ahead does not apply (the module docstring says when)."""
+def frame_share(features, tile_args):
+    """[(kernel, label, argument types)] that the frame compiles while the child compiles
+    child_share and then the tile kernel: the raster and the combine. `tile_args`: the tile
+    kernel's arguments after (worker, counter), or stand-ins of the same types.
+
+    The tile kernel's callees form two chains that meet in the tile kernel: the gather after
+    its sampler, and the raster. On the README's Spot command (textured Phong), the raster
+    (3.8 s) and the combine (0.4 s) go to the frame, whose per-triangle kernels then take 6 s;
+    the gather with its sampler (5.9 s) and the light sums (1.9 s) to the child, ahead of the
+    tile kernel's own 2.6 s: the two finish within a second of each other. When the child
+    compiled the raster and then the gather inside the tile kernel (10.5 s in all) while the
+    frame compiled the sampler and the light sums, the frame waited for it; the cold run went
+    from 12.4-13.2 s to 11.4-12.9 s (medians of five, alternating, 12.6 and 11.5 s)."""
+    from .kernels.tiles import raster_callees, shading_callees
+
+    return raster_callees(features, tile_args) + [
+        call for call in shading_callees(features, tile_args) if call[1] == "combine"]
+
+
+def child_share(features, tile_args):
+    """[(kernel, label, argument types)] that the child compiles before the tile kernel: the
+    gather (its texture sampler within it) and the light sums (frame_share says why)."""
+    from .kernels.gather import gather_callees
+    from .kernels.tiles import shading_callees
+
+    return gather_callees(features, tile_args) + [
+        call for call in shading_callees(features, tile_args) if call[1] != "combine"]
+
+
+def _share_kernel(features, label: str):
+    """The kernel of child_share(features, ...) labelled `label`, found again in the child,
+    which receives the labels and types only (pickled arrays would lose their read-only flag,
+    and with it the types, and could be large)."""
+    from .kernels.gather import gather_features, make_gather_row
+    from .kernels.shade import light_sums_span
+
+    return {"gather": lambda: make_gather_row(gather_features(features)),
+            "light sums": lambda: light_sums_span}[label]()
+
+
+def start(kernel, features, sig, tile_args=None):
+    """A child compiling child_share(features, tile_args) and then `kernel`
+    (tile_kernel(features)) for `sig` (a tuple of Numba types, None: unknown), or None when
+    compiling ahead does not apply (the module docstring says when). tile_args: the tile
+    kernel's arguments after (worker, counter), or stand-ins of the same types; None: the
+    child compiles the tile kernel alone."""
     from .kernels.jit import SourceKeyedCache, cache_folder, is_cached
 
     if os.environ.get("RENDERER_COMPILE_AHEAD", "1") == "0" or _cores() < 2:
@@ -69,7 +108,9 @@ def start(kernel, features, sig):
     if is_cached(kernel, sig):
         return None
     try:
-        payload = pickle.dumps((features, sig, cache_folder()))
+        share = [(label, callee_sig) for _, label, callee_sig in
+                 (child_share(features, tile_args) if tile_args is not None else ())]
+        payload = pickle.dumps((features, sig, cache_folder(), share))
     except Exception:
         return None
     global _child
@@ -110,12 +151,14 @@ def finish(child) -> None:
 
 
 def _main() -> int:
-    features, sig, folder = pickle.loads(sys.stdin.buffer.read())
+    features, sig, folder, share = pickle.loads(sys.stdin.buffer.read())
     from .kernels.jit import cache_folder
     from .kernels.variants import tile_kernel
 
     if cache_folder() != folder:  # not the parent's cache: compiling here would not help it
         return 2
+    for label, callee_sig in share:
+        _share_kernel(features, label).compile(callee_sig)
     tile_kernel(features).compile(sig)
     return 0
 

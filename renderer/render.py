@@ -449,19 +449,14 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
             np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
             np.zeros((1, 1), np.float32), np.zeros(1, np.int64),
             worker_scratch(1, 1, 1, precision, features.alpha_blend, reuse=False))
-        ahead = compile_ahead.start(tiles, features, worker_signature(tiles, stand_in))
+        ahead = compile_ahead.start(tiles, features, worker_signature(tiles, stand_in),
+                                    stand_in)
     if ahead is not None:
-        # While the child compiles the raster, the gather and the tile kernel, this process
-        # compiles the kernels they call that need nothing else: first the texture sampler,
-        # which the child's gather reaches right after the raster, then the lighting and
-        # combining that the tile kernel calls last; its own per-triangle kernels after them.
-        # (With the per-triangle kernels first, the child compiled the sampler too and this
-        # process sat idle for a third of a cold frame.)
-        from .kernels.gather import sampler_callees
-        from .kernels.tiles import shading_callees
-
-        for callee, label, sig in (sampler_callees(features, stand_in)
-                                   + shading_callees(features, stand_in)):
+        # While the child compiles the gather (and the texture sampler it calls), the light
+        # sums and then the tile kernel, this process compiles the rest of what the tile
+        # kernel calls, the raster and the combine, then its own per-triangle kernels
+        # (compile_ahead.frame_share says why this split).
+        for callee, label, sig in compile_ahead.frame_share(features, stand_in):
             kernels.compile_for(callee, label, sig)
     workers = kernels.run
     pass_workers = n_threads if max(n_vertices, len(flat.faces)) >= PARALLEL_MIN_ITEMS else 1

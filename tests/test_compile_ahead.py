@@ -25,7 +25,7 @@ CASES = (
 def test_predicted_signature_is_the_calls(monkeypatch, scene_kw, render_kw):
     predicted = []
 
-    def record(kernel, features, sig):
+    def record(kernel, features, sig, tile_args=None):
         predicted.append((kernel, sig))
         return None
 
@@ -111,23 +111,30 @@ def _callee_types(kernel, sig=None) -> dict:
 
 @pytest.mark.parametrize("scene_kw, render_kw", [
     CASES[0], CASES[2],
-    # The command line's --filter variants (tests/test_cli.py): the sampler is inlined into the
-    # gather, and the kernels it calls are compiled meanwhile.
+    # The command line's --filter variants (tests/test_cli.py), whose gather inlines the
+    # sampler.
     ({"texture": True}, {"aovs": (), "texture_filter": "anisotropic"}),
     ({"texture": True}, {"aovs": (), "texture_filter": "ewa"})])
-def test_the_callees_the_frame_compiles_meanwhile_have_the_tile_kernels_types(monkeypatch,
-                                                                              scene_kw, render_kw):
-    """While a child compiles the tile kernel, the frame compiles, before its per-triangle
-    kernels, the texture sampler (renderer/kernels/gather.py, sampler_callees) and the light
-    sums and combine kernels (renderer/kernels/tiles.py, shading_callees), for the types the
-    tile kernel and its gather will call them with: any other types would be a second, wasted
-    compile. The calls are read from the kernels' own typing."""
+def test_the_callees_compiled_meanwhile_have_the_tile_kernels_types(monkeypatch, scene_kw,
+                                                                     render_kw):
+    """While a child compiles its share of the tile kernel's callees (the gather and the light
+    sums: compile_ahead.child_share) and then the tile kernel, the frame compiles, before its
+    per-triangle kernels, the other share (the raster and the combine: frame_share), for the
+    types the tile kernel will call them with: any other types would be a second, wasted
+    compile. The calls are read from the tile kernel's own typing."""
     from renderer.kernel_calls import CompileLog
 
     helped = []
     order = []
+    shares = {}
     monkeypatch.setattr(compile_ahead, "has_own_work", lambda kernel, args: True)
-    monkeypatch.setattr(compile_ahead, "start", lambda kernel, features, sig: object())
+
+    def start(kernel, features, sig, tile_args):
+        shares["child"] = compile_ahead.child_share(features, tile_args)
+        shares["features"] = features
+        return object()
+
+    monkeypatch.setattr(compile_ahead, "start", start)
     monkeypatch.setattr(compile_ahead, "finish", lambda child: None)
     monkeypatch.setattr(CompileLog, "compile_for", lambda self, kernel, label, sig: (
         helped.append((kernel, label, sig)), order.append(label)))
@@ -142,20 +149,18 @@ def test_the_callees_the_frame_compiles_meanwhile_have_the_tile_kernels_types(mo
     frame = rd.render(scene, camera, 24, 16, **render_kw)
     labels = [label for _, label, _ in helped]
     shading = render_kw.get("shading", "phong")
-    textured = scene_kw.get("texture", False)
-    extra = {"anisotropic": ["anisotropic probes"], "ewa": ["EWA"]}.get(
-        render_kw.get("texture_filter"), [])
-    assert labels == ((["texture sampler"] + extra if textured else [])
-                      + (["light sums", "combine"] if shading == "phong" else ["combine"]))
+    assert labels == ["raster", "combine"]
     assert order[:len(labels) + 1] == labels + ["vertex"]  # all before the frame's own kernels
+    assert [label for _, label, _ in shares["child"]] == (
+        ["gather"] + (["light sums"] if shading == "phong" else []))
     tiles, = [k for k in variants._variants.values() if k.signatures
               and frame.stats["variant"] == _describe(k)]
     calls = _callee_types(tiles)
-    (gather_row, gather_sigs), = [(k, s) for k, s in calls.items()
-                                  if k.py_func.__name__ == "gather_row"]
-    calls.update(_callee_types(gather_row, next(iter(gather_sigs))))
-    for kernel, label, sig in helped:
+    for kernel, label, sig in helped + shares["child"]:
         assert calls.get(kernel) == {tuple(sig)}, (label, sig, calls.get(kernel))
+    # The child, given the labels and types only, finds the same kernels again.
+    for kernel, label, _ in shares["child"]:
+        assert compile_ahead._share_kernel(shares["features"], label) is kernel
 
 
 def _describe(tile_kernel) -> str:

@@ -25,9 +25,8 @@ from .layout import (ENV_NONE, ENV_REFLECTED, M_ALPHA, M_EMISSION, M_KD, MAP_ALP
 from .shade import (F_ALPHA, F_AO, F_DEPTH, F_DR, F_EB, F_EG, F_ER, F_KB, F_KG, F_KR, F_NX, F_NY, F_NZ,
                     F_PX, F_PY, F_PZ, F_SHIN, F_SPEC)
 from .surface_detail import make_perturb_normal
-from .texture_sample import (FILTER_ANISOTROPIC, FILTER_EWA, FILTER_TRILINEAR, FIRST_MIP_FILTER,
-                             TI_FILTER, TI_FIRST, TI_LEVELS, TI_WRAP_S, TI_WRAP_T,
-                             anisotropic_probes, ewa, footprint_in_texels, footprint_levels,
+from .texture_sample import (FILTER_TRILINEAR, FIRST_MIP_FILTER, TI_FILTER, TI_FIRST, TI_LEVELS,
+                             TI_WRAP_S, TI_WRAP_T, footprint_in_texels, footprint_levels,
                              make_sample_texture, trilinear_blend, uv_and_derivatives)
 
 
@@ -151,34 +150,23 @@ def gather_features(features):
     return features._replace(aovs=0, depth_test=True, hierarchical_z=True, alpha_mask=False)
 
 
-def sampler_callees(features, tile_args):
-    """[(kernel, label, argument types)] of the kernels gather_row calls to read a pixel's
-    diffuse texture, for `features` (a variants.Features) and the tile kernel's arguments after
-    (worker, counter): trilinear_blend when every texture is trilinear (the gather chooses the
-    levels itself); otherwise the kernels of the filters that the sampler, inlined into the
-    gather, calls (trilinear_blend for the mipmapped filters' trilinear path,
-    anisotropic_probes, ewa); none without diffuse textures or mipmapped filters. A driver
-    whose compile-ahead child compiles the tile kernel compiles these itself meanwhile
-    (renderer/compile_ahead.py); the types are those gather_row passes
-    (tests/test_compile_ahead.py checks them)."""
-    from numba import from_dtype, typeof
+def gather_callees(features, tile_args):
+    """[(gather_row, label, argument types)] as render_tiles calls it for `features` and the
+    tile kernel's arguments after (worker, counter): what a compile-ahead child compiles
+    before the tile kernel itself, while the frame compiles the raster (renderer/compile_ahead.py;
+    tests/test_compile_ahead.py checks the types)."""
+    from numba import typeof
     from numba.core import types
 
-    if not features.diffuse_texture or not features.filters >> FIRST_MIP_FILTER:
-        return []
-    materials, textures = tile_args[4], tile_args[5]
-    index = from_dtype(textures.info.dtype)  # a level, a level count, the wrap modes
-    real = types.float64
-    texels, levels = typeof(textures.texels), typeof(textures.levels)
-    calls = [(trilinear_blend, "texture sampler",
-              (texels, levels, index, real, index, index, real, real))]
-    if features.filters & 1 << FILTER_ANISOTROPIC:
-        calls.append((anisotropic_probes, "anisotropic probes",
-                      (texels, levels, index, real, index, index) + (real,) * 4 + (types.intp,)))
-    if features.filters & 1 << FILTER_EWA:
-        calls.append((ewa, "EWA", (texels, levels, index, index, index, index) + (real,) * 7
-                      + (typeof(textures.lod), from_dtype(materials.texture.dtype))))
-    return calls
+    _, bins, grid, geometry, materials, textures, environment, lights, target, scratch = tile_args
+    count = types.int64  # the row, the chunk's ends, the sid base
+    sig = ((count,) * 3 + (typeof(scratch.zbuf[0]), typeof(scratch.sid[0]), count, types.boolean,
+                           typeof(scratch.pass_dx[0][0]), typeof(scratch.pass_dy[0][0]))
+           + tuple(typeof(b) for b in (bins, grid, geometry, materials, textures, environment,
+                                       lights, target))
+           + (typeof(scratch.F[0]), typeof(scratch.xs[0]), typeof(scratch.mats[0]),
+              typeof(scratch.tris[0])))
+    return [(make_gather_row(gather_features(features)), "gather", sig)]
 
 
 MAX_GATHERS = 64  # gather kernels held in one process (as many as tile kernels)
@@ -210,7 +198,8 @@ def make_gather_row(features):
     TOKSVIG = features.toksvig  # normal maps in Phong shading: their filtered length widens highlights
     sample = make_sample_texture(features.filters)  # the maps' lookups
     # The diffuse lookup inlines the sampler: a call with four arrays and eight scalars per
-    # pixel cost 15 % of a bilinear frame (grazing plane, 1080p).
+    # pixel cost 15 % of a bilinear frame (grazing plane, 1080p). (Its filters' kernels are
+    # compiled within the gather's compile.)
     sample_diffuse = make_sample_texture(features.filters, inline=True)
     # Every texture trilinear (the default): the diffuse lookup computes its level of detail
     # here and calls trilinear itself. Through sample_texture, a call whose four arrays and

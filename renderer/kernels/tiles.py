@@ -94,20 +94,51 @@ def shading_callees(features, tile_args):
     return calls
 
 
+def raster_kernels(features):
+    """(raster_tile, blend_raster) of render_tiles for `features`: the raster of the opaque
+    triangles, and that of the blended ones (the same kernel unless the painter's order draws
+    blended triangles, which are depth-tested against the opaque surfaces all the same)."""
+    mask = features.alpha_mask
+    mask_filters = features.filters if mask else 0
+    mask_colors = features.vertex_colors if mask else False
+    raster_tile = make_raster_tile(features.depth_test, features.hierarchical_z, mask,
+                                   mask_filters, mask_colors)
+    if features.depth_test or not features.alpha_blend:
+        return raster_tile, raster_tile
+    return raster_tile, make_raster_tile(True, False, mask, mask_filters, mask_colors)
+
+
+def raster_callees(features, tile_args):
+    """[(kernel, label, argument types)] of render_tiles' raster kernels for `features` and the
+    tile kernel's arguments after (worker, counter): what a driver compiles itself while a
+    compile-ahead child compiles the gather and the tile kernel (renderer/compile_ahead.py).
+    The types are those render_tiles passes (tests/test_compile_ahead.py checks them)."""
+    from numba import from_dtype, typeof
+    from numba.core import types
+
+    _, bins, grid, geometry, materials, textures, _, _, _, scratch = tile_args
+    count = types.int64  # corners, strides, the span's sample plane
+    index = from_dtype(bins.tile_start.dtype)  # the bin's range
+    sig = ((count,) * 6 + (typeof(bins), index, index, typeof(scratch.zbuf[0]),
+                           typeof(scratch.sid[0]), count, typeof(grid.sample_offsets),
+                           typeof(scratch.hiz_far[0]), typeof(scratch.hiz_spanned[0]),
+                           types.float64, typeof(geometry), typeof(materials), typeof(textures)))
+    opaque, blended = raster_kernels(features)
+    calls = [(opaque, "raster", sig)]
+    if blended is not opaque and features.alpha_blend:
+        calls.append((blended, "raster (blended)", sig))
+    return calls
+
+
 def make_render_tiles(features):
     """render_tiles compiled for `features` (a variants.Features)."""
     MSAA = features.msaa
     PHONG = features.shading == SHADE_PHONG
     MASK = features.alpha_mask
     BLEND = features.alpha_blend
-    raster_tile = make_raster_tile(features.depth_test, features.hierarchical_z, MASK,
-                                   features.filters if MASK else 0,
-                                   features.vertex_colors if MASK else False)
     # Blended triangles are depth-tested against the opaque surfaces, under the painter's
     # order too (against the depth it left: the last surface drawn at each sample).
-    blend_raster = (raster_tile if features.depth_test or not BLEND else
-                    make_raster_tile(True, False, MASK, features.filters if MASK else 0,
-                                     features.vertex_colors if MASK else False))
+    raster_tile, blend_raster = raster_kernels(features)
     gather_row = make_gather_row(gather_features(features))
     ADDITIVE = features.additive
     ALPHA = bool(features.aovs & AOV_ALPHA)
