@@ -50,7 +50,9 @@ def make_environment_lookups(environment_format: int):
     """(environment_row, reflection) compiled for one environment layout (ENV_LATLONG,
     ENV_SPHEREMAP or ENV_CUBE), trilinear: a frame compiles its own environment's lookups."""
     # Inlined into both of its callers: a call per pixel with four arrays and ten scalars cost
-    # a third of a skybox lookup (cube map, 1.4 M background pixels of a 1080p frame).
+    # a third of a skybox lookup (cube map, 1.4 M background pixels of a 1080p frame). (The
+    # reflection itself inlined into the gather made frames 5 % faster but its first compile
+    # 1.7 s longer, and stays a call.)
     sample_env = make_sample_environment(1 << environment_format, 1 << ENV_FILTER_TRILINEAR,
                                          inline=True)
 
@@ -81,7 +83,7 @@ def make_environment_lookups(environment_format: int):
             color[y, r, 2] = eb
 
 
-    @kernel(inline=True)
+    @kernel
     def reflection(nx, ny, nz, smooth, b0, b1, b2, d1x, d2x, d1y, d2y, i0, i1, i2, P, N, env_texels,
                    env_levels, env_info, env_params, eye):
         """The environment along the mirror reflection r = 2 (n . v) n - v of the view vector v
@@ -196,11 +198,10 @@ def make_gather_row(features):
     ADDITIVE = features.additive  # the F_ER..F_EB rows: reflection, emission, unlit colour
     MSAA = features.msaa
     TOKSVIG = features.toksvig  # normal maps in Phong shading: their filtered length widens highlights
-    sample = make_sample_texture(features.filters)  # the maps' lookups
-    # The diffuse lookup inlines the sampler: a call with four arrays and eight scalars per
-    # pixel cost 15 % of a bilinear frame (grazing plane, 1080p). (Its filters' kernels are
-    # compiled within the gather's compile.)
-    sample_diffuse = make_sample_texture(features.filters, inline=True)
+    # (Inlined into the gather, the sampler made bilinear frames 15 % and anisotropic ones 5 %
+    # faster, but the variants' first compiles 1.7 s and 0.8 s longer (EWA's 2 s): it stays a
+    # call. Variants are many, in the tests above all.)
+    sample = make_sample_texture(features.filters)
     # Every texture trilinear (the default): the diffuse lookup computes its level of detail
     # here and calls trilinear itself. Through sample_texture, a call whose four arrays and
     # eight scalars are passed on the stack, the same lookup took 40 % longer.
@@ -419,8 +420,8 @@ def make_gather_row(features):
                                                  tex_wt, u, v)
                     kr *= tr; kg *= tg; kb *= tb
                 elif TEXTURED and tex >= 0:
-                    tr, tg, tb, _ = sample_diffuse(texels, levels, tex_info, tex_lod, tex, u, v,
-                                                   dudx, dvdx, dudy, dvdy, max_aniso)
+                    tr, tg, tb, _ = sample(texels, levels, tex_info, tex_lod, tex, u, v, dudx,
+                                           dvdx, dudy, dvdy, max_aniso)
                     kr *= tr; kg *= tg; kb *= tb
                 if BLEND:  # the alpha map and the vertex alpha, as renderer/kernels/alpha.py
                     a = alpha0

@@ -118,10 +118,8 @@ def nearest_level(texels, levels, lv, ws, wt, u, v):
 
 
 @kernel(inline=True)
-def bilinear_taps(levels, lv, ws, wt, u, v):
-    """GL LINEAR's four taps on packed level lv at (u, v): floor(u w - 0.5) and the next, in
-    each axis, as (p00, p10, p01, p11, w00, w10, w01, w11): their rows of the packed texels
-    and their weights."""
+def bilinear_level(texels, levels, lv, ws, wt, u, v):
+    """GL LINEAR on packed level lv: taps floor(u w - 0.5) and the next, in each axis."""
     offset = levels[lv, 0]
     w = levels[lv, 1]
     h = levels[lv, 2]
@@ -137,14 +135,14 @@ def bilinear_taps(levels, lv, ws, wt, u, v):
     i1 = _wrap_near(ix + 1, w, ws)
     r0 = offset + _wrap_near(iy, h, wt) * w
     r1 = offset + _wrap_near(iy + 1, h, wt) * w
-    return (r0 + i0, r0 + i1, r1 + i0, r1 + i1,
-            (1.0 - ax) * (1.0 - ay), ax * (1.0 - ay), (1.0 - ax) * ay, ax * ay)
-
-
-@kernel(inline=True)
-def bilinear_level(texels, levels, lv, ws, wt, u, v):
-    """GL LINEAR on packed level lv: taps floor(u w - 0.5) and the next, in each axis."""
-    p00, p10, p01, p11, w00, w10, w01, w11 = bilinear_taps(levels, lv, ws, wt, u, v)
+    w00 = (1.0 - ax) * (1.0 - ay)
+    w10 = ax * (1.0 - ay)
+    w01 = (1.0 - ax) * ay
+    w11 = ax * ay
+    p00 = r0 + i0
+    p10 = r0 + i1
+    p01 = r1 + i0
+    p11 = r1 + i1
     r = w00 * texels[p00, 0] + w10 * texels[p10, 0] + w01 * texels[p01, 0] + w11 * texels[p11, 0]
     g = w00 * texels[p00, 1] + w10 * texels[p10, 1] + w01 * texels[p01, 1] + w11 * texels[p11, 1]
     b = w00 * texels[p00, 2] + w10 * texels[p10, 2] + w01 * texels[p01, 2] + w11 * texels[p11, 2]
@@ -155,13 +153,13 @@ def bilinear_level(texels, levels, lv, ws, wt, u, v):
 def trilinear_heights(texels, levels, level, f, ws, wt, u, v, du, dv):
     """The first channel of trilinear_blend at (u, v), (u + du, v) and (u, v + dv): a bump
     map's height and its two neighbours, on the levels of one footprint. Only the heights'
-    channel is read: a third of the texels and arithmetic of three full lookups."""
+    channel is read: the inlined lookup's other two are dead code, which LLVM drops, so a
+    third of the texels and arithmetic of three full lookups."""
     h0 = 0.0; hu0 = 0.0; hv0 = 0.0; h1 = 0.0; hu1 = 0.0; hv1 = 0.0
     for k in range(1 if f == 0.0 else 2):
         for q in range(3):  # one call site: each inlined copy costs compile time
-            p00, p10, p01, p11, w00, w10, w01, w11 = bilinear_taps(
-                levels, level + k, ws, wt, u + du * (q == 1), v + dv * (q == 2))
-            h = w00 * texels[p00, 0] + w10 * texels[p10, 0] + w01 * texels[p01, 0] + w11 * texels[p11, 0]
+            h, _, _ = bilinear_level(texels, levels, level + k, ws, wt, u + du * (q == 1),
+                                     v + dv * (q == 2))
             if k == 0:
                 if q == 0:
                     h0 = h
@@ -502,13 +500,10 @@ def uv_and_derivatives(b0, b1, b2, u0, u1, u2, v0, v1, v2, d1x, d2x, d1y, d2y):
 
 
 @functools.lru_cache(maxsize=None)
-def make_sample_texture(filters: int, inline: bool = False):
+def make_sample_texture(filters: int):
     """sample_texture compiled for the filters in the bit set `filters` (bit 1 << FILTER_*)
     only: a frame pays, in compile time and in branches, for the filters its textures use.
-    A texture whose filter is not in the set is read with trilinear (the default filter).
-    inline: inlined into its caller in Numba's IR (the gather's diffuse lookup, where a call
-    per pixel cost more than the bilinear lookup's own arithmetic); its filters' kernels
-    (trilinear_blend, anisotropic_probes, ewa) stay calls."""
+    A texture whose filter is not in the set is read with trilinear (the default filter)."""
     HAS_NEAREST = bool(filters & (1 << FILTER_NEAREST))
     HAS_BILINEAR = bool(filters & (1 << FILTER_BILINEAR))
     HAS_BICUBIC = bool(filters & (1 << FILTER_BICUBIC))
@@ -518,7 +513,7 @@ def make_sample_texture(filters: int, inline: bool = False):
     TRILINEAR_ONLY = not HAS_ANISOTROPIC
     MAGNIFY_ONLY = not (filters >> FIRST_MIP_FILTER)
 
-    @kernel(inline=inline)
+    @kernel
     def sample_texture(texels, levels, tex_info, tex_lod, tex, u, v, dudx, dvdx, dudy, dvdy,
                        max_aniso):
         """Filtered linear RGB of texture `tex` at (u, v) with the filter in its tex_info row.
