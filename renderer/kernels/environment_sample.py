@@ -249,8 +249,6 @@ def _footprint(ux, vx, uy, vy):
 @kernel
 def _lambda(rho):
     """log2 of a footprint rho (_footprint): -inf for no footprint, +inf for an infinite one."""
-    if rho == math.inf:
-        return math.inf
     if rho > 0.0:
         return math.log2(rho)
     return -math.inf

@@ -125,7 +125,7 @@ def raster_callees(features, tile_args):
                            types.float64, typeof(geometry), typeof(materials), typeof(textures)))
     opaque, blended = raster_kernels(features)
     calls = [(opaque, "raster", sig)]
-    if blended is not opaque and features.alpha_blend:
+    if blended is not opaque:
         calls.append((blended, "raster (blended)", sig))
     return calls
 
