@@ -52,8 +52,9 @@ def has_own_work(vertex_kernel, vertex_args) -> bool:
 
 def frame_share(features, tile_args):
     """[(kernel, label, argument types)] that the frame compiles while the child compiles
-    child_share and then the tile kernel: the raster and the combine. `tile_args`: the tile
-    kernel's arguments after (worker, counter), or stand-ins of the same types.
+    child_share and then the tile kernel: the raster, the combine and the tile kernel's entry
+    (renderer/kernels/jit.py). `tile_args`: the tile kernel's arguments after (worker,
+    counter), or stand-ins of the same types.
 
     The tile kernel's callees form two chains that meet in the tile kernel: the gather after
     its sampler, and the raster. On the README's Spot command (textured Phong), the raster
@@ -63,10 +64,11 @@ def frame_share(features, tile_args):
     compiled the raster and then the gather inside the tile kernel (10.5 s in all) while the
     frame compiled the sampler and the light sums, the frame waited for it; the cold run went
     from 12.4-13.2 s to 11.4-12.9 s (medians of five, alternating, 12.6 and 11.5 s)."""
-    from .kernels.tiles import raster_callees, shading_callees
+    from .kernels.tiles import raster_callees, shading_callees, tile_entry
 
     return raster_callees(features, tile_args) + [
-        call for call in shading_callees(features, tile_args) if call[1] == "combine"]
+        call for call in shading_callees(features, tile_args) if call[1] == "combine"] + [
+        tile_entry(tile_args)]
 
 
 def child_share(features, tile_args):

@@ -7,14 +7,19 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections import OrderedDict
 
 import numpy as np
 
-from .kernels.jit import is_cached, is_ready
+from .kernels.jit import entry_call, entry_signature, is_cached
 from .tile_threads import run_workers
 
 QUIET = os.environ.get("RENDERER_QUIET", "") not in ("", "0")
-_seen: set = set()  # (kernel, argument fingerprint) pairs known ready in this process
+# (kernel, argument fingerprint) -> what calls it (jit.entry_call), for the kernels known ready
+# in this process: the most recently used MAX_READY (a frame calls about ten, one of them its
+# tile kernel variant, which an entry here keeps alive).
+_ready: OrderedDict = OrderedDict()
+MAX_READY = 128
 
 
 def _fingerprint(value):
@@ -55,14 +60,13 @@ class CompileLog:
 
     def call(self, kernel, label: str, *args):
         """kernel(*args), compiling or loading it first when this process has not yet."""
-        self.prepare(kernel, label, args)
-        return kernel(*args)
+        return self.prepare(kernel, label, args)(*args)
 
     def run(self, kernel, label: str, n_workers: int, *args):
         """A worker kernel (first arguments: worker, counter) run by n_workers threads at once,
         compiled or loaded first as `call` does."""
-        self.prepare(kernel, label, (0, np.zeros(1, np.int64)) + args)
-        run_workers(kernel, n_workers, *args)
+        run_workers(self.prepare(kernel, label, (0, np.zeros(1, np.int64)) + args), n_workers,
+                    *args)
 
     def wait(self, finish, child, label: str) -> None:
         """finish(child): wait for a child process compiling `label` (renderer/compile_ahead.py,
@@ -76,28 +80,40 @@ class CompileLog:
         self.compile_s += seconds
         self._finished(label, seconds)
 
-    def prepare(self, kernel, label: str, args) -> None:
-        """Compile or load `kernel` for the types of `args` unless this process holds it."""
+    def prepare(self, kernel, label: str, args):
+        """Compile or load `kernel` for the types of `args` unless this process holds it, and
+        its entry kernel if it has one (renderer/kernels/jit.py); returns what calls it."""
         self.done += 1
         if not hasattr(kernel, "typeof_pyval"):  # the JIT is disabled
-            return
+            return entry_call(kernel, None)
         seen = (id(kernel), tuple(_fingerprint(a) for a in args))
-        if seen in _seen:
-            return
+        runner = _ready.get(seen)
+        if runner is not None:
+            _ready.move_to_end(seen)
+            return runner
         try:
             sig = tuple(kernel.typeof_pyval(a) for a in args)
         except Exception:
-            return  # let the call itself report the bad argument
+            return kernel  # let the call itself report the bad argument
+        self._load_or_compile(kernel, label, sig)
+        entry = getattr(kernel, "entry", None)
+        if entry is not None:
+            self._load_or_compile(entry, f"{label} (entry)", entry_signature(sig))
+        runner = entry_call(kernel, sig)
+        _ready[seen] = runner  # holding the kernel, whose id() the key names, alive
+        if len(_ready) > MAX_READY:
+            _ready.popitem(last=False)
+        return runner
+
+    def _load_or_compile(self, kernel, label: str, sig) -> None:
         if sig in kernel.overloads:
-            _seen.add(seen)
             return
-        if is_ready(kernel, args):
+        if is_cached(kernel, sig):
             start = time.perf_counter()
             kernel.compile(sig)
             self.load_s += time.perf_counter() - start
         else:
             self._compile(kernel, label, sig)
-        _seen.add(seen)
 
     def compile_for(self, kernel, label: str, sig) -> None:
         """Compile `kernel` for `sig` (a tuple of Numba types) unless this process holds it or

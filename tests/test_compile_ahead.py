@@ -149,15 +149,19 @@ def test_the_callees_compiled_meanwhile_have_the_tile_kernels_types(monkeypatch,
     frame = rd.render(scene, camera, 24, 16, **render_kw)
     labels = [label for _, label, _ in helped]
     shading = render_kw.get("shading", "phong")
-    assert labels == ["raster", "combine"]
+    assert labels == ["raster", "combine", "raster and shade (entry)"]
     assert order[:len(labels) + 1] == labels + ["vertex"]  # all before the frame's own kernels
     assert [label for _, label, _ in shares["child"]] == (
         ["gather"] + (["light sums"] if shading == "phong" else []))
     tiles, = [k for k in variants._variants.values() if k.signatures
               and frame.stats["variant"] == _describe(k)]
     calls = _callee_types(tiles)
-    for kernel, label, sig in helped + shares["child"]:
+    *callees, (entry, _, entry_sig) = helped
+    for kernel, label, sig in callees + shares["child"]:
         assert calls.get(kernel) == {tuple(sig)}, (label, sig, calls.get(kernel))
+    # The entry through which Python runs the tile kernel, for the types the frame ran it with.
+    assert entry is tiles.entry and entry_sig == jit.entry_signature(tiles.signatures[0])
+    assert entry_sig in entry.overloads
     # The child, given the labels and types only, finds the same kernels again.
     for kernel, label, _ in shares["child"]:
         assert compile_ahead._share_kernel(shares["features"], label) is kernel

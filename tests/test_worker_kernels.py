@@ -7,9 +7,12 @@ this checks that no loop or array expression became a parallel region anyway.
 A kernel loaded from the on-disk cache carries no compile metadata, so the smallest is compiled
 afresh here (uncached), and the others are checked to share its pipeline options."""
 import numba as nb
+import numpy as np
+import pytest
 
 import renderer as rd
 from renderer.kernels import binning, clip, setup, variants, vertex
+from renderer.kernels.tiles import run_render_tiles
 from renderer.warmup import _scene
 
 
@@ -72,3 +75,13 @@ def test_a_prange_would_be_seen():
     fresh(np.zeros(4))
     sig = fresh.signatures[0]
     assert len(fresh.get_metadata(sig)["parfor_diagnostics"].initial_parfors) == 1
+
+
+def test_a_tile_kernel_runs_from_python_only_through_its_entry():
+    """Tile kernels are compiled without Numba's Python wrapper (renderer/kernels/jit.py,
+    kernel's entry): called directly they would jump into code that does not exist, so the
+    call is refused with an error, and the frame runs them through their entry."""
+    tiles = variants.tile_kernel(variants.Features())
+    with pytest.raises(TypeError, match="no Python entry"):
+        tiles(0, np.zeros(1, np.int64))
+    assert tiles.entry is run_render_tiles

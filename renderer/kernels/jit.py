@@ -62,6 +62,7 @@ from numba.core.compiler_lock import global_compiler_lock  # noqa: E402
 from numba.core.cpu_options import ParallelOptions  # noqa: E402
 from numba.core.dispatcher import Dispatcher  # noqa: E402
 from numba.core.errors import NumbaPerformanceWarning  # noqa: E402
+from numba.core.registry import CPUDispatcher  # noqa: E402
 
 _KERNEL_DIR = Path(__file__).resolve().parent
 _warned = False
@@ -267,14 +268,34 @@ def _name_by_closure(func) -> None:
         func.__qualname__ = f"{func.__qualname__}_{digest}"
 
 
-def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool = False):
+class _EntryOnly(CPUDispatcher):
+    """A kernel compiled without Numba's Python wrapper (kernel(entry=...)): Python reaches it
+    through its entry kernel only (`entry_call`). Calling it directly would run code that
+    does not exist, so it is refused."""
+
+    def __call__(self, *args, **kwargs):
+        raise TypeError(f"{self.py_func.__qualname__} has no Python entry of its own: call "
+                        "renderer.kernels.jit.entry_call(kernel, signature)(*args)")
+
+
+def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool = False,
+           entry=None):
     """Compile `function` with Numba (nopython, numpy error model, cached as above).
 
     parallel: True for a kernel with prange loops; "passes" for Numba's parallel pipeline
     with every parallel transformation off (no parallel region is made, so a kernel that
     Python threads run side by side may use it); inline: inlined into its callers in Numba's
     IR (small helpers of hot loops); nogil: releases the GIL, for kernels that Python threads
-    run side by side. Usable as @kernel or @kernel(parallel=True)."""
+    run side by side; entry: for a kernel built once per variant, a kernel that takes it as
+    its first argument (a first-class function) and calls it with the rest, returning
+    nothing: then this one is compiled without Numba's Python wrapper, and Python calls it
+    through `entry_call`. Usable as @kernel or @kernel(parallel=True).
+
+    Why entries: Numba gives every compiled kernel a wrapper that unboxes its arguments from
+    Python objects. The tile kernel takes about seventy arrays in its bundles, and its
+    wrapper alone took 0.8 s of each variant's 2.5 s compile (a kernel with the same
+    arguments and an empty body). An entry is compiled once per argument types, whatever
+    the variant, and reaches the variant through its address."""
     def wrap(func):
         _name_by_closure(func)
         # Numba's parallel pipeline without turning any loop or array expression into a
@@ -282,9 +303,14 @@ def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool =
         # optimises far better: setup ran 4x, raster and shade 1.5x faster than compiled by
         # the plain pipeline (330k triangles at 1080p).
         parallel_option = PASSES_ONLY if parallel == "passes" else parallel
+        options = dict(no_cpython_wrapper=True) if entry is not None else {}
         dispatcher = nb.njit(parallel=parallel_option, error_model="numpy", nogil=nogil,
-                             inline="always" if inline else "never")(func)
+                             inline="always" if inline else "never", **options)(func)
+        if entry is not None:
+            dispatcher.entry = entry
         if not nb.config.DISABLE_JIT:
+            if entry is not None:
+                dispatcher.__class__ = _EntryOnly
             _enable_cache(dispatcher)
             _compile_calls_unliteral(dispatcher)
             _compile_once_across_processes(dispatcher)
@@ -315,6 +341,24 @@ def is_cached(dispatcher, sig) -> bool:
         return key in cache._cache_file._load_index()
     except Exception:
         return False
+
+
+def entry_signature(sig) -> tuple:
+    """The argument types of the entry kernel (kernel(entry=...)) of a kernel compiled for
+    `sig` (a tuple of Numba types): that kernel as a first-class function returning nothing,
+    then `sig`."""
+    return (types.FunctionType(types.none(*sig)),) + tuple(sig)
+
+
+def entry_call(dispatcher, sig):
+    """What Python calls to run `dispatcher` on arguments of types `sig`: the dispatcher
+    itself, or, for a kernel with an entry kernel (kernel(entry=...)), that entry with the
+    kernel bound as its first argument. Both must be compiled or loaded for `sig` already."""
+    entry = getattr(dispatcher, "entry", None)
+    if entry is None or not isinstance(dispatcher, Dispatcher):
+        return dispatcher if entry is None else functools.partial(entry, dispatcher)
+    compiled = entry.overloads[entry_signature(sig)]
+    return functools.partial(compiled.entry_point, dispatcher)
 
 
 def cache_folder() -> str | None:

@@ -20,7 +20,7 @@ import functools
 import numpy as np
 
 from .gather import gather_features, make_gather_row
-from .jit import borrowed, kernel
+from .jit import borrowed, entry_signature, kernel
 from .layout import AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
 from .blend import blend_over, blend_over_samples, start_samples, triangle_samples
@@ -94,6 +94,16 @@ def shading_callees(features, tile_args):
     return calls
 
 
+def tile_entry(tile_args):
+    """(run_render_tiles, label, argument types): the entry through which Python runs a tile
+    kernel called with `tile_args` after (worker, counter), for a compile-ahead driver to
+    compile meanwhile (renderer/compile_ahead.py)."""
+    from numba import typeof
+
+    sig = (typeof(0), typeof(np.zeros(1, np.int64))) + tuple(typeof(a) for a in tile_args)
+    return run_render_tiles, "raster and shade (entry)", entry_signature(sig)
+
+
 def raster_kernels(features):
     """(raster_tile, blend_raster) of render_tiles for `features`: the raster of the opaque
     triangles, and that of the blended ones (the same kernel unless the painter's order draws
@@ -130,6 +140,17 @@ def raster_callees(features, tile_args):
     return calls
 
 
+@kernel(nogil=True)
+def run_render_tiles(render_tiles, worker, work_counter, specular, bins, grid, geometry,
+                     materials, textures, environment, lights, target, scratch):
+    """render_tiles(worker, ..., scratch): how Python runs every variant of the tile kernel.
+    `render_tiles` arrives as a first-class function (its address), so this kernel is
+    compiled once per argument types, not once per variant, and the variants need no Python
+    wrapper of their own (jit.kernel's `entry` says why)."""
+    render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,
+                 environment, lights, target, scratch)
+
+
 def make_render_tiles(features):
     """render_tiles compiled for `features` (a variants.Features)."""
     MSAA = features.msaa
@@ -151,7 +172,7 @@ def make_render_tiles(features):
     partial_background = make_partial_background(
         features.environment_format if features.environment != ENV_NONE else -1)
 
-    @kernel(nogil=True)
+    @kernel(nogil=True, entry=run_render_tiles)
     def render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,
                      environment, lights, target, scratch):
         """Rasterise, shade and write the tiles of the frame that worker `worker` takes.
