@@ -277,6 +277,18 @@ class _EntryOnly(CPUDispatcher):
         raise TypeError(f"{self.py_func.__qualname__} has no Python entry of its own: call "
                         "renderer.kernels.jit.entry_call(kernel, signature)(*args)")
 
+    def get_compile_result(self, sig):
+        """Numba's lookup, memoised on the signature object: every call through the entry
+        looks the kernel up twice (its two addresses), by a signature that arrives as one
+        and the same object each time, and hashing its ~70 array types took 0.25 ms a call."""
+        results = self.__dict__.setdefault("_results", {})
+        hit = results.get(id(sig))
+        if hit is not None and hit[0] is sig:
+            return hit[1]
+        result = super().get_compile_result(sig)
+        results[id(sig)] = (sig, result)  # holding sig keeps its id() from being reused
+        return result
+
 
 def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool = False,
            entry=None):
