@@ -52,9 +52,8 @@ def has_own_work(vertex_kernel, vertex_args) -> bool:
 
 def frame_share(features, tile_args):
     """[(kernel, label, argument types)] that the frame compiles while the child compiles
-    child_share and then the tile kernel: the raster, the combine and the tile kernel's entry
-    (renderer/kernels/jit.py). `tile_args`: the tile kernel's arguments after (worker,
-    counter), or stand-ins of the same types.
+    child_share and then the tile kernel: the raster and the combine. `tile_args`: the tile
+    kernel's arguments after (worker, counter), or stand-ins of the same types.
 
     The tile kernel's callees form two chains that meet in the tile kernel: the gather after
     its sampler, and the raster. On the README's Spot command (textured Phong), the raster
@@ -63,22 +62,25 @@ def frame_share(features, tile_args):
     tile kernel's own 2.6 s: the two finish within a second of each other. When the child
     compiled the raster and then the gather inside the tile kernel (10.5 s in all) while the
     frame compiled the sampler and the light sums, the frame waited for it; the cold run went
-    from 12.4-13.2 s to 11.4-12.9 s (medians of five, alternating, 12.6 and 11.5 s)."""
-    from .kernels.tiles import raster_callees, shading_callees, tile_entry
+    from 12.4-13.2 s to 11.4-12.9 s (medians of five, alternating, 12.6 and 11.5 s). The tile
+    kernel's entry (renderer/kernels/jit.py, 1.0 s) went to the child too: 11.38 s against
+    11.82 s in the frame (medians of four, alternating)."""
+    from .kernels.tiles import raster_callees, shading_callees
 
     return raster_callees(features, tile_args) + [
-        call for call in shading_callees(features, tile_args) if call[1] == "combine"] + [
-        tile_entry(tile_args)]
+        call for call in shading_callees(features, tile_args) if call[1] == "combine"]
 
 
 def child_share(features, tile_args):
     """[(kernel, label, argument types)] that the child compiles before the tile kernel: the
-    gather (its texture sampler within it) and the light sums (frame_share says why)."""
+    gather (its texture sampler within it), the light sums and the entry through which Python
+    runs the tile kernel (frame_share says why)."""
     from .kernels.gather import gather_callees
-    from .kernels.tiles import shading_callees
+    from .kernels.tiles import shading_callees, tile_entry
 
     return gather_callees(features, tile_args) + [
-        call for call in shading_callees(features, tile_args) if call[1] != "combine"]
+        call for call in shading_callees(features, tile_args) if call[1] != "combine"] + [
+        tile_entry(tile_args)]
 
 
 def _share_kernel(features, label: str):
@@ -88,8 +90,11 @@ def _share_kernel(features, label: str):
     from .kernels.gather import gather_features, make_gather_row
     from .kernels.shade import light_sums_span
 
+    from .kernels.tiles import run_render_tiles
+
     return {"gather": lambda: make_gather_row(gather_features(features)),
-            "light sums": lambda: light_sums_span}[label]()
+            "light sums": lambda: light_sums_span,
+            "raster and shade (entry)": lambda: run_render_tiles}[label]()
 
 
 def start(kernel, features, sig, tile_args=None):

@@ -2,6 +2,8 @@
 predicts the tile kernel's signature from stand-ins before its stages make the real arrays, so
 the prediction must match the call exactly, or the child's work is wasted; and the child's
 failure must leave the frame as it was."""
+import pickle
+
 import pytest
 
 import renderer as rd
@@ -149,20 +151,22 @@ def test_the_callees_compiled_meanwhile_have_the_tile_kernels_types(monkeypatch,
     frame = rd.render(scene, camera, 24, 16, **render_kw)
     labels = [label for _, label, _ in helped]
     shading = render_kw.get("shading", "phong")
-    assert labels == ["raster", "combine", "raster and shade (entry)"]
+    assert labels == ["raster", "combine"]
     assert order[:len(labels) + 1] == labels + ["vertex"]  # all before the frame's own kernels
     assert [label for _, label, _ in shares["child"]] == (
-        ["gather"] + (["light sums"] if shading == "phong" else []))
+        ["gather"] + (["light sums"] if shading == "phong" else []) + ["raster and shade (entry)"])
     tiles, = [k for k in variants._variants.values() if k.signatures
               and frame.stats["variant"] == _describe(k)]
     calls = _callee_types(tiles)
-    *callees, (entry, _, entry_sig) = helped
-    for kernel, label, sig in callees + shares["child"]:
+    *callees, (entry, _, entry_sig) = shares["child"]
+    for kernel, label, sig in helped + callees:
         assert calls.get(kernel) == {tuple(sig)}, (label, sig, calls.get(kernel))
     # The entry through which Python runs the tile kernel, for the types the frame ran it with.
     assert entry is tiles.entry and entry_sig == jit.entry_signature(tiles.signatures[0])
     assert entry_sig in entry.overloads
-    # The child, given the labels and types only, finds the same kernels again.
+    # The child, given the labels and types only (pickled), finds the same kernels again.
+    task = [(label, sig) for _, label, sig in shares["child"]]
+    assert pickle.loads(pickle.dumps(task)) == task
     for kernel, label, _ in shares["child"]:
         assert compile_ahead._share_kernel(shares["features"], label) is kernel
 
