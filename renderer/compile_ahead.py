@@ -83,6 +83,20 @@ def child_share(features, tile_args):
         tile_entry(tile_args)]
 
 
+def help_child(child, features, tile_args):
+    """[(kernel, label, argument types)] of child_share(features, tile_args), from its last,
+    that the frame compiles once its own kernels are done, while `child` still runs. The child
+    compiles its share from the first; when the two reach one kernel, the later waits for the
+    other and loads it (renderer/kernels/jit.py), so helping never compiles anything twice.
+    It pays where the frame has little of its own: a first use of quality="reference" on a
+    cache that holds the float32 kernels compiled only the float64 raster and vertex kernels
+    here (4 s) and then waited 7 s for the child."""
+    for call in reversed(child_share(features, tile_args)):
+        if child.poll() is not None:  # ended: the frame compiles the rest as without it
+            return
+        yield call
+
+
 def _share_kernel(features, label: str):
     """The kernel of child_share(features, ...) labelled `label`, found again in the child,
     which receives the labels and types only (pickled arrays would lose their read-only flag,

@@ -568,6 +568,11 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                             face_light, color, depth, normal, triangle_id, alpha, hidden,
                             worker_scratch(n_workers, len(sample_offsets), tile_size, precision,
                                            features.alpha_blend))
+    if ahead is not None:
+        # Done with its own kernels, the frame takes what the child has not reached yet from
+        # the end of its share rather than wait idle (compile_ahead.help_child).
+        for callee, label, sig in compile_ahead.help_child(ahead, features, stand_in):
+            kernels.compile_for(callee, label, sig)
     kernels.wait(compile_ahead.finish, ahead, "raster and shade")
     workers(tiles, "raster and shade", n_workers, *worker_args)
     lap("raster_shade")

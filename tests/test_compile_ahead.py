@@ -173,3 +173,35 @@ def test_the_callees_compiled_meanwhile_have_the_tile_kernels_types(monkeypatch,
 
 def _describe(tile_kernel) -> str:
     return next(f.describe() for f, k in variants._variants.items() if k is tile_kernel)
+
+
+def test_the_frame_helps_from_the_end_of_the_childs_share_while_it_runs():
+    """Once its own kernels are done, the frame compiles the child's share from the last
+    kernel back (the child works from the first), and stops helping when the child has ended
+    (then it compiles what is missing itself, as without a child)."""
+    features = variants.Features(filters=1 << 4, diffuse_texture=True)
+    scene, camera = _scene(texture=True)
+    captured = {}
+
+    def start(kernel, features, sig, tile_args):
+        captured["tile_args"] = tile_args
+        return None
+
+    import unittest.mock as mock
+    with mock.patch.object(compile_ahead, "start", start), \
+            mock.patch.object(compile_ahead, "has_own_work", lambda kernel, args: True):
+        rd.render(scene, camera, 8, 8, aovs=())
+    share = compile_ahead.child_share(features, captured["tile_args"])
+
+    class Running:
+        def poll(self):
+            return None
+
+    class Ended:
+        def poll(self):
+            return 0
+
+    helped = list(compile_ahead.help_child(Running(), features, captured["tile_args"]))
+    assert [label for _, label, _ in helped] == [label for _, label, _ in reversed(share)]
+    assert [sig for _, _, sig in helped] == [sig for _, _, sig in reversed(share)]
+    assert list(compile_ahead.help_child(Ended(), features, captured["tile_args"])) == []
