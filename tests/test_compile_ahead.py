@@ -134,7 +134,7 @@ def test_the_callees_compiled_meanwhile_have_the_tile_kernels_types(monkeypatch,
     def start(kernel, features, sig, tile_args):
         shares["child"] = compile_ahead.child_share(features, tile_args)
         shares["features"] = features
-        return object()
+        return Ended()  # a child that did its share: the frame has nothing to help with
 
     monkeypatch.setattr(compile_ahead, "start", start)
     monkeypatch.setattr(compile_ahead, "finish", lambda child: None)
@@ -171,6 +171,13 @@ def test_the_callees_compiled_meanwhile_have_the_tile_kernels_types(monkeypatch,
         assert compile_ahead._share_kernel(shares["features"], label) is kernel
 
 
+class Ended:
+    """A stand-in of a child process that has ended."""
+
+    def poll(self):
+        return 0
+
+
 def _describe(tile_kernel) -> str:
     return next(f.describe() for f, k in variants._variants.items() if k is tile_kernel)
 
@@ -196,10 +203,6 @@ def test_the_frame_helps_from_the_end_of_the_childs_share_while_it_runs():
     class Running:
         def poll(self):
             return None
-
-    class Ended:
-        def poll(self):
-            return 0
 
     helped = list(compile_ahead.help_child(Running(), features, captured["tile_args"]))
     assert [label for _, label, _ in helped] == [label for _, label, _ in reversed(share)]
