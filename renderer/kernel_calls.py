@@ -22,7 +22,7 @@ _ready: OrderedDict = OrderedDict()
 MAX_READY = 128
 
 
-def _fingerprint(value):
+def fingerprint_of(value):
     """What decides an argument's Numba type, cheaply: typing every argument of every call
     with Numba's typeof cost a frame over half a millisecond. Arrays: dtype, rank, layout,
     writeability and alignment; tuples: their type and items; anything else: its type."""
@@ -31,7 +31,7 @@ def _fingerprint(value):
         return (value.dtype.str, value.ndim, flags.c_contiguous, flags.f_contiguous,
                 flags.writeable, flags.aligned)
     if isinstance(value, tuple):
-        return (type(value),) + tuple(_fingerprint(item) for item in value)
+        return (type(value),) + tuple(fingerprint_of(item) for item in value)
     return type(value)
 
 
@@ -86,7 +86,7 @@ class CompileLog:
         self.done += 1
         if not hasattr(kernel, "typeof_pyval"):  # the JIT is disabled
             return entry_call(kernel, None)
-        seen = (id(kernel), tuple(_fingerprint(a) for a in args))
+        seen = (id(kernel), tuple(fingerprint_of(a) for a in args))
         runner = _ready.get(seen)
         if runner is not None:
             _ready.move_to_end(seen)
@@ -104,6 +104,13 @@ class CompileLog:
         if len(_ready) > MAX_READY:
             _ready.popitem(last=False)
         return runner
+
+    def ready(self, argument, label: str) -> None:
+        """Compile or load the kernel of a jit.KernelArgument as `prepare` does, and take its
+        addresses."""
+        if hasattr(argument.kernel, "overloads"):  # else the JIT is disabled
+            self._load_or_compile(argument.kernel, label, argument.sig)
+        argument.ready()
 
     def _load_or_compile(self, kernel, label: str, sig) -> None:
         if sig in kernel.overloads:

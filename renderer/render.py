@@ -366,8 +366,9 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     import numba
 
     from . import compile_ahead
-    from .kernel_calls import CompileLog, worker_signature
+    from .kernel_calls import CompileLog, fingerprint_of, worker_signature
     from .kernels import binning, clip, resolve, setup, shade, vertex
+    from .kernels.tiles import tile_stages
     from .kernels.variants import tile_kernel
     from .tile_scratch import worker_scratch
 
@@ -417,9 +418,10 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
     specular = bool((flat.materials[:, M_KS:M_KS + 3] != 0).any())
 
     def tile_args(bins, vertex_light, face_light, color, depth, normal, triangle_id, alpha, hidden,
-                  buffers):
-        """The tile kernel's arguments after (worker, counter): specular and the bundles."""
-        return (specular, bins,
+                  buffers, stand_in=False):
+        """The tile kernel's arguments after (worker, counter): specular, the bundles and the
+        kernels it calls by address (tiles.tile_stages)."""
+        args = (specular, bins,
                 Grid(W, H, tile_size, tiles_x, n_workers, float(footprint), sample_offsets),
                 Geometry(flat.faces, rel_pos, flat.normals, flat.uvs, flat.face_normals,
                          flat.face_material, flat.tangents, vertex_light, face_light, flat.colors,
@@ -431,6 +433,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
                 Lights(flat.light_vec, flat.light_rgb, flat.light_kind, flat.ambient,
                        flat.background, eye),
                 Target(color, depth, normal, triangle_id, alpha, hidden), buffers)
+        fingerprint = None if stand_in else tuple(fingerprint_of(a) for a in args)
+        return args + (tile_stages(features, args, fingerprint),)
 
     # A child process compiles the tile kernel meanwhile when it is not ready
     # (renderer/compile_ahead.py), for the types of stand-ins of the arrays the stages below
@@ -448,7 +452,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
             np.zeros((1, 6), precision), np.zeros((1, 6), precision), np.zeros((1, 1, 3), precision),
             np.zeros((1, 1), np.float32), np.zeros((1, 1, 3), np.float32), np.zeros((1, 1), np.int32),
             np.zeros((1, 1), np.float32), np.zeros(1, np.int64),
-            worker_scratch(1, 1, 1, precision, features.alpha_blend, reuse=False))
+            worker_scratch(1, 1, 1, precision, features.alpha_blend, reuse=False), stand_in=True)
         ahead = compile_ahead.start(tiles, features, worker_signature(tiles, stand_in),
                                     stand_in)
     if ahead is not None:
@@ -574,6 +578,8 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         for callee, label, sig in compile_ahead.help_child(ahead, features, stand_in):
             kernels.compile_for(callee, label, sig)
     kernels.wait(compile_ahead.finish, ahead, "raster and shade")
+    for stage, label in zip(worker_args[-1], ("raster", "raster (blended)", "light sums")):
+        kernels.ready(stage, label)
     workers(tiles, "raster and shade", n_workers, *worker_args)
     lap("raster_shade")
 

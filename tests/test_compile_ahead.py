@@ -158,9 +158,14 @@ def test_the_callees_compiled_meanwhile_have_the_tile_kernels_types(monkeypatch,
     tiles, = [k for k in variants._variants.values() if k.signatures
               and frame.stats["variant"] == _describe(k)]
     calls = _callee_types(tiles)
+    # The raster and the light sums arrive by address (tiles.tile_stages), in its last argument.
+    by_address = {tuple(t.signature.args) for t in tiles.signatures[0][-1].types}
     *callees, (entry, _, entry_sig) = shares["child"]
     for kernel, label, sig in helped + callees:
-        assert calls.get(kernel) == {tuple(sig)}, (label, sig, calls.get(kernel))
+        if label in ("raster", "light sums"):
+            assert tuple(sig) in by_address, (label, sig, by_address)
+        else:
+            assert calls.get(kernel) == {tuple(sig)}, (label, sig, calls.get(kernel))
     # The entry through which Python runs the tile kernel, for the types the frame ran it with.
     assert entry is tiles.entry and entry_sig == jit.entry_signature(tiles.signatures[0])
     assert entry_sig in entry.overloads

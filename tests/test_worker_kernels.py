@@ -85,3 +85,44 @@ def test_a_tile_kernel_runs_from_python_only_through_its_entry():
     with pytest.raises(TypeError, match="no Python entry"):
         tiles(0, np.zeros(1, np.int64))
     assert tiles.entry is run_render_tiles
+
+
+def test_a_kernel_passed_by_address_is_the_same_kernel():
+    """jit.KernelArgument hands a compiled kernel to another by its address (how the tile
+    kernel reaches the raster and the light sums): the call gives what the kernel gives called
+    by name, and a declared return type the kernel does not have is refused."""
+    from numba import typeof
+    from numba.core import types
+
+    from renderer.kernels.jit import KernelArgument, kernel
+
+    @kernel
+    def weighted(values, weight):
+        total = 0.0
+        for v in values:
+            total += weight * v
+        return total
+
+    @kernel
+    def by_address(function, values, weight):
+        return function(values, weight)
+
+    @kernel
+    def by_name(values, weight):
+        return weighted(values, weight)
+
+    values = np.linspace(-1.0, 2.0, 7)
+    sig = (typeof(values), typeof(0.5))
+    passed = KernelArgument(weighted, sig, types.float64).ready()
+    assert by_address(passed, values, 0.5) == by_name(values, 0.5) == 0.5 * values.sum()
+    with pytest.raises(TypeError, match="returns float64"):
+        KernelArgument(weighted, sig, types.int64).ready()
+
+
+def test_variants_that_differ_in_their_raster_alone_share_one_tile_kernel():
+    """The raster arrives by address, so a tile kernel does not depend on hierarchical z:
+    with and without it, the variants are one kernel (one name, one cache entry)."""
+    with_hiz = variants.tile_kernel(variants.Features())
+    without = variants.tile_kernel(variants.Features(hierarchical_z=False))
+    assert with_hiz is not without
+    assert with_hiz.py_func.__qualname__ == without.py_func.__qualname__

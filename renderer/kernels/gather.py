@@ -160,7 +160,7 @@ def gather_callees(features, tile_args):
     from numba import typeof
     from numba.core import types
 
-    _, bins, grid, geometry, materials, textures, environment, lights, target, scratch = tile_args
+    _, bins, grid, geometry, materials, textures, environment, lights, target, scratch = tile_args[:10]
     count = types.int64  # the row, the chunk's ends, the sid base
     sig = ((count,) * 3 + (typeof(scratch.zbuf[0]), typeof(scratch.sid[0]), count, types.boolean,
                            typeof(scratch.pass_dx[0][0]), typeof(scratch.pass_dy[0][0]))

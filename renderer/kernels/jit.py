@@ -56,13 +56,14 @@ def _import_numba_math_without_the_blas_probe() -> None:
 
 _import_numba_math_without_the_blas_probe()
 
-from numba.core import sigutils, types  # noqa: E402
+from numba.core import cgutils, sigutils, types  # noqa: E402
 from numba.core.caching import FunctionCache, NullCache  # noqa: E402
 from numba.core.compiler_lock import global_compiler_lock  # noqa: E402
 from numba.core.cpu_options import ParallelOptions  # noqa: E402
 from numba.core.dispatcher import Dispatcher  # noqa: E402
-from numba.core.errors import NumbaPerformanceWarning  # noqa: E402
+from numba.core.errors import NumbaExperimentalFeatureWarning, NumbaPerformanceWarning  # noqa: E402
 from numba.core.registry import CPUDispatcher  # noqa: E402
+from numba.experimental.function_type import FunctionModel  # noqa: E402
 
 _KERNEL_DIR = Path(__file__).resolve().parent
 _warned = False
@@ -74,6 +75,10 @@ PASSES_ONLY = ParallelOptions({"comprehension": False, "reduction": False, "inpl
 # Kernels compiled with parallel="passes" make no parallel region on purpose.
 warnings.filterwarnings("ignore", category=NumbaPerformanceWarning,
                         message=r"(?s).*no transformation for parallel execution was possible")
+# Kernels passed as arguments (KernelArgument) are Numba's first-class functions, which it
+# calls experimental: tests/test_worker_kernels.py checks what this project relies on.
+warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning,
+                        message=r"(?s).*First-class function type feature is experimental")
 
 
 def _package_version() -> str:
@@ -277,17 +282,6 @@ class _EntryOnly(CPUDispatcher):
         raise TypeError(f"{self.py_func.__qualname__} has no Python entry of its own: call "
                         "renderer.kernels.jit.entry_call(kernel, signature)(*args)")
 
-    def get_compile_result(self, sig):
-        """Numba's lookup, memoised on the signature object: every call through the entry
-        looks the kernel up twice (its two addresses), by a signature that arrives as one
-        and the same object each time, and hashing its ~70 array types took 0.25 ms a call."""
-        results = self.__dict__.setdefault("_results", {})
-        hit = results.get(id(sig))
-        if hit is not None and hit[0] is sig:
-            return hit[1]
-        result = super().get_compile_result(sig)
-        results[id(sig)] = (sig, result)  # holding sig keeps its id() from being reused
-        return result
 
 
 def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool = False,
@@ -355,11 +349,73 @@ def is_cached(dispatcher, sig) -> bool:
         return False
 
 
+class KernelArgumentType(types.FunctionType):
+    """The Numba type of a KernelArgument: a first-class function of one signature, unboxed
+    from the addresses the KernelArgument holds."""
+
+
+nb.extending.register_model(KernelArgumentType)(FunctionModel)
+
+
+class KernelArgument:
+    """A compiled kernel handed to another kernel as an argument, which calls it by its
+    address: `kernel` for argument types `sig` (a tuple of Numba types), returning `returns`.
+
+    A kernel that calls another by name links the callee's code into its own and LLVM
+    optimises and emits it again, in every caller: the raster and the light sums cost 0.25 s
+    each in every tile kernel variant. Called through an argument, the callee is compiled
+    once, and its callers see only its signature. `ready` compiles (or loads) it and takes
+    its addresses; the unboxing reads them without calling into Python (0.4 us an argument,
+    where Numba's own path for a dispatcher argument looked its signature up twice, tens of
+    microseconds a call)."""
+
+    def __init__(self, kernel, sig, returns=types.none):
+        self.kernel = kernel
+        self.sig = tuple(sig)
+        self.type = KernelArgumentType(returns(*self.sig))
+        self.c_address = 0  # Numba's C wrapper of the kernel
+        self.jit_address = 0  # the kernel itself, Numba's calling convention
+
+    def ready(self):
+        """Compile or load the kernel for its signature and take its addresses; returns self."""
+        if self.jit_address == 0 and isinstance(self.kernel, Dispatcher):
+            self.kernel.compile(self.sig)
+            compiled = self.kernel.overloads[self.sig]
+            if compiled.signature.return_type != self.type.signature.return_type:
+                raise TypeError(f"{self.kernel.py_func.__qualname__} returns "
+                                f"{compiled.signature.return_type}, not "
+                                f"{self.type.signature.return_type}")
+            library = compiled.library
+            self.c_address = library.get_pointer_to_function(
+                compiled.fndesc.llvm_cfunc_wrapper_name)
+            self.jit_address = library.get_pointer_to_function(compiled.fndesc.llvm_func_name)
+        return self
+
+    def __call__(self, *args):  # without the JIT (NUMBA_DISABLE_JIT): a plain call
+        return self.kernel(*args)
+
+
+@nb.extending.typeof_impl.register(KernelArgument)
+def _typeof_kernel_argument(value, context):
+    return value.type
+
+
+@nb.extending.unbox(KernelArgumentType)
+def _unbox_kernel_argument(typ, obj, c):
+    function = cgutils.create_struct_proxy(typ)(c.context, c.builder)
+    for field, attribute in (("c_addr", "c_address"), ("jit_addr", "jit_address")):
+        address = c.pyapi.object_getattr_string(obj, attribute)
+        setattr(function, field, c.pyapi.long_as_voidptr(address))
+        c.pyapi.decref(address)
+    function.py_addr = c.builder.ptrtoint(obj, c.context.get_value_type(types.voidptr))
+    return nb.extending.NativeValue(function._getvalue())
+
+
 def entry_signature(sig) -> tuple:
     """The argument types of the entry kernel (kernel(entry=...)) of a kernel compiled for
-    `sig` (a tuple of Numba types): that kernel as a first-class function returning nothing,
-    then `sig`."""
-    return (types.FunctionType(types.none(*sig)),) + tuple(sig)
+    `sig` (a tuple of Numba types): that kernel as a KernelArgument returning nothing, then
+    `sig`."""
+    return (KernelArgumentType(types.none(*sig)),) + tuple(sig)
 
 
 def entry_call(dispatcher, sig):
@@ -370,7 +426,7 @@ def entry_call(dispatcher, sig):
     if entry is None or not isinstance(dispatcher, Dispatcher):
         return dispatcher if entry is None else functools.partial(entry, dispatcher)
     compiled = entry.overloads[entry_signature(sig)]
-    return functools.partial(compiled.entry_point, dispatcher)
+    return functools.partial(compiled.entry_point, KernelArgument(dispatcher, sig).ready())
 
 
 def cache_folder() -> str | None:

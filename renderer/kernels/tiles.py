@@ -16,11 +16,12 @@ picks and memoises it): every feature is a compile-time constant, so a frame com
 only the code of the features it uses.
 """
 import functools
+from collections import OrderedDict
 
 import numpy as np
 
 from .gather import gather_features, make_gather_row
-from .jit import borrowed, entry_signature, kernel
+from .jit import KernelArgument, borrowed, entry_signature, kernel
 from .layout import AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
 from .blend import blend_over, blend_over_samples, start_samples, triangle_samples
@@ -78,7 +79,7 @@ def shading_callees(features, tile_args):
     from numba import typeof
     from numba.core import types
 
-    _, _, _, _, materials, _, _, lights, target, _ = tile_args
+    _, _, _, _, materials, _, _, lights, target, _ = tile_args[:10]
     count = types.int64  # gather_row's count and the row index
     F = typeof(np.empty((N_FIELDS, SHADE_CHUNK)))
     chunk = typeof(np.empty(SHADE_CHUNK, np.int64))
@@ -92,6 +93,35 @@ def shading_callees(features, tile_args):
                       (count, count, F, chunk, chunk, typeof(materials.table),
                        typeof(lights.ambient), typeof(target.color))))
     return calls
+
+
+MAX_STAGES = 256  # tile_stages' table: (features, argument fingerprint) entries
+_stages: OrderedDict = OrderedDict()
+
+
+def tile_stages(features, tile_args, fingerprint=None):
+    """The kernels render_tiles calls by address (jit.KernelArgument) for `features` and the
+    tile kernel's arguments after (worker, counter) up to `scratch`: (raster, blend raster),
+    and the light sums in Phong shading. Not compiled yet (KernelArgument.ready). The same
+    tuple for the same features and `fingerprint` (of the arguments' types, when given):
+    computing the types costs a frame tens of microseconds."""
+    key = None if fingerprint is None else (features, fingerprint)
+    hit = _stages.get(key) if key is not None else None
+    if hit is not None:
+        _stages.move_to_end(key)
+        return hit
+    from numba.core import types
+
+    (raster, _, sig), *blended = raster_callees(features, tile_args)
+    stages = (KernelArgument(raster, sig, types.int64),)
+    stages += (KernelArgument(blended[0][0], sig, types.int64) if blended else stages[0],)
+    stages += tuple(KernelArgument(kernel, sig) for kernel, label, sig in
+                    shading_callees(features, tile_args) if label == "light sums")
+    if key is not None:
+        _stages[key] = stages
+        if len(_stages) > MAX_STAGES:
+            _stages.popitem(last=False)
+    return stages
 
 
 def tile_entry(tile_args):
@@ -126,7 +156,7 @@ def raster_callees(features, tile_args):
     from numba import from_dtype, typeof
     from numba.core import types
 
-    _, bins, grid, geometry, materials, textures, _, _, _, scratch = tile_args
+    _, bins, grid, geometry, materials, textures, _, _, _, scratch = tile_args[:10]
     count = types.int64  # corners, strides, the span's sample plane
     index = from_dtype(bins.tile_start.dtype)  # the bin's range
     sig = ((count,) * 6 + (typeof(bins), index, index, typeof(scratch.zbuf[0]),
@@ -142,13 +172,13 @@ def raster_callees(features, tile_args):
 
 @kernel(nogil=True)
 def run_render_tiles(render_tiles, worker, work_counter, specular, bins, grid, geometry,
-                     materials, textures, environment, lights, target, scratch):
-    """render_tiles(worker, ..., scratch): how Python runs every variant of the tile kernel.
-    `render_tiles` arrives as a first-class function (its address), so this kernel is
+                     materials, textures, environment, lights, target, scratch, stages):
+    """render_tiles(worker, ..., stages): how Python runs every variant of the tile kernel.
+    `render_tiles` arrives as a first-class function (jit.KernelArgument), so this kernel is
     compiled once per argument types, not once per variant, and the variants need no Python
     wrapper of their own (jit.kernel's `entry` says why)."""
     render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,
-                 environment, lights, target, scratch)
+                 environment, lights, target, scratch, stages)
 
 
 def make_render_tiles(features):
@@ -157,9 +187,6 @@ def make_render_tiles(features):
     PHONG = features.shading == SHADE_PHONG
     MASK = features.alpha_mask
     BLEND = features.alpha_blend
-    # Blended triangles are depth-tested against the opaque surfaces, under the painter's
-    # order too (against the depth it left: the last surface drawn at each sample).
-    raster_tile, blend_raster = raster_kernels(features)
     gather_row = make_gather_row(gather_features(features))
     ADDITIVE = features.additive
     ALPHA = bool(features.aovs & AOV_ALPHA)
@@ -174,7 +201,7 @@ def make_render_tiles(features):
 
     @kernel(nogil=True, entry=run_render_tiles)
     def render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,
-                     environment, lights, target, scratch):
+                     environment, lights, target, scratch, stages):
         """Rasterise, shade and write the tiles of the frame that worker `worker` takes.
 
         The driver runs grid.n_workers of these side by side, in threads (the kernel releases
@@ -194,7 +221,10 @@ def make_render_tiles(features):
         workers' buffers (layout.WorkerScratch, row `worker` this worker's: its span's z-buffer
         and visibility buffer arrive cleared, and the gather pass clears each pixel behind it).
         specular: whether some material has ks > 0 (otherwise the lights' specular half is
-        skipped).
+        skipped). stages: the kernels it calls by address (tile_stages): the raster of the
+        opaque triangles, that of the blended ones (Blended triangles are depth-tested against
+        the opaque surfaces, under the painter's order too, against the depth it left: the
+        last surface drawn at each sample), and the light sums in Phong shading.
 
         MSAA (grid.sample_offsets has S > 1 rows): each pixel shades each triangle covering any
         of its samples once, at the centroid of the samples it covers, weighted by their share;
@@ -202,6 +232,10 @@ def make_render_tiles(features):
         sample is covered. Coverage (target.alpha, when the variant has the alpha AOV): the
         share of the pixel's samples some triangle covers, 0 or 1 without MSAA.
         """
+        raster_tile = stages[0]
+        blend_raster = stages[1]
+        if PHONG:
+            light_sums = stages[2]
         # Views without reference counts (jit.borrowed): the shared arrays' counts are atomic
         # adds that the workers would contend for, per pixel in the texture sampler.
         bins = borrowed(bins); grid = borrowed(grid); geometry = borrowed(geometry)
@@ -314,7 +348,7 @@ def make_render_tiles(features):
                                 if AOV_I:
                                     triangle_id[y, x] = tris[i]
                         if PHONG:
-                            light_sums_span(n, F, lights.vec, lights.rgb, lights.kind,
+                            light_sums(n, F, lights.vec, lights.rgb, lights.kind,
                                             lights.eye, scratch_i, specular)
                             if TOKSVIG:  # the filtered normal maps' highlight scale (gather)
                                 for i in range(n):
@@ -364,7 +398,7 @@ def make_render_tiles(features):
                                            pass_dy[0], bins, grid, geometry, materials, textures,
                                            environment, lights, target, F, xs, mats, tris)
                             if PHONG:
-                                light_sums_span(n, F, lights.vec, lights.rgb, lights.kind,
+                                light_sums(n, F, lights.vec, lights.rgb, lights.kind,
                                                 lights.eye, scratch_i, specular)
                                 if TOKSVIG:
                                     for i in range(n):
