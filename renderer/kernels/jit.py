@@ -65,6 +65,8 @@ from numba.core.errors import NumbaExperimentalFeatureWarning, NumbaPerformanceW
 from numba.core.registry import CPUDispatcher  # noqa: E402
 from numba.experimental.function_type import FunctionModel  # noqa: E402
 
+from .typing_memo import memoised_typing  # noqa: E402
+
 _KERNEL_DIR = Path(__file__).resolve().parent
 _warned = False
 # parallel="passes": every parallel transformation off (an options object, which Numba copies;
@@ -193,10 +195,14 @@ def _compile_once_across_processes(dispatcher: Dispatcher) -> None:
     call graph of kernels has no cycles, so nested compiles take their locks in one order."""
     compile_here = dispatcher.compile
 
+    def compile_typing_memoised(sig):  # renderer/kernels/typing_memo.py
+        with memoised_typing():
+            return compile_here(sig)
+
     def compile(sig):
         cache = dispatcher._cache
         if not isinstance(cache, SourceKeyedCache):
-            return compile_here(sig)
+            return compile_typing_memoised(sig)
         args, _ = sigutils.normalize_signature(sig)
         if tuple(args) in dispatcher.overloads:
             return compile_here(sig)
@@ -204,9 +210,10 @@ def _compile_once_across_processes(dispatcher: Dispatcher) -> None:
             try:
                 path = cache.compile_lock_path(tuple(args), dispatcher.targetctx.codegen())
             except Exception:
-                return compile_here(sig)
+                return compile_typing_memoised(sig)
             with _file_lock(path):
-                return compile_here(sig)  # loads what another process saved meanwhile
+                # loads what another process saved meanwhile
+                return compile_typing_memoised(sig)
 
     dispatcher.compile = compile
 

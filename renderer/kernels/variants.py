@@ -144,8 +144,11 @@ def tile_kernel(features: Features):
 
 
 def clear_variants() -> None:
-    """Forget the tile kernels and gathers built in this process (the on-disk cache stays)."""
+    """Forget the tile kernels and gathers built in this process, and the typing memo that
+    compiling them filled (the on-disk cache stays)."""
+    from . import typing_memo
     from .gather import make_gather_row
 
     _variants.clear()
     make_gather_row.cache_clear()
+    typing_memo.clear()
