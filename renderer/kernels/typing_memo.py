@@ -34,13 +34,14 @@ def _install() -> None:
     if getattr(original, "renderer_memo", False):
         return
 
-    def get_call_type(self, context, args, kws):
-        if not _active:
-            return original(self, context, args, kws)
+    def get_call_type(self, *call, **options):
+        if not _active or options or len(call) != 3:  # (another Numba's form: as it is)
+            return original(self, *call, **options)
+        context, args, kws = call
         try:
             key = (self, context, tuple(args), tuple(sorted(kws.items())))
             hit = _memo.get(key)
-        except TypeError:  # an argument type that cannot be hashed
+        except (TypeError, AttributeError):  # a type that cannot be hashed
             return original(self, context, args, kws)
         if hit is not None:
             return hit
