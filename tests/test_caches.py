@@ -98,6 +98,12 @@ def test_compiled_variants_are_bounded_and_cleared():
     assert variants.tile_kernel(features) is tile
     assert make_gather_row(gather_features(features)) is make_gather_row(gather_features(
         variants.Features(aovs=4, depth_test=False)))  # AOVs and visibility share one gather
+    from renderer.kernels import tiles
+    from renderer.kernels.tiles import MAX_STAGES
+
+    assert MAX_STAGES > 0
+    tiles._stages["probe"] = ()  # the table of kernels handed to the tile kernels by address
     variants.clear_variants()
     assert make_gather_row.cache_info().currsize == 0 and not variants._variants
+    assert not tiles._stages
     assert variants.tile_kernel(features) is not tile

@@ -124,6 +124,11 @@ def tile_stages(features, tile_args, fingerprint=None):
     return stages
 
 
+def clear_stages() -> None:
+    """Forget tile_stages' table."""
+    _stages.clear()
+
+
 def tile_entry(tile_args):
     """(run_render_tiles, label, argument types): the entry through which Python runs a tile
     kernel called with `tile_args` after (worker, counter), for a compile-ahead driver to

@@ -144,11 +144,13 @@ def tile_kernel(features: Features):
 
 
 def clear_variants() -> None:
-    """Forget the tile kernels and gathers built in this process, and the typing memo that
-    compiling them filled (the on-disk cache stays)."""
-    from . import typing_memo
+    """Forget the tile kernels and gathers built in this process, the kernels they are handed
+    by address (tiles.tile_stages) and the typing memo that compiling them filled (the
+    on-disk cache stays)."""
+    from . import tiles, typing_memo
     from .gather import make_gather_row
 
     _variants.clear()
     make_gather_row.cache_clear()
+    tiles.clear_stages()
     typing_memo.clear()
