@@ -103,7 +103,6 @@ def _share_kernel(features, label: str):
     and with it the types, and could be large)."""
     from .kernels.gather import gather_features, make_gather_row
     from .kernels.shade import light_sums_span
-
     from .kernels.tiles import run_render_tiles
 
     return {"gather": lambda: make_gather_row(gather_features(features)),

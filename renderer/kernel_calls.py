@@ -107,7 +107,10 @@ class CompileLog:
 
     def ready(self, argument, label: str) -> None:
         """Compile or load the kernel of a jit.KernelArgument as `prepare` does, and take its
-        addresses."""
+        addresses (once: tiles.tile_stages hands a frame the same arguments again, and looking
+        their signatures up cost a frame 57 us)."""
+        if argument.jit_address:
+            return
         if hasattr(argument.kernel, "overloads"):  # else the JIT is disabled
             self._load_or_compile(argument.kernel, label, argument.sig)
         argument.ready()

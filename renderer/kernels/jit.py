@@ -290,7 +290,6 @@ class _EntryOnly(CPUDispatcher):
                         "renderer.kernels.jit.entry_call(kernel, signature)(*args)")
 
 
-
 def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool = False,
            entry=None):
     """Compile `function` with Numba (nopython, numpy error model, cached as above).
