@@ -61,9 +61,8 @@ from numba.core.caching import FunctionCache, NullCache  # noqa: E402
 from numba.core.compiler_lock import global_compiler_lock  # noqa: E402
 from numba.core.cpu_options import ParallelOptions  # noqa: E402
 from numba.core.dispatcher import Dispatcher  # noqa: E402
-from numba.core.errors import NumbaExperimentalFeatureWarning, NumbaPerformanceWarning  # noqa: E402
+from numba.core.errors import NumbaPerformanceWarning  # noqa: E402
 from numba.core.registry import CPUDispatcher  # noqa: E402
-from numba.experimental.function_type import FunctionModel  # noqa: E402
 
 from .typing_memo import memoised_typing  # noqa: E402
 
@@ -77,10 +76,6 @@ PASSES_ONLY = ParallelOptions({"comprehension": False, "reduction": False, "inpl
 # Kernels compiled with parallel="passes" make no parallel region on purpose.
 warnings.filterwarnings("ignore", category=NumbaPerformanceWarning,
                         message=r"(?s).*no transformation for parallel execution was possible")
-# Kernels passed as arguments (KernelArgument) are Numba's first-class functions, which it
-# calls experimental: tests/test_worker_kernels.py checks what this project relies on.
-warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning,
-                        message=r"(?s).*First-class function type feature is experimental")
 
 
 def _package_version() -> str:
@@ -316,6 +311,9 @@ def kernel(function=None, *, parallel=False, inline: bool = False, nogil: bool =
         # the plain pipeline (330k triangles at 1080p).
         parallel_option = PASSES_ONLY if parallel == "passes" else parallel
         options = dict(no_cpython_wrapper=True) if entry is not None else {}
+        # Numba's C wrapper is for callers outside Numba: nothing here calls one (KernelArgument
+        # calls the kernel itself), and it was a tenth of a tile kernel's compile.
+        options["no_cfunc_wrapper"] = True
         dispatcher = nb.njit(parallel=parallel_option, error_model="numpy", nogil=nogil,
                              inline="always" if inline else "never", **options)(func)
         if entry is not None:
@@ -355,12 +353,45 @@ def is_cached(dispatcher, sig) -> bool:
         return False
 
 
-class KernelArgumentType(types.FunctionType):
-    """The Numba type of a KernelArgument: a first-class function of one signature, unboxed
-    from the addresses the KernelArgument holds."""
+class KernelArgumentType(types.Callable):
+    """The Numba type of a KernelArgument: a kernel of one signature, called at the address
+    it arrives with (Numba's calling convention)."""
+
+    def __init__(self, signature):
+        self.signature = signature
+        super().__init__(name=f"KernelArgument[{signature}]")
+
+    @property
+    def key(self):
+        return self.signature
+
+    def get_call_type(self, context, args, kws):
+        # Exactly the types it was compiled for: the caller passes what tile_stages typed.
+        if kws or tuple(types.unliteral(a) for a in args) != self.signature.args:
+            return None
+        return self.signature.replace(recvr=self)
+
+    def get_call_signatures(self):
+        return [self.signature], True
+
+    def get_impl_key(self, sig):
+        return type(self)
 
 
-nb.extending.register_model(KernelArgumentType)(FunctionModel)
+nb.extending.register_model(KernelArgumentType)(nb.extending.models.OpaqueModel)
+
+
+@nb.extending.lower_builtin(KernelArgumentType, types.VarArg(types.Any))
+def _call_kernel_argument(context, builder, sig, args):
+    signature = sig.args[0].signature
+    pointer_type = context.call_conv.get_function_type(signature.return_type,
+                                                       signature.args).as_pointer()
+    function = builder.bitcast(args[0], pointer_type)
+    status, result = context.call_conv.call_function(builder, function, signature.return_type,
+                                                     signature.args, args[1:])
+    with cgutils.if_unlikely(builder, status.is_error):
+        context.call_conv.return_status_propagate(builder, status)
+    return result
 
 
 class KernelArgument:
@@ -371,15 +402,19 @@ class KernelArgument:
     optimises and emits it again, in every caller: the raster and the light sums cost 0.25 s
     each in every tile kernel variant. Called through an argument, the callee is compiled
     once, and its callers see only its signature. `ready` compiles (or loads) it and takes
-    its addresses; the unboxing reads them without calling into Python (0.4 us an argument,
+    its address; the unboxing reads it without calling into Python (0.4 us an argument,
     where Numba's own path for a dispatcher argument looked its signature up twice, tens of
-    microseconds a call)."""
+    microseconds a call).
+
+    The call is a plain call through the address (KernelArgumentType). Numba's first-class
+    functions, which this used before, also compile at every call site a fallback that finds
+    the function from Python under the GIL, and need the callee's C wrapper: dropping both
+    took 0.2 s off each tile kernel variant's 1.5 s compile."""
 
     def __init__(self, kernel, sig, returns=types.none):
         self.kernel = kernel
         self.sig = tuple(sig)
         self.type = KernelArgumentType(returns(*self.sig))
-        self.c_address = 0  # Numba's C wrapper of the kernel
         self.jit_address = 0  # the kernel itself, Numba's calling convention
 
     def ready(self):
@@ -391,10 +426,8 @@ class KernelArgument:
                 raise TypeError(f"{self.kernel.py_func.__qualname__} returns "
                                 f"{compiled.signature.return_type}, not "
                                 f"{self.type.signature.return_type}")
-            library = compiled.library
-            self.c_address = library.get_pointer_to_function(
-                compiled.fndesc.llvm_cfunc_wrapper_name)
-            self.jit_address = library.get_pointer_to_function(compiled.fndesc.llvm_func_name)
+            self.jit_address = compiled.library.get_pointer_to_function(
+                compiled.fndesc.llvm_func_name)
         return self
 
     def __call__(self, *args):  # without the JIT (NUMBA_DISABLE_JIT): a plain call
@@ -408,13 +441,10 @@ def _typeof_kernel_argument(value, context):
 
 @nb.extending.unbox(KernelArgumentType)
 def _unbox_kernel_argument(typ, obj, c):
-    function = cgutils.create_struct_proxy(typ)(c.context, c.builder)
-    for field, attribute in (("c_addr", "c_address"), ("jit_addr", "jit_address")):
-        address = c.pyapi.object_getattr_string(obj, attribute)
-        setattr(function, field, c.pyapi.long_as_voidptr(address))
-        c.pyapi.decref(address)
-    function.py_addr = c.builder.ptrtoint(obj, c.context.get_value_type(types.voidptr))
-    return nb.extending.NativeValue(function._getvalue())
+    address = c.pyapi.object_getattr_string(obj, "jit_address")
+    pointer = c.pyapi.long_as_voidptr(address)
+    c.pyapi.decref(address)
+    return nb.extending.NativeValue(pointer)
 
 
 def entry_signature(sig) -> tuple:
