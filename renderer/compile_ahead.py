@@ -10,7 +10,8 @@ compiled (a process reaching a kernel that another is compiling waits for it and
 renderer/kernels/jit.py), and the frame loads the tile kernel from the cache.
 
 Only when it can pay and cannot go wrong: the JIT is on, the kernel cache has a writable
-folder, the process has two cores or more, the kernel is not compiled or cached yet, the frame
+folder, the process has two cores or more, the tile kernel or a kernel of the child's share
+is not compiled or cached yet (variants share tile kernels, not gathers), the frame
 has per-triangle kernels of its own to compile meanwhile (a process's first frame on a cold
 cache), and no other child is running (there are no more cores to give it). Whatever happens to the child (it fails, is killed,
 compiles another signature, outlives WAIT_LIMIT), the frame compiles what it still lacks
@@ -123,13 +124,16 @@ def start(kernel, features, sig, tile_args=None):
     if not Path(sys.executable).name.lower().startswith("python"):
         return None  # an embedding program: `-m` might not mean what it does to Python
     cache = getattr(kernel, "_cache", None)
-    if sig is None or not isinstance(cache, SourceKeyedCache) or sig in kernel.overloads:
-        return None
-    if is_cached(kernel, sig):
+    if sig is None or not isinstance(cache, SourceKeyedCache):
         return None
     try:
-        share = [(label, callee_sig) for _, label, callee_sig in
-                 (child_share(features, tile_args) if tile_args is not None else ())]
+        calls = [(kernel, None, sig)] + (child_share(features, tile_args)
+                                         if tile_args is not None else [])
+        # Variants share tile kernels, so a new gather may need compiling under a ready one.
+        if all(callee_sig in callee.overloads or is_cached(callee, callee_sig)
+               for callee, _, callee_sig in calls):
+            return None
+        share = [(label, callee_sig) for _, label, callee_sig in calls[1:]]
         payload = pickle.dumps((features, sig, cache_folder(), share))
     except Exception:
         return None

@@ -578,7 +578,7 @@ def _render(scene, camera, width, height, shading, texture_filter, anisotropy, s
         for callee, label, sig in compile_ahead.help_child(ahead, features, stand_in):
             kernels.compile_for(callee, label, sig)
     kernels.wait(compile_ahead.finish, ahead, "raster and shade")
-    for stage, label in zip(worker_args[-1], ("raster", "raster (blended)", "light sums")):
+    for stage, label in zip(worker_args[-1], ("raster", "raster (blended)", "gather", "light sums")):
         kernels.ready(stage, label)
     workers(tiles, "raster and shade", n_workers, *worker_args)
     lap("raster_shade")

@@ -68,7 +68,7 @@ def test_no_child_when_the_frame_has_nothing_to_compile_meanwhile(monkeypatch):
     scene, camera = _scene(texture=True)
     rd.render(scene, camera, 24, 16, aovs=())  # the per-triangle kernels are ready after this
     calls.clear()
-    rd.render(scene, camera, 24, 16, aovs=(), shading="gouraud")
+    rd.render(scene, camera, 24, 16, aovs=("depth",))  # another variant
     assert calls == []
 
 
@@ -155,14 +155,15 @@ def test_the_callees_compiled_meanwhile_have_the_tile_kernels_types(monkeypatch,
     assert order[:len(labels) + 1] == labels + ["vertex"]  # all before the frame's own kernels
     assert [label for _, label, _ in shares["child"]] == (
         ["gather"] + (["light sums"] if shading == "phong" else []) + ["raster and shade (entry)"])
-    tiles, = [k for k in variants._variants.values() if k.signatures
-              and frame.stats["variant"] == _describe(k)]
+    assert frame.stats["variant"] == shares["features"].describe()
+    tiles = variants.tile_kernel(shares["features"])
     calls = _callee_types(tiles)
-    # The raster and the light sums arrive by address (tiles.tile_stages), in its last argument.
+    # The raster, the gather and the light sums arrive by address (tiles.tile_stages), in its
+    # last argument.
     by_address = {tuple(t.signature.args) for t in tiles.signatures[0][-1].types}
     *callees, (entry, _, entry_sig) = shares["child"]
     for kernel, label, sig in helped + callees:
-        if label in ("raster", "light sums"):
+        if label in ("raster", "gather", "light sums"):
             assert tuple(sig) in by_address, (label, sig, by_address)
         else:
             assert calls.get(kernel) == {tuple(sig)}, (label, sig, calls.get(kernel))
@@ -181,10 +182,6 @@ class Ended:
 
     def poll(self):
         return 0
-
-
-def _describe(tile_kernel) -> str:
-    return next(f.describe() for f, k in variants._variants.items() if k is tile_kernel)
 
 
 def test_the_frame_helps_from_the_end_of_the_childs_share_while_it_runs():

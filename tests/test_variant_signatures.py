@@ -77,9 +77,8 @@ from renderer.kernels.texture_sample import make_sample_texture
 from renderer.kernels.variants import Features, tile_kernel
 for filters in (1 << 1, 1 << 4):
     features = Features(filters=filters, diffuse_texture=True)
-    kernels = (tile_kernel(features), make_gather_row(gather_features(features)),
-               make_sample_texture(filters))
-    print(" ".join(k.py_func.__qualname__ for k in kernels))
+    kernels = (make_gather_row(gather_features(features)), make_sample_texture(filters))
+    print(tile_kernel(features).py_func.__qualname__, *(k.py_func.__qualname__ for k in kernels))
 """
 
 
@@ -88,12 +87,15 @@ def test_each_variant_of_a_factory_has_its_own_name_in_every_process():
     its process: two variants of one factory (bilinear and anisotropic gathers) with one name
     could carry one symbol when one comes from another process's cache, and a call to one
     would reach the other. Each variant is named by what it closes over, alike in every
-    process, so that its cached code is found again."""
+    process, so that its cached code is found again. (The tile kernel reaches the gather by
+    address: the two features share one tile kernel, and so one name.)"""
     runs = [subprocess.run([sys.executable, "-c", NAMES], capture_output=True, text=True,
                            timeout=300, env={**os.environ, "RENDERER_QUIET": "1"})
             for _ in range(2)]
     assert all(r.returncode == 0 for r in runs), [r.stderr for r in runs]
     assert runs[0].stdout == runs[1].stdout
-    bilinear, anisotropic = (line.split() for line in runs[0].stdout.splitlines())
+    (tile_b, *bilinear), (tile_a, *anisotropic) = (line.split()
+                                                   for line in runs[0].stdout.splitlines())
+    assert tile_b == tile_a
     for a, b in zip(bilinear, anisotropic):
         assert a != b and a.rsplit("_", 1)[0] == b.rsplit("_", 1)[0]

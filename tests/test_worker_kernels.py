@@ -12,6 +12,7 @@ import pytest
 
 import renderer as rd
 from renderer.kernels import binning, clip, setup, variants, vertex
+from renderer.kernels.layout import AOV_DEPTH, ENV_BACKGROUND, SHADE_FLAT, SHADE_GOURAUD
 from renderer.kernels.tiles import run_render_tiles
 from renderer.warmup import _scene
 
@@ -119,10 +120,24 @@ def test_a_kernel_passed_by_address_is_the_same_kernel():
         KernelArgument(weighted, sig, types.int64).ready()
 
 
-def test_variants_that_differ_in_their_raster_alone_share_one_tile_kernel():
-    """The raster arrives by address, so a tile kernel does not depend on hierarchical z:
-    with and without it, the variants are one kernel (one name, one cache entry)."""
-    with_hiz = variants.tile_kernel(variants.Features())
-    without = variants.tile_kernel(variants.Features(hierarchical_z=False))
-    assert with_hiz is not without
-    assert with_hiz.py_func.__qualname__ == without.py_func.__qualname__
+def test_variants_that_differ_only_in_what_arrives_by_address_share_one_tile_kernel():
+    """The raster and the gather arrive by address, so a tile kernel does not depend on the
+    visibility, the shading frequency beyond Phong's light sums, the textures, maps, colours
+    or the environment behind opaque pixels: such variants are one kernel (one name, one
+    cache entry). What its own code does (AOVs, MSAA, blending, the additive and occlusion
+    terms, Phong's light sums) still makes a kernel of its own."""
+    F = variants.Features
+    base = variants.tile_kernel(F(shading=SHADE_FLAT))
+    for same in (F(shading=SHADE_GOURAUD), F(shading=SHADE_FLAT, hierarchical_z=False),
+                 F(shading=SHADE_FLAT, depth_test=False),
+                 F(shading=SHADE_GOURAUD, filters=1 << 4, diffuse_texture=True),
+                 F(shading=SHADE_FLAT, vertex_colors=True, double_sided=True, alpha_mask=True),
+                 F(shading=SHADE_FLAT, environment=ENV_BACKGROUND)):
+        assert variants.tile_kernel(same) is base, same
+    phong = variants.tile_kernel(F())
+    assert variants.tile_kernel(F(filters=1 << 1, diffuse_texture=True, bump_map=True)) is phong
+    others = [phong] + [variants.tile_kernel(F(shading=SHADE_FLAT, **kw)) for kw in (
+        dict(aovs=AOV_DEPTH), dict(msaa=True), dict(alpha_blend=True), dict(emission=True),
+        dict(occlusion=True, filters=1 << 1), dict(msaa=True, environment=ENV_BACKGROUND))]
+    names = {kernel.py_func.__qualname__ for kernel in [base] + others}
+    assert len(names) == len(others) + 1

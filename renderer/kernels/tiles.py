@@ -20,7 +20,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from .gather import gather_features, make_gather_row
+from .gather import gather_callees
 from .jit import KernelArgument, borrowed, entry_signature, kernel
 from .layout import AOV_ALPHA, AOV_DEPTH, AOV_ID, AOV_NORMAL, ENV_NONE, M_KA, M_KS, SHADE_PHONG
 from .msaa import combine as msaa_combine
@@ -115,6 +115,8 @@ def tile_stages(features, tile_args, fingerprint=None):
     (raster, _, sig), *blended = raster_callees(features, tile_args)
     stages = (KernelArgument(raster, sig, types.int64),)
     stages += (KernelArgument(blended[0][0], sig, types.int64) if blended else stages[0],)
+    (gather, _, sig), = gather_callees(features, tile_args)
+    stages += (KernelArgument(gather, sig, types.int64),)
     stages += tuple(KernelArgument(kernel, sig) for kernel, label, sig in
                     shading_callees(features, tile_args) if label == "light sums")
     if key is not None:
@@ -179,30 +181,37 @@ def raster_callees(features, tile_args):
 def run_render_tiles(render_tiles, worker, work_counter, specular, bins, grid, geometry,
                      materials, textures, environment, lights, target, scratch, stages):
     """render_tiles(worker, ..., stages): how Python runs every variant of the tile kernel.
-    `render_tiles` arrives as a first-class function (jit.KernelArgument), so this kernel is
+    `render_tiles` arrives by address (jit.KernelArgument), so this kernel is
     compiled once per argument types, not once per variant, and the variants need no Python
     wrapper of their own (jit.kernel's `entry` says why)."""
     render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,
                  environment, lights, target, scratch, stages)
 
 
+def tile_constants(features):
+    """What of `features` (a variants.Features) render_tiles' own code depends on, as a tuple:
+    (msaa, Phong shading, alpha blending, additive terms, AOV bits, Toksvig, occlusion, the
+    environment's format where MSAA draws partly covered pixels' background, else -1).
+
+    The rest reaches it through the kernels it calls by address (tile_stages): the raster
+    (visibility, alpha masks) and the gather (shading frequency, textures, maps, colours,
+    the environment). Variants that differ there alone are one tile kernel."""
+    background = (features.environment_format
+                  if features.msaa and features.environment != ENV_NONE else -1)
+    return (features.msaa, features.shading == SHADE_PHONG, features.alpha_blend,
+            features.additive, features.aovs, features.toksvig, features.occlusion, background)
+
+
 def make_render_tiles(features):
-    """render_tiles compiled for `features` (a variants.Features)."""
-    MSAA = features.msaa
-    PHONG = features.shading == SHADE_PHONG
-    MASK = features.alpha_mask
-    BLEND = features.alpha_blend
-    gather_row = make_gather_row(gather_features(features))
-    ADDITIVE = features.additive
-    ALPHA = bool(features.aovs & AOV_ALPHA)
-    AOV_D = bool(features.aovs & AOV_DEPTH)
-    AOV_N = bool(features.aovs & AOV_NORMAL)
-    AOV_I = bool(features.aovs & AOV_ID)
-    TOKSVIG = features.toksvig
-    OCCLUSION = features.occlusion
+    """render_tiles compiled for `features` (a variants.Features): for tile_constants(features),
+    which is all of them it reads."""
+    MSAA, PHONG, BLEND, ADDITIVE, AOVS, TOKSVIG, OCCLUSION, background = tile_constants(features)
+    ALPHA = bool(AOVS & AOV_ALPHA)
+    AOV_D = bool(AOVS & AOV_DEPTH)
+    AOV_N = bool(AOVS & AOV_NORMAL)
+    AOV_I = bool(AOVS & AOV_ID)
     combine = _make_combine(ADDITIVE, OCCLUSION)
-    partial_background = make_partial_background(
-        features.environment_format if features.environment != ENV_NONE else -1)
+    partial_background = make_partial_background(background)
 
     @kernel(nogil=True, entry=run_render_tiles)
     def render_tiles(worker, work_counter, specular, bins, grid, geometry, materials, textures,
@@ -239,8 +248,9 @@ def make_render_tiles(features):
         """
         raster_tile = stages[0]
         blend_raster = stages[1]
+        gather_row = stages[2]
         if PHONG:
-            light_sums = stages[2]
+            light_sums = stages[3]
         # Views without reference counts (jit.borrowed): the shared arrays' counts are atomic
         # adds that the workers would contend for, per pixel in the texture sampler.
         bins = borrowed(bins); grid = borrowed(grid); geometry = borrowed(geometry)

@@ -129,15 +129,17 @@ _variants: OrderedDict = OrderedDict()
 
 def tile_kernel(features: Features):
     """The tile kernel (renderer/kernels/tiles.py, render_tiles) for `features`, built on
-    first use and kept while it is among the MAX_VARIANTS most recently used."""
-    hit = _variants.get(features)
-    if hit is not None:
-        _variants.move_to_end(features)
-        return hit
-    from .tiles import make_render_tiles
+    first use and kept while it is among the MAX_VARIANTS most recently used. Features that
+    differ only in what the tile kernel calls by address (tiles.tile_constants) share one."""
+    from .tiles import make_render_tiles, tile_constants
 
+    key = tile_constants(features)
+    hit = _variants.get(key)
+    if hit is not None:
+        _variants.move_to_end(key)
+        return hit
     kernel = make_render_tiles(features)
-    _variants[features] = kernel
+    _variants[key] = kernel
     if len(_variants) > MAX_VARIANTS:
         _variants.popitem(last=False)
     return kernel
