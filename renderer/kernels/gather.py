@@ -5,10 +5,12 @@ loops. Empty pixels get the background (a colour or the environment).
 
 `make_gather_row` compiles it for one feature signature (renderer/kernels/variants.py): the
 branches of features the frame does not use are pruned before typing, so they cost neither
-compile time nor run time. It is a kernel of its own, called once per chunk of a row, not
-inlined into the tile kernel: it is then compiled and cached once for every tile kernel that
-shares its features (the tile kernel's own compile took twice as long with it inlined, and
-frames ran no faster).
+compile time nor run time. It is a kernel of its own, called once per chunk of a row, and the
+tile kernel receives it by address (renderer/kernels/tiles.py, tile_stages): it is compiled and
+cached once, and the tile kernels of every variant that shares the rest of its features are
+one kernel. (Inlined into the tile kernel, the tile kernel's own compile took twice as long
+and frames ran no faster; linked into it by name, LLVM optimised and emitted it again in
+every variant.)
 """
 import functools
 import math
@@ -148,8 +150,16 @@ def make_environment_lookups(environment_format: int):
 def gather_features(features):
     """What of `features` (a variants.Features) gather_row depends on: all but the AOVs (the
     tile kernel writes them from what the gather leaves in its scratch), the visibility and
-    the alpha mask (the raster stage's)."""
-    return features._replace(aovs=0, depth_test=True, hierarchical_z=True, alpha_mask=False)
+    the alpha mask (the raster stage's); nor normal and bump maps outside Phong shading
+    (per-pixel normals exist in Phong shading only), nor the filters when nothing the gather
+    draws reads a texture. A flat-shaded scene with a normal map gathers as one without."""
+    features = features._replace(aovs=0, depth_test=True, hierarchical_z=True, alpha_mask=False)
+    if features.shading != SHADE_PHONG:
+        features = features._replace(normal_map=False, bump_map=False)
+    if not (features.diffuse_texture or features.detail or features.emission
+            or features.occlusion or features.alpha_blend):
+        features = features._replace(filters=0)
+    return features
 
 
 def gather_callees(features, tile_args):
