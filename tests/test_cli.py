@@ -105,11 +105,11 @@ def test_render_options_in_any_order_and_aovs(tmp_path, capsys):
     np.testing.assert_array_equal(depth_png, np.round(depth / depth.max() * 65535).astype(np.uint16))
 
 
-def spot_as_the_cli_sees_it(argv):
-    """(parsed args, Spot loaded, the CLI's default camera) with the CLI's default lighting
-    applied, for comparing a CLI render with the library's at 64x48."""
+def spot_as_the_cli_sees_it(argv, path=SPOT):
+    """(parsed args, Spot (or the file at `path`) loaded, the CLI's default camera) with the
+    CLI's default lighting applied, for comparing a CLI render with the library's at 64x48."""
     args = cli.build_parser().parse_args(cli._glue_negative_values([str(a) for a in argv]))
-    scene = rd.Scene.load(SPOT)
+    scene = rd.Scene.load(path)
     camera = cli._camera(args, scene, 64, 48)
     cli._apply_lighting(args, scene, camera)
     return args, scene, camera
@@ -162,34 +162,40 @@ def test_map_options_match_the_library(tmp_path, capsys, option, field):
     out = tmp_path / "spot.png"
     scale = {"bump_texture": "--bump-scale", "normal_texture": "--normal-scale",
              "displacement_texture": "--displacement-scale"}[field]
-    # Bilinear and the library's default AOVs: the kernel variants of the surface-detail tests.
+    # The default filter and the library's default AOVs: with a normal map, the gather of the
+    # fuzz and cache tests (textured Spot) and the tile kernel of the Toksvig tests.
     argv = ["render", SPOT, "-o", out, "--size", SIZE, "--linear", option, tmp_path / "map.png",
-            scale, "-0.5", "--filter", "bilinear", "--aov", "depth,normal,id"]
+            scale, "-0.5", "--aov", "depth,normal,id"]
     code, _, err = run(argv, capsys)
     assert code == 0, err
     args, scene, camera = spot_as_the_cli_sees_it(argv)
     for mesh, _ in scene.meshes:
         setattr(mesh.material, field, rd.Texture(tmp_path / "map.png", colorspace="linear"))
         setattr(mesh.material, field.replace("texture", "scale"), -0.5)
-    frame = rd.render(scene, camera, 64, 48, texture_filter="bilinear")
+    frame = rd.render(scene, camera, 64, 48)
     expected = np.round(np.clip(frame.color, 0, 1) * 255).astype(np.uint8)
     np.testing.assert_array_equal(iio.imread(out), expected)
     np.testing.assert_array_equal(np.load(tmp_path / "spot.depth.npy"), frame.depth)
     plain_scene = rd.Scene.load(SPOT)
     cli._apply_lighting(args, plain_scene, camera)
-    plain = rd.render(plain_scene, camera, 64, 48, texture_filter="bilinear")
+    plain = rd.render(plain_scene, camera, 64, 48)
     assert np.abs(plain.color - frame.color).max() > 0.01  # the map made a difference
 
 
 def test_env_and_reflectivity_match_the_library(tmp_path, capsys):
     rng = np.random.default_rng(5)
     iio.imwrite(tmp_path / "sky.png", rng.integers(0, 256, (16, 32, 3), dtype=np.uint8))
+    # Spot's shape without her material (so the variant of the environment tests' mirrors,
+    # untextured): the reflection is what this compares.
+    shape = tmp_path / "spot_shape.obj"
+    shape.write_text("".join(line for line in open(SPOT).read().splitlines(keepends=True)
+                             if not line.startswith(("mtllib", "usemtl"))))
     out = tmp_path / "spot.png"
-    argv = ["render", SPOT, "-o", out, "--size", SIZE, "--linear", "--env", tmp_path / "sky.png",
+    argv = ["render", shape, "-o", out, "--size", SIZE, "--linear", "--env", tmp_path / "sky.png",
             "--env-rotate", "30", "--env-intensity", "0.5", "--reflectivity", "0.4"]
     code, _, err = run(argv, capsys)
     assert code == 0, err
-    args, scene, camera = spot_as_the_cli_sees_it(argv)
+    args, scene, camera = spot_as_the_cli_sees_it(argv, shape)
     scene.environment = rd.Environment(str(tmp_path / "sky.png"), rotation=30, intensity=0.5)
     for mesh, _ in scene.meshes:
         mesh.material.reflectivity = 0.4
