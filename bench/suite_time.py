@@ -39,7 +39,21 @@ def run_suite(clone: Path, cache: Path) -> tuple[float, str]:
     return wall, summary
 
 
+def speed_probe() -> float:
+    """Seconds of a fixed pure-Python loop, best of three: this shared machine's speed drifts
+    between runs (by half at times), and the suite's times move with it."""
+    best = float("inf")
+    for _ in range(3):
+        start = time.perf_counter()
+        total = 0
+        for i in range(3_000_000):
+            total += i * i
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
 def main() -> int:
+    probes = [speed_probe()]
     with tempfile.TemporaryDirectory(prefix="renderer-suite-") as tmp:
         clone = Path(tmp) / "clone"
         subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True)
@@ -47,7 +61,9 @@ def main() -> int:
                                 capture_output=True, text=True, check=True).stdout.strip()
         cache = Path(tmp) / "cache"
         cold = run_suite(clone, cache)
+        probes.append(speed_probe())
         warm = run_suite(clone, cache)
+        probes.append(speed_probe())
     lines = [
         "# The test suite",
         "",
@@ -60,6 +76,10 @@ def main() -> int:
         f"| empty (a fresh clone: every variant the suite uses compiles) | {cold[0] / 60:.1f} min "
         f"({cold[0]:.0f} s) | {cold[1]} |",
         f"| warm (the same clone again) | {warm[0] / 60:.1f} min ({warm[0]:.0f} s) | {warm[1]} |",
+        "",
+        "The machine's speed, as the seconds of a fixed pure-Python loop (best of three) before "
+        "the cold run, between the runs and after the warm one: "
+        + ", ".join(f"{p:.3f} s" for p in probes) + ". The suite's times scale with it.",
     ]
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "suite.md").write_text("\n".join(lines) + "\n")
