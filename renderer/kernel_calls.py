@@ -107,7 +107,7 @@ class CompileLog:
 
     def ready(self, argument, label: str) -> None:
         """Compile or load the kernel of a jit.KernelArgument as `prepare` does, and take its
-        addresses (once: tiles.tile_stages hands a frame the same arguments again, and looking
+        address (once: tiles.tile_stages hands a frame the same arguments again, and looking
         their signatures up cost a frame 57 us)."""
         if argument.jit_address:
             return

@@ -418,7 +418,7 @@ class KernelArgument:
         self.jit_address = 0  # the kernel itself, Numba's calling convention
 
     def ready(self):
-        """Compile or load the kernel for its signature and take its addresses; returns self."""
+        """Compile or load the kernel for its signature and take its address; returns self."""
         if self.jit_address == 0 and isinstance(self.kernel, Dispatcher):
             self.kernel.compile(self.sig)
             compiled = self.kernel.overloads[self.sig]

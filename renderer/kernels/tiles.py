@@ -101,8 +101,8 @@ _stages: OrderedDict = OrderedDict()
 
 def tile_stages(features, tile_args, fingerprint=None):
     """The kernels render_tiles calls by address (jit.KernelArgument) for `features` and the
-    tile kernel's arguments after (worker, counter) up to `scratch`: (raster, blend raster),
-    and the light sums in Phong shading. Not compiled yet (KernelArgument.ready). The same
+    tile kernel's arguments after (worker, counter) up to `scratch`: (raster, blend raster,
+    gather), and the light sums in Phong shading. Not compiled yet (KernelArgument.ready). The same
     tuple for the same features and `fingerprint` (of the arguments' types, when given):
     computing the types costs a frame tens of microseconds."""
     key = None if fingerprint is None else (features, fingerprint)
@@ -238,7 +238,7 @@ def make_render_tiles(features):
         skipped). stages: the kernels it calls by address (tile_stages): the raster of the
         opaque triangles, that of the blended ones (Blended triangles are depth-tested against
         the opaque surfaces, under the painter's order too, against the depth it left: the
-        last surface drawn at each sample), and the light sums in Phong shading.
+        last surface drawn at each sample), the gather, and the light sums in Phong shading.
 
         MSAA (grid.sample_offsets has S > 1 rows): each pixel shades each triangle covering any
         of its samples once, at the centroid of the samples it covers, weighted by their share;
@@ -363,8 +363,8 @@ def make_render_tiles(features):
                                 if AOV_I:
                                     triangle_id[y, x] = tris[i]
                         if PHONG:
-                            light_sums(n, F, lights.vec, lights.rgb, lights.kind,
-                                            lights.eye, scratch_i, specular)
+                            light_sums(n, F, lights.vec, lights.rgb, lights.kind, lights.eye,
+                                       scratch_i, specular)
                             if TOKSVIG:  # the filtered normal maps' highlight scale (gather)
                                 for i in range(n):
                                     s = F[F_SPEC, i]
@@ -414,7 +414,7 @@ def make_render_tiles(features):
                                            environment, lights, target, F, xs, mats, tris)
                             if PHONG:
                                 light_sums(n, F, lights.vec, lights.rgb, lights.kind,
-                                                lights.eye, scratch_i, specular)
+                                           lights.eye, scratch_i, specular)
                                 if TOKSVIG:
                                     for i in range(n):
                                         f = F[F_SPEC, i]
